@@ -1,0 +1,1 @@
+//! pneu: closed-loop runner (in progress).
