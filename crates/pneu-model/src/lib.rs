@@ -1,1 +1,81 @@
-//! placeholder
+//! # pneu-model: the physics of a pneumatic servo axis
+//!
+//! Plant physics for the pneu project (SPEC sections 1, 2 and 7), written
+//! once and used by both the simulated rig and the controller:
+//!
+//! * [`gas`]: the orifice flow law (SPEC 2.4, paper Eq. 10) with its
+//!   choked, subsonic and laminar branches and reverse flow.
+//! * [`cylinder`]: chamber volumes (Eq. 7) and heat-transfer areas (Eq. 9).
+//! * [`thermo`]: the polytropic temperature estimate (Eq. 6) and the
+//!   pressure rate of a chamber (SPEC 2.3).
+//! * [`valve`]: the valve opening map as a data table and its inverse
+//!   (SPEC 2.5), and the areas of the four flow paths.
+//! * [`pressure`]: the controller's load-pressure terms q_L and F_p (Eq. 4).
+//! * [`friction`]: the smooth Coulomb sign S_f and the Stribeck curve.
+//! * [`rig`]: the simulated multi-axis rig (SPEC 2.7), whose sensor output
+//!   [`Measurement`] is the seam between plant and controller.
+//!
+//! `#![no_std]`, no allocator; every type is generic over the scalar
+//! (`T: RealField + Copy`), so firmware runs f32 and analysis f64 through the
+//! same code. nalgebra's `libm-force` makes host and firmware use the same
+//! math library.
+//!
+//! ## Choices (where SPEC is silent or had to be adapted)
+//! * The flow law takes the caller's temperature for reverse flow
+//!   ([`Gas::mass_flux`], as the SPEC vectors do); the rig uses
+//!   [`Gas::path_flux`], which takes the temperature of the true upstream side.
+//! * Bad physical inputs give defined values, never NaN: non-positive
+//!   pressures give no flow, a non-positive pressure ratio gives the supply
+//!   temperature.
+//! * The rig's friction is exact stick-slip instead of tanh smoothing at
+//!   1e-4 m/s (the limit of that smoothing; the smoothing itself is too stiff
+//!   for an explicit integrator): see [`rig`].
+//! * End stops are inelastic (see [`rig`]).
+//! * The valve map's inverse gives the centre for demands at or below the
+//!   leakage area and the full opening above the table.
+//!
+//! ## Example
+//! ```
+//! use pneu_model::{Rig, Measurement};
+//! use nalgebra::Vector2;
+//! let mut rig = Rig::<f64, 2>::paper_like().with_seed(7);
+//! for _ in 0..100 {
+//!     rig.step(&Vector2::new(6.0, 6.0)); // open both valves towards chamber a
+//! }
+//! let m: Measurement<f64, 2> = rig.measure();
+//! assert!(m.x[0] > 0.0 && m.x[1] > 0.0);
+//! ```
+#![no_std]
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+pub mod cylinder;
+pub mod error;
+pub mod friction;
+pub mod gas;
+pub mod model;
+pub mod noise;
+mod num;
+pub mod pressure;
+pub mod rig;
+pub mod thermo;
+pub mod valve;
+
+pub use cylinder::Cylinder;
+pub use error::Error;
+pub use friction::{smooth_sign, smooth_sign_derivative};
+pub use gas::Gas;
+pub use model::PlantModel;
+pub use num::{c as convert, clamp};
+pub use pressure::{known_pressure_term, load_flow, ChamberConditions, PathCoefficients};
+pub use rig::{
+    AxisSnapshot, AxisTruth, FrictionModel, Measurement, Rig, RigConfig, Sensors, Thermodynamics,
+};
+pub use thermo::{chamber_pressure_rate, polytropic_temperature};
+pub use valve::{PortAreas, ValveMap};
+
+/// The scalar types the crate works with (f32 and f64).
+pub trait Real: nalgebra::RealField + Copy {}
+impl<T: nalgebra::RealField + Copy> Real for T {}

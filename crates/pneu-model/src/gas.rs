@@ -1,0 +1,122 @@
+//! Air as an ideal gas and the valve's orifice flow (SPEC 2.4, paper Eq. 10).
+
+use crate::error::{check, Error};
+use crate::num::c;
+use nalgebra::RealField;
+
+/// Gas constants and the orifice flow law.
+///
+/// The flow law is the ISO 6358 orifice with a laminar branch: choked below the
+/// critical pressure ratio `p_r`, an ellipse between `p_r` and `lambda`, and a
+/// straight line to zero at equal pressures, so the flow is continuous and its
+/// slope finite at zero pressure difference.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Gas<T> {
+    /// Ratio of specific heats, gamma (1.4 for air).
+    pub gamma: T,
+    /// Specific gas constant R, J/(kg K) (287 for air).
+    pub r: T,
+    /// Supply (and ambient) temperature T_s, K.
+    pub t_supply: T,
+    /// Exhaust (ambient) pressure p_0, Pa absolute.
+    pub p_exhaust: T,
+    /// Critical pressure ratio p_r of the flow law.
+    pub critical_ratio: T,
+    /// Pressure ratio lambda where the laminar branch starts.
+    pub laminar_ratio: T,
+}
+
+impl<T: RealField + Copy> Gas<T> {
+    /// Air at the SPEC 7 defaults: gamma 1.4, R 287, T_s 300 K, p_0 1e5 Pa,
+    /// p_r 0.528, lambda 0.999.
+    pub fn paper() -> Self {
+        Self {
+            gamma: c(1.4),
+            r: c(287.0),
+            t_supply: c(300.0),
+            p_exhaust: c(1e5),
+            critical_ratio: c(0.528),
+            laminar_ratio: c(0.999),
+        }
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::inside(self.gamma, T::one(), c(3.0), "gamma")?;
+        check::positive(self.r, "r")?;
+        check::positive(self.t_supply, "t_supply")?;
+        check::positive(self.p_exhaust, "p_exhaust")?;
+        check::inside(self.critical_ratio, T::zero(), T::one(), "critical_ratio")?;
+        check::inside(
+            self.laminar_ratio,
+            self.critical_ratio,
+            T::one(),
+            "laminar_ratio",
+        )?;
+        Ok(())
+    }
+
+    /// The choked-flow constant C1 = sqrt(gamma/R (2/(gamma+1))^((gamma+1)/(gamma-1)))
+    /// (0.0404 for air), in sqrt(K)/(m/s).
+    pub fn flow_constant(&self) -> T {
+        let g = self.gamma;
+        let two = c::<T>(2.0);
+        (g / self.r * (two / (g + T::one())).powf((g + T::one()) / (g - T::one()))).sqrt()
+    }
+
+    /// Mass flux through an orifice per unit effective area, kg/(s m^2)
+    /// (multiply by the effective area `A_v` for the mass flow).
+    ///
+    /// `p_up` and `p_down` are the pressures on the nominal upstream and
+    /// downstream side, `t_up` the temperature used for the flow. When
+    /// `p_down > p_up` the flow reverses: the roles swap and the result is
+    /// negative (the same `t_up` is used; callers that know the temperature
+    /// of the true upstream side use [`Gas::path_flux`]). Zero at equal
+    /// pressures. Defined response for bad input: non-positive or non-finite
+    /// pressures or temperature give 0 (no flow can be computed, none is
+    /// assumed).
+    pub fn mass_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
+        if p_down > p_up {
+            -self.forward_flux(p_down, p_up, t_up)
+        } else {
+            self.forward_flux(p_up, p_down, t_up)
+        }
+    }
+
+    /// Mass flux per unit area from node 1 to node 2 (negative if it flows
+    /// from 2 to 1), taking the temperature of whichever side is upstream.
+    pub fn path_flux(&self, p1: T, t1: T, p2: T, t2: T) -> T {
+        if p2 > p1 {
+            -self.forward_flux(p2, p1, t2)
+        } else {
+            self.forward_flux(p1, p2, t1)
+        }
+    }
+
+    /// The flow law for `p_up >= p_down`.
+    fn forward_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
+        let zero = T::zero();
+        // Guard clauses written so that NaN also lands on "no flow".
+        let valid =
+            p_up > zero && p_down >= zero && t_up > zero && p_up.is_finite() && t_up.is_finite();
+        if !valid {
+            return zero;
+        }
+        let one = T::one();
+        let choked = self.flow_constant() * p_up / t_up.sqrt();
+        let ratio = p_down / p_up;
+        let pr = self.critical_ratio;
+        let lam = self.laminar_ratio;
+        let ellipse = |s: T| {
+            let q = (s - pr) / (one - pr);
+            (one - q * q).max(zero).sqrt()
+        };
+        if ratio <= pr {
+            choked
+        } else if ratio <= lam {
+            choked * ellipse(ratio)
+        } else {
+            choked * ellipse(lam) * (one - ratio).max(zero) / (one - lam)
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! Small numeric helpers shared by the crate.
+
+use nalgebra::RealField;
+
+/// Convert an `f64` literal to the scalar type.
+#[inline]
+pub fn c<T: RealField + Copy>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+/// Clamp `v` to `[lo, hi]`; NaN maps to `lo`.
+#[inline]
+pub fn clamp<T: RealField + Copy>(v: T, lo: T, hi: T) -> T {
+    if v >= hi {
+        hi
+    } else if v >= lo {
+        v
+    } else {
+        lo
+    }
+}

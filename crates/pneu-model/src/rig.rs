@@ -1,0 +1,773 @@
+//! The simulated rig: the "truth" plant of SPEC 2.7.
+//!
+//! N independent axes (the paper's N = 2), each a rodless cylinder with a
+//! proportional valve. Per axis the state is position, velocity, both chamber
+//! pressures and air masses, the valve spool position and rate, and the air
+//! taken from the supply and given to the exhaust:
+//!
+//! * **Thermodynamics**: each chamber carries mass and pressure as states and
+//!   takes its temperature from the ideal gas law, `T = p V / (m R)`; in-flow
+//!   enters at the temperature of its source, out-flow leaves at chamber
+//!   temperature, walls exchange heat at `h S (T_s - T)` (SPEC 2.3).
+//! * **Valve**: second-order spool dynamics (natural frequency, damping) from
+//!   the command to the spool position; the four path areas come from the
+//!   nominal table scaled by the axis' valve gain; closed paths leak.
+//! * **Friction**: viscous plus Stribeck, `F_c + (F_s - F_c) exp(-(v/v_s)^2)`,
+//!   simulated as exact stick-slip (see below).
+//! * **End stops**: inelastic; the piston is held at `+-L/2` and any velocity
+//!   pushing outward is zeroed, so volumes never fall below the dead volumes.
+//! * **Sensors**: position quantization and noise, velocity noise, pressure
+//!   noise, all seeded and deterministic ([`crate::noise`]).
+//!
+//! # Integration
+//! Classical RK4 with a fixed sub-step (`RigConfig::max_substep`, default
+//! 0.1 ms, so 10 sub-steps per 1 ms period). The stiffest mode is the laminar
+//! branch of the orifice near pressure equilibrium (eigenvalue ~1e4 1/s with
+//! the smallest chamber, SPEC 2.7): h*lambda ~ 1, well inside RK4's stability
+//! region (2.78). The convergence test halves the sub-step and asserts the
+//! change of a 2 s open-loop run (< 1 um, < 100 Pa).
+//!
+//! # Friction: why stick-slip instead of a tanh-smoothed sign
+//! SPEC 2.7 lists "tanh smoothing at 1e-4 m/s". Near rest that smoothing is a
+//! viscous slope of F_s/1e-4 = 9e5 N s/m, an eigenvalue of 3.4e5 1/s on a
+//! 2.6 kg slide: an explicit integrator would need sub-steps below 8 us (100x
+//! the cost) and still chatters. This rig simulates the limit of that
+//! smoothing exactly instead (Karnopp-style): a piston at rest stays stuck
+//! while the applied force |A p_L - F_L| is at most F_s; it breaks away in
+//! the direction of the force; a sliding piston whose velocity reaches zero
+//! within a sub-step sticks. During sliding the friction direction is fixed
+//! per sub-step, so RK4 sees smooth dynamics. The [`FrictionModel::Smooth`]
+//! variant (the controller's own `A_f S_f(v)` shape) is used by the ideal rig.
+
+use crate::error::{check, Error};
+use crate::friction::{smooth_sign, stribeck_magnitude};
+use crate::gas::Gas;
+use crate::model::PlantModel;
+use crate::noise::Noise;
+use crate::num::{c, clamp};
+use crate::thermo::{chamber_pressure_rate, polytropic_temperature};
+use crate::valve::ValveMap;
+use nalgebra::{RealField, SVector};
+
+/// What the sensors report in one period: the seam between plant and
+/// controller. Positions from mid-stroke (m), velocities (m/s), absolute
+/// chamber pressures (Pa) and the supply pressure (Pa).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Measurement<T: RealField + Copy, const N: usize> {
+    /// Positions x_i, m.
+    pub x: SVector<T, N>,
+    /// Velocities xd_i, m/s.
+    pub xdot: SVector<T, N>,
+    /// Chamber a pressures p_a,i, Pa.
+    pub pa: SVector<T, N>,
+    /// Chamber b pressures p_b,i, Pa.
+    pub pb: SVector<T, N>,
+    /// Supply pressure p_s, Pa.
+    pub p_supply: T,
+}
+
+/// Friction law of one axis.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum FrictionModel {
+    /// Viscous + Stribeck with exact stick-slip (the truth of SPEC 2.7).
+    Stribeck,
+    /// Viscous + `coulomb * S_f(v)`, the controller's model (SPEC 2.1).
+    Smooth,
+}
+
+/// How the rig computes chamber temperatures.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Thermodynamics {
+    /// Mass and pressure states, T = p V / (m R) (the truth).
+    IdealGas,
+    /// The controller's polytropic estimate (ideal rig).
+    Polytropic,
+}
+
+/// The true parameters of one axis.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct AxisTruth<T> {
+    /// Moving mass M, kg.
+    pub mass: T,
+    /// Viscous friction b, N s/m.
+    pub viscous: T,
+    /// Coulomb friction F_c, N (for `Smooth`, the amplitude A_f).
+    pub coulomb: T,
+    /// Static (breakaway) friction F_s, N (>= F_c; unused by `Smooth`).
+    pub stiction: T,
+    /// Stribeck velocity v_s, m/s.
+    pub stribeck_velocity: T,
+    /// Friction law.
+    pub friction: FrictionModel,
+    /// Flow gain of the valve relative to the nominal table (1.05 = 5 % more).
+    pub valve_gain: T,
+    /// Whether the spool has dynamics (false: spool follows the command).
+    pub spool_dynamics: bool,
+    /// Spool natural frequency, Hz.
+    pub valve_frequency: T,
+    /// Spool damping ratio.
+    pub valve_damping: T,
+    /// Initial position, m from mid-stroke.
+    pub initial_position: T,
+}
+
+impl<T: RealField + Copy> AxisTruth<T> {
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::positive(self.mass, "mass")?;
+        check::non_negative(self.viscous, "viscous")?;
+        check::non_negative(self.coulomb, "coulomb")?;
+        check::non_negative(self.stiction, "stiction")?;
+        if self.friction == FrictionModel::Stribeck && self.stiction < self.coulomb {
+            return Err(Error::OutOfRange("stiction"));
+        }
+        check::positive(self.stribeck_velocity, "stribeck_velocity")?;
+        check::non_negative(self.valve_gain, "valve_gain")?;
+        check::positive(self.valve_frequency, "valve_frequency")?;
+        check::positive(self.valve_damping, "valve_damping")?;
+        check::finite(self.initial_position, "initial_position")?;
+        Ok(())
+    }
+}
+
+/// Sensor non-idealities (standard deviations of white Gaussian noise).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Sensors<T> {
+    /// Position quantum, m (0: none).
+    pub position_resolution: T,
+    /// Position noise, m rms.
+    pub position_noise: T,
+    /// Velocity noise, m/s rms.
+    pub velocity_noise: T,
+    /// Chamber pressure noise, Pa rms.
+    pub pressure_noise: T,
+    /// Supply pressure noise, Pa rms.
+    pub supply_noise: T,
+}
+
+impl<T: RealField + Copy> Sensors<T> {
+    /// SPEC 2.7: 1 um quantization + 2 um rms, 1 mm/s rms, 300 Pa rms.
+    pub fn paper_like() -> Self {
+        Self {
+            position_resolution: c(1e-6),
+            position_noise: c(2e-6),
+            velocity_noise: c(1e-3),
+            pressure_noise: c(300.0),
+            supply_noise: c(300.0),
+        }
+    }
+
+    /// Perfect sensors.
+    pub fn perfect() -> Self {
+        let z = T::zero();
+        Self {
+            position_resolution: z,
+            position_noise: z,
+            velocity_noise: z,
+            pressure_noise: z,
+            supply_noise: z,
+        }
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::non_negative(self.position_resolution, "position_resolution")?;
+        check::non_negative(self.position_noise, "position_noise")?;
+        check::non_negative(self.velocity_noise, "velocity_noise")?;
+        check::non_negative(self.pressure_noise, "pressure_noise")?;
+        check::non_negative(self.supply_noise, "supply_noise")?;
+        Ok(())
+    }
+}
+
+/// Everything that defines a simulated rig.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct RigConfig<T: RealField + Copy, const N: usize> {
+    /// Geometry, gas, heat transfer, supply pressure and the nominal valve
+    /// table (its `mass` is not used: each axis has its own).
+    pub model: PlantModel<T>,
+    /// The true parameters per axis.
+    pub axes: [AxisTruth<T>; N],
+    /// Sensor models.
+    pub sensors: Sensors<T>,
+    /// Temperature model.
+    pub thermodynamics: Thermodynamics,
+    /// Whether closed valve paths leak (the table's centre area).
+    pub valve_leakage: bool,
+    /// The period of one `step`, s (the controller's sample period).
+    pub ts: T,
+    /// Longest integration sub-step, s; each period is split into
+    /// `ceil(ts / max_substep)` equal RK4 steps.
+    pub max_substep: T,
+}
+
+fn paper_axis<T: RealField + Copy>(i: usize) -> AxisTruth<T> {
+    // Axis 1 and 2 of SPEC 2.7; further axes alternate the two.
+    let first = i % 2 == 0;
+    let pick = |a: f64, b: f64| -> T { c(if first { a } else { b }) };
+    AxisTruth {
+        mass: pick(2.6 * 1.03, 2.6 * 0.97),
+        viscous: pick(80.0, 120.0),
+        coulomb: pick(60.0, 75.0),
+        stiction: pick(90.0, 110.0),
+        stribeck_velocity: c(0.01),
+        friction: FrictionModel::Stribeck,
+        valve_gain: pick(1.05, 0.95),
+        spool_dynamics: true,
+        valve_frequency: c(150.0),
+        valve_damping: c(0.7),
+        initial_position: T::zero(),
+    }
+}
+
+impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
+    /// SPEC 2.7's default non-idealities (`Rig::paper_like()`).
+    pub fn paper_like() -> Self {
+        Self {
+            model: PlantModel::paper(),
+            axes: core::array::from_fn(paper_axis),
+            sensors: Sensors::paper_like(),
+            thermodynamics: Thermodynamics::IdealGas,
+            valve_leakage: true,
+            ts: c(1e-3),
+            max_substep: c(1e-4),
+        }
+    }
+
+    /// `paper_like()` with a 100 Hz valve.
+    pub fn harsh() -> Self {
+        let mut cfg = Self::paper_like();
+        for a in cfg.axes.iter_mut() {
+            a.valve_frequency = c(100.0);
+        }
+        cfg
+    }
+
+    /// A rig whose physics are the controller's nominal model: nominal mass,
+    /// b = 100 N s/m and A_f = 80 N with the smooth sign S_f, no spool
+    /// dynamics, the nominal valve table, polytropic temperatures, perfect
+    /// sensors. The valve's closed paths still leak (the table's centre
+    /// area): without it a centred valve would fill one chamber and empty
+    /// the other. The controller neglects that leakage; its estimator offset
+    /// theta_2 absorbs it.
+    pub fn ideal() -> Self {
+        let mut cfg = Self::paper_like();
+        for a in cfg.axes.iter_mut() {
+            *a = AxisTruth {
+                mass: cfg.model.mass,
+                viscous: c(100.0),
+                coulomb: c(80.0),
+                stiction: c(80.0),
+                stribeck_velocity: c(0.01),
+                friction: FrictionModel::Smooth,
+                valve_gain: T::one(),
+                spool_dynamics: false,
+                valve_frequency: c(150.0),
+                valve_damping: c(0.7),
+                initial_position: T::zero(),
+            };
+        }
+        cfg.sensors = Sensors::perfect();
+        cfg.thermodynamics = Thermodynamics::Polytropic;
+        cfg
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.model.validate()?;
+        for a in self.axes.iter() {
+            a.validate()?;
+        }
+        self.sensors.validate()?;
+        check::positive(self.ts, "ts")?;
+        check::positive(self.max_substep, "max_substep")?;
+        let n = self.substeps();
+        if n == 0 || n > 100_000 {
+            return Err(Error::OutOfRange("max_substep"));
+        }
+        Ok(())
+    }
+
+    /// Number of RK4 sub-steps per period.
+    pub fn substeps(&self) -> usize {
+        let r = (self.ts / self.max_substep).ceil();
+        let mut n = 0usize;
+        // Count without float->int casts (generic T); bounded by validate().
+        let mut k = T::zero();
+        while k < r && n <= 100_000 {
+            k += T::one();
+            n += 1;
+        }
+        n
+    }
+}
+
+/// Motion mode of one axis for the stick-slip friction.
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Motion<T> {
+    /// At rest, held by static friction (or an end stop, or an obstacle).
+    Stuck,
+    /// Sliding; the friction direction (+1 or -1) is fixed for the sub-step.
+    Sliding(T),
+}
+
+const X: usize = 0;
+const V: usize = 1;
+const PA: usize = 2;
+const PB: usize = 3;
+const MA: usize = 4;
+const MB: usize = 5;
+const SPOOL: usize = 6;
+const SPOOL_RATE: usize = 7;
+const AIR_IN: usize = 8;
+const AIR_OUT: usize = 9;
+type State<T> = SVector<T, 10>;
+
+/// The true state of one axis, for analysis and tests.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct AxisSnapshot<T> {
+    /// Position, m.
+    pub x: T,
+    /// Velocity, m/s.
+    pub xdot: T,
+    /// Chamber pressures, Pa.
+    pub pa: T,
+    /// Chamber b pressure, Pa.
+    pub pb: T,
+    /// Air mass in chamber a, kg.
+    pub ma: T,
+    /// Air mass in chamber b, kg.
+    pub mb: T,
+    /// Chamber a temperature, K.
+    pub ta: T,
+    /// Chamber b temperature, K.
+    pub tb: T,
+    /// Spool position, V.
+    pub spool: T,
+    /// Air taken from the supply so far, kg.
+    pub air_in: T,
+    /// Air given to the exhaust so far, kg.
+    pub air_out: T,
+    /// Whether static friction (or a stop or obstacle) holds the piston.
+    pub stuck: bool,
+}
+
+/// The simulated rig with N axes.
+#[derive(Clone, Debug)]
+pub struct Rig<T: RealField + Copy, const N: usize> {
+    config: RigConfig<T, N>,
+    maps: [ValveMap<T>; N],
+    state: [State<T>; N],
+    motion: [Motion<T>; N],
+    load: SVector<T, N>,
+    blocked: [bool; N],
+    command: SVector<T, N>,
+    noise: Noise,
+    seed: u64,
+    steps: u64,
+    substeps: usize,
+}
+
+impl<T: RealField + Copy, const N: usize> Rig<T, N> {
+    /// A rig from a configuration and a noise seed.
+    pub fn new(config: RigConfig<T, N>, seed: u64) -> Result<Self, Error> {
+        config.validate()?;
+        Ok(Self::new_unchecked(config, seed))
+    }
+
+    fn new_unchecked(config: RigConfig<T, N>, seed: u64) -> Self {
+        let maps = core::array::from_fn(|i| config.model.valve.scaled(config.axes[i].valve_gain));
+        let mut rig = Self {
+            config,
+            maps,
+            state: [State::zeros(); N],
+            motion: [Motion::Stuck; N],
+            load: SVector::zeros(),
+            blocked: [false; N],
+            command: SVector::repeat(config.model.valve.centre),
+            noise: Noise::new(seed),
+            seed,
+            steps: 0,
+            substeps: config.substeps(),
+        };
+        rig.reset();
+        rig
+    }
+
+    /// SPEC 2.7's default rig, noise seed 0.
+    pub fn paper_like() -> Self {
+        Self::new_unchecked(RigConfig::paper_like(), 0)
+    }
+
+    /// `paper_like()` with a 100 Hz valve, noise seed 0.
+    pub fn harsh() -> Self {
+        Self::new_unchecked(RigConfig::harsh(), 0)
+    }
+
+    /// The controller's nominal model as a rig (see [`RigConfig::ideal`]).
+    pub fn ideal() -> Self {
+        Self::new_unchecked(RigConfig::ideal(), 0)
+    }
+
+    /// The same rig with another noise seed (and reset).
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self.reset();
+        self
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &RigConfig<T, N> {
+        &self.config
+    }
+
+    /// Back to the initial state: each piston at its initial position, at
+    /// rest, both chambers at the leakage equilibrium pressure and supply
+    /// temperature, spool centred, no load, noise restarted from the seed.
+    pub fn reset(&mut self) {
+        let p0 = self.leakage_equilibrium_pressure();
+        for i in 0..N {
+            let x0 = self.config.axes[i].initial_position;
+            self.state[i] = self.rest_state(x0, p0, p0);
+            self.motion[i] = Motion::Stuck;
+        }
+        self.load = SVector::zeros();
+        self.blocked = [false; N];
+        self.command = SVector::repeat(self.config.model.valve.centre);
+        self.noise = Noise::new(self.seed);
+        self.steps = 0;
+    }
+
+    /// Put axis `i` at rest at `x` with chamber pressures `pa`, `pb` (air at
+    /// supply temperature). Out-of-range axes are ignored.
+    pub fn set_axis_at_rest(&mut self, i: usize, x: T, pa: T, pb: T) {
+        if i < N {
+            self.state[i] = self.rest_state(x, pa, pb);
+            self.motion[i] = Motion::Stuck;
+        }
+    }
+
+    fn rest_state(&self, x: T, pa: T, pb: T) -> State<T> {
+        let m = &self.config.model;
+        let h = m.cylinder.half_stroke();
+        let x = clamp(x, -h, h);
+        let (va, vb) = m.cylinder.volumes(x);
+        let (ta, tb) = match self.config.thermodynamics {
+            Thermodynamics::IdealGas => (m.gas.t_supply, m.gas.t_supply),
+            Thermodynamics::Polytropic => (self.polytropic(pa), self.polytropic(pb)),
+        };
+        let mut s = State::zeros();
+        s[X] = x;
+        s[PA] = pa;
+        s[PB] = pb;
+        s[MA] = pa * va / (m.gas.r * ta);
+        s[MB] = pb * vb / (m.gas.r * tb);
+        s[SPOOL] = m.valve.centre;
+        s
+    }
+
+    fn polytropic(&self, p: T) -> T {
+        let m = &self.config.model;
+        polytropic_temperature(p, m.supply_pressure, m.gas.t_supply, m.polytropic_exponent)
+    }
+
+    /// The chamber pressure at which a centred valve's leakage into a chamber
+    /// (from the supply) equals its leakage out of it (to the exhaust), at
+    /// supply temperature: where an idle chamber settles.
+    pub fn leakage_equilibrium_pressure(&self) -> T {
+        let g = &self.config.model.gas;
+        let ps = self.config.model.supply_pressure;
+        let t = g.t_supply;
+        let (mut lo, mut hi) = (g.p_exhaust, ps);
+        for _ in 0..80 {
+            let mid = (lo + hi) * c(0.5);
+            if g.mass_flux(ps, mid, t) > g.mass_flux(mid, g.p_exhaust, t) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        (lo + hi) * c(0.5)
+    }
+
+    /// External load force F_L per axis, N (enters Eq. 1 as -F_L: a positive
+    /// load pushes towards -x).
+    pub fn set_load_force(&mut self, load: SVector<T, N>) {
+        self.load = load;
+    }
+
+    /// Hold axis `i` where it is (an obstacle) until released.
+    pub fn set_blocked(&mut self, i: usize, blocked: bool) {
+        if i < N {
+            self.blocked[i] = blocked;
+            if blocked {
+                self.state[i][V] = T::zero();
+                self.motion[i] = Motion::Stuck;
+            }
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> T {
+        let mut t = T::zero();
+        // steps * ts without an integer->float cast on generic T.
+        let mut k = self.steps;
+        let mut w = self.config.ts;
+        while k > 0 {
+            if k & 1 == 1 {
+                t += w;
+            }
+            w += w;
+            k >>= 1;
+        }
+        t
+    }
+
+    /// Number of periods stepped since reset.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Air taken from the supply since reset by all axes, kg.
+    pub fn air_consumed(&self) -> T {
+        self.state.iter().fold(T::zero(), |s, a| s + a[AIR_IN])
+    }
+
+    /// The true state of axis `i` (None if out of range).
+    pub fn axis(&self, i: usize) -> Option<AxisSnapshot<T>> {
+        let s = self.state.get(i)?;
+        let (ta, tb) = self.temperatures(s);
+        Some(AxisSnapshot {
+            x: s[X],
+            xdot: s[V],
+            pa: s[PA],
+            pb: s[PB],
+            ma: s[MA],
+            mb: s[MB],
+            ta,
+            tb,
+            spool: s[SPOOL],
+            air_in: s[AIR_IN],
+            air_out: s[AIR_OUT],
+            stuck: matches!(self.motion[i], Motion::Stuck),
+        })
+    }
+
+    /// The true signals without sensor noise.
+    pub fn truth(&self) -> Measurement<T, N> {
+        Measurement {
+            x: SVector::from_fn(|i, _| self.state[i][X]),
+            xdot: SVector::from_fn(|i, _| self.state[i][V]),
+            pa: SVector::from_fn(|i, _| self.state[i][PA]),
+            pb: SVector::from_fn(|i, _| self.state[i][PB]),
+            p_supply: self.config.model.supply_pressure,
+        }
+    }
+
+    /// What the sensors read now (draws noise).
+    pub fn measure(&mut self) -> Measurement<T, N> {
+        let s = self.config.sensors;
+        let mut m = self.truth();
+        for i in 0..N {
+            let xn = m.x[i] + s.position_noise * self.gauss();
+            m.x[i] = if s.position_resolution > T::zero() {
+                (xn / s.position_resolution).round() * s.position_resolution
+            } else {
+                xn
+            };
+            m.xdot[i] += s.velocity_noise * self.gauss();
+            m.pa[i] += s.pressure_noise * self.gauss();
+            m.pb[i] += s.pressure_noise * self.gauss();
+        }
+        m.p_supply += s.supply_noise * self.gauss();
+        m
+    }
+
+    fn gauss(&mut self) -> T {
+        c(self.noise.gaussian())
+    }
+
+    /// Advance one period `ts` with valve commands `u` (V); commands are
+    /// clamped to the valve's range and NaN centres the valve.
+    pub fn step(&mut self, u: &SVector<T, N>) {
+        let n = self.substeps;
+        let mut h = self.config.ts;
+        let mut k = 1usize;
+        let mut inv = T::one();
+        while k < n {
+            inv += T::one();
+            k += 1;
+        }
+        h /= inv;
+        for i in 0..N {
+            self.command[i] = self.config.model.valve.clamp_command(u[i]);
+            for _ in 0..n {
+                self.substep(i, h);
+            }
+        }
+        self.steps += 1;
+    }
+
+    fn applied_force(&self, i: usize, s: &State<T>) -> T {
+        self.config.model.cylinder.area * (s[PA] - s[PB]) - self.load[i]
+    }
+
+    fn substep(&mut self, i: usize, h: T) {
+        let axis = self.config.axes[i];
+        let half = self.config.model.cylinder.half_stroke();
+        let s = self.state[i];
+        // Breakaway check for a stuck piston.
+        if axis.friction == FrictionModel::Stribeck || self.blocked[i] {
+            if let Motion::Stuck = self.motion[i] {
+                let f = self.applied_force(i, &s);
+                let into_upper = s[X] >= half && f > T::zero();
+                let into_lower = s[X] <= -half && f < T::zero();
+                let breaks = match axis.friction {
+                    FrictionModel::Stribeck => f.abs() > axis.stiction,
+                    FrictionModel::Smooth => true,
+                };
+                if breaks && !self.blocked[i] && !into_upper && !into_lower {
+                    self.motion[i] =
+                        Motion::Sliding(if f > T::zero() { T::one() } else { -T::one() });
+                }
+            }
+        } else {
+            self.motion[i] = Motion::Sliding(T::one());
+        }
+        let mode = self.motion[i];
+        let k1 = self.derivative(i, &s, mode);
+        let half_h = h * c(0.5);
+        let k2 = self.derivative(i, &(s + k1 * half_h), mode);
+        let k3 = self.derivative(i, &(s + k2 * half_h), mode);
+        let k4 = self.derivative(i, &(s + k3 * h), mode);
+        let two: T = c(2.0);
+        let sixth: T = h / c::<T>(6.0);
+        let mut n: State<T> = s + (k1 + (k2 + k3) * two + k4) * sixth;
+        // Sliding -> stuck when the velocity reaches zero within the sub-step.
+        if axis.friction == FrictionModel::Stribeck {
+            if let Motion::Sliding(dir) = mode {
+                if n[V] * dir <= T::zero() {
+                    n[V] = T::zero();
+                    self.motion[i] = Motion::Stuck;
+                }
+            }
+        }
+        // Inelastic end stops.
+        if n[X] >= half {
+            n[X] = half;
+            if n[V] > T::zero() {
+                n[V] = T::zero();
+                if axis.friction == FrictionModel::Stribeck {
+                    self.motion[i] = Motion::Stuck;
+                }
+            }
+        } else if n[X] <= -half {
+            n[X] = -half;
+            if n[V] < T::zero() {
+                n[V] = T::zero();
+                if axis.friction == FrictionModel::Stribeck {
+                    self.motion[i] = Motion::Stuck;
+                }
+            }
+        }
+        if self.blocked[i] {
+            n[X] = s[X];
+            n[V] = T::zero();
+            self.motion[i] = Motion::Stuck;
+        }
+        self.state[i] = n;
+    }
+
+    fn temperatures(&self, s: &State<T>) -> (T, T) {
+        let m = &self.config.model;
+        match self.config.thermodynamics {
+            Thermodynamics::Polytropic => (self.polytropic(s[PA]), self.polytropic(s[PB])),
+            Thermodynamics::IdealGas => {
+                let (va, vb) = m.cylinder.volumes(s[X]);
+                let t = |p: T, v: T, mass: T| {
+                    let t = p * v / (mass * m.gas.r);
+                    if t > T::zero() && t.is_finite() {
+                        t
+                    } else {
+                        m.gas.t_supply
+                    }
+                };
+                (t(s[PA], va, s[MA]), t(s[PB], vb, s[MB]))
+            }
+        }
+    }
+
+    fn derivative(&self, i: usize, s: &State<T>, mode: Motion<T>) -> State<T> {
+        let m = &self.config.model;
+        let axis = &self.config.axes[i];
+        let g: &Gas<T> = &m.gas;
+        let cyl = &m.cylinder;
+        let ts = g.t_supply;
+        let ps = m.supply_pressure;
+        let p0 = g.p_exhaust;
+        let (va, vb) = cyl.volumes(s[X]);
+        let (ta, tb) = self.temperatures(s);
+        let u = self.command[i];
+        let spool = if axis.spool_dynamics { s[SPOOL] } else { u };
+        let areas = if self.config.valve_leakage {
+            self.maps[i].port_areas(spool)
+        } else {
+            self.maps[i].open_port_areas(spool)
+        };
+        // Mass flows (kg/s): into a from the supply, out of a to the exhaust, ...
+        let m_sa = areas.supply_a * g.path_flux(ps, ts, s[PA], ta);
+        let m_ae = areas.a_exhaust * g.path_flux(s[PA], ta, p0, ts);
+        let m_sb = areas.supply_b * g.path_flux(ps, ts, s[PB], tb);
+        let m_be = areas.b_exhaust * g.path_flux(s[PB], tb, p0, ts);
+        // Enthalpy carried at the upstream temperature.
+        let carried = |mdot: T, t_pos: T, t_neg: T| {
+            if mdot >= T::zero() {
+                mdot * t_pos
+            } else {
+                mdot * t_neg
+            }
+        };
+        let ha = carried(m_sa, ts, ta) - carried(m_ae, ta, ts);
+        let hb = carried(m_sb, ts, tb) - carried(m_be, tb, ts);
+        let (sa, sb) = cyl.heat_areas(s[X]);
+        let qa = m.heat_transfer * sa * (ts - ta);
+        let qb = m.heat_transfer * sb * (ts - tb);
+        let v = s[V];
+        let av = cyl.area * v;
+        let mut d = State::zeros();
+        d[PA] = chamber_pressure_rate(g.gamma, g.r, va, s[PA], ha, av, qa);
+        d[PB] = chamber_pressure_rate(g.gamma, g.r, vb, s[PB], hb, -av, qb);
+        d[MA] = m_sa - m_ae;
+        d[MB] = m_sb - m_be;
+        d[AIR_IN] = m_sa + m_sb;
+        d[AIR_OUT] = m_ae + m_be;
+        let f = cyl.area * (s[PA] - s[PB]) - self.load[i];
+        match (axis.friction, mode) {
+            (_, Motion::Stuck) => {}
+            (FrictionModel::Stribeck, Motion::Sliding(dir)) => {
+                let fr = axis.viscous * v
+                    + dir
+                        * stribeck_magnitude(
+                            v.abs(),
+                            axis.coulomb,
+                            axis.stiction,
+                            axis.stribeck_velocity,
+                        );
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+            }
+            (FrictionModel::Smooth, Motion::Sliding(_)) => {
+                let fr = axis.viscous * v + axis.coulomb * smooth_sign(v);
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+            }
+        }
+        if axis.spool_dynamics {
+            let wn = c::<T>(2.0) * T::pi() * axis.valve_frequency;
+            d[SPOOL] = s[SPOOL_RATE];
+            d[SPOOL_RATE] =
+                wn * wn * (u - s[SPOOL]) - c::<T>(2.0) * axis.valve_damping * wn * s[SPOOL_RATE];
+        }
+        d
+    }
+}
