@@ -64,6 +64,51 @@ impl<T: RealField + Copy> Gas<T> {
         (g / self.r * (two / (g + T::one())).powf((g + T::one()) / (g - T::one()))).sqrt()
     }
 
+    /// The flow law with its constants evaluated once (for hot loops).
+    pub fn flow_law(&self) -> FlowLaw<T> {
+        let one = T::one();
+        let pr = self.critical_ratio;
+        let lam = self.laminar_ratio;
+        let q = (lam - pr) / (one - pr);
+        FlowLaw {
+            c1: self.flow_constant(),
+            critical_ratio: pr,
+            laminar_ratio: lam,
+            inv_subsonic_span: one / (one - pr),
+            laminar_slope: (one - q * q).max(T::zero()).sqrt() / (one - lam),
+        }
+    }
+
+    /// Mass flux through an orifice per unit effective area, kg/(s m^2); see
+    /// [`FlowLaw::mass_flux`].
+    pub fn mass_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
+        self.flow_law().mass_flux(p_up, p_down, t_up)
+    }
+
+    /// Mass flux per unit area from node 1 to node 2; see [`FlowLaw::path_flux`].
+    pub fn path_flux(&self, p1: T, t1: T, p2: T, t2: T) -> T {
+        self.flow_law().path_flux(p1, t1, p2, t2)
+    }
+}
+
+/// The orifice flow law of [`Gas`] with its constants precomputed.
+///
+/// `K(p_u, p_d, T_u) = C1 p_u / sqrt(T_u) * f(p_d / p_u)` with `f = 1` when
+/// choked (ratio <= p_r), `f = sqrt(1 - ((ratio - p_r)/(1 - p_r))^2)` up to
+/// lambda, and a straight line from `f(lambda)` to zero at ratio 1.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct FlowLaw<T> {
+    /// C1, the choked-flow constant.
+    pub c1: T,
+    /// p_r.
+    pub critical_ratio: T,
+    /// lambda.
+    pub laminar_ratio: T,
+    inv_subsonic_span: T,
+    laminar_slope: T,
+}
+
+impl<T: RealField + Copy> FlowLaw<T> {
     /// Mass flux through an orifice per unit effective area, kg/(s m^2)
     /// (multiply by the effective area `A_v` for the mass flow).
     ///
@@ -71,10 +116,11 @@ impl<T: RealField + Copy> Gas<T> {
     /// downstream side, `t_up` the temperature used for the flow. When
     /// `p_down > p_up` the flow reverses: the roles swap and the result is
     /// negative (the same `t_up` is used; callers that know the temperature
-    /// of the true upstream side use [`Gas::path_flux`]). Zero at equal
+    /// of the true upstream side use [`FlowLaw::path_flux`]). Zero at equal
     /// pressures. Defined response for bad input: non-positive or non-finite
     /// pressures or temperature give 0 (no flow can be computed, none is
     /// assumed).
+    #[inline]
     pub fn mass_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
         if p_down > p_up {
             -self.forward_flux(p_down, p_up, t_up)
@@ -85,6 +131,7 @@ impl<T: RealField + Copy> Gas<T> {
 
     /// Mass flux per unit area from node 1 to node 2 (negative if it flows
     /// from 2 to 1), taking the temperature of whichever side is upstream.
+    #[inline]
     pub fn path_flux(&self, p1: T, t1: T, p2: T, t2: T) -> T {
         if p2 > p1 {
             -self.forward_flux(p2, p1, t2)
@@ -103,20 +150,15 @@ impl<T: RealField + Copy> Gas<T> {
             return zero;
         }
         let one = T::one();
-        let choked = self.flow_constant() * p_up / t_up.sqrt();
+        let choked = self.c1 * p_up / t_up.sqrt();
         let ratio = p_down / p_up;
-        let pr = self.critical_ratio;
-        let lam = self.laminar_ratio;
-        let ellipse = |s: T| {
-            let q = (s - pr) / (one - pr);
-            (one - q * q).max(zero).sqrt()
-        };
-        if ratio <= pr {
+        if ratio <= self.critical_ratio {
             choked
-        } else if ratio <= lam {
-            choked * ellipse(ratio)
+        } else if ratio <= self.laminar_ratio {
+            let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
+            choked * (one - q * q).max(zero).sqrt()
         } else {
-            choked * ellipse(lam) * (one - ratio).max(zero) / (one - lam)
+            choked * self.laminar_slope * (one - ratio).max(zero)
         }
     }
 }

@@ -66,7 +66,7 @@ pub mod valve;
 pub use cylinder::Cylinder;
 pub use error::Error;
 pub use friction::{smooth_sign, smooth_sign_derivative};
-pub use gas::Gas;
+pub use gas::{FlowLaw, Gas};
 pub use model::PlantModel;
 pub use num::{c as convert, clamp};
 pub use pressure::{known_pressure_term, load_flow, ChamberConditions, PathCoefficients};

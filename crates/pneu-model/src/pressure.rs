@@ -2,6 +2,7 @@
 //! Eq. 4): `d pL/dt = q_L + F_p + d`, with `q_L` the valve's contribution and
 //! `F_p` the known compression and heat-transfer terms.
 
+use crate::gas::FlowLaw;
 use crate::model::PlantModel;
 use crate::thermo::polytropic_temperature;
 use crate::valve::PortAreas;
@@ -80,15 +81,24 @@ pub struct PathCoefficients<T> {
 impl<T: RealField + Copy> PathCoefficients<T> {
     /// The coefficients at the given conditions.
     pub fn new(model: &PlantModel<T>, k: &ChamberConditions<T>) -> Self {
+        Self::with_flow_law(model, &model.gas.flow_law(), k)
+    }
+
+    /// The same, with the flow law's constants evaluated beforehand (hot loops).
+    pub fn with_flow_law(
+        model: &PlantModel<T>,
+        law: &FlowLaw<T>,
+        k: &ChamberConditions<T>,
+    ) -> Self {
         let g = &model.gas;
         let grt = g.gamma * g.r;
         let ts = g.t_supply;
         let p0 = g.p_exhaust;
         Self {
-            supply_a: grt * ts * g.mass_flux(k.p_supply, k.pa, ts) / k.va,
-            a_exhaust: grt * k.ta * g.mass_flux(k.pa, p0, k.ta) / k.va,
-            supply_b: grt * ts * g.mass_flux(k.p_supply, k.pb, ts) / k.vb,
-            b_exhaust: grt * k.tb * g.mass_flux(k.pb, p0, k.tb) / k.vb,
+            supply_a: grt * ts * law.mass_flux(k.p_supply, k.pa, ts) / k.va,
+            a_exhaust: grt * k.ta * law.mass_flux(k.pa, p0, k.ta) / k.va,
+            supply_b: grt * ts * law.mass_flux(k.p_supply, k.pb, ts) / k.vb,
+            b_exhaust: grt * k.tb * law.mass_flux(k.pb, p0, k.tb) / k.vb,
         }
     }
 

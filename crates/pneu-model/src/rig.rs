@@ -21,11 +21,18 @@
 //!
 //! # Integration
 //! Classical RK4 with a fixed sub-step (`RigConfig::max_substep`, default
-//! 0.1 ms, so 10 sub-steps per 1 ms period). The stiffest mode is the laminar
+//! 0.2 ms, so 5 sub-steps per 1 ms period). The stiffest mode is the laminar
 //! branch of the orifice near pressure equilibrium (eigenvalue ~1e4 1/s with
-//! the smallest chamber, SPEC 2.7): h*lambda ~ 1, well inside RK4's stability
-//! region (2.78). The convergence test halves the sub-step and asserts the
-//! change of a 2 s open-loop run (< 1 um, < 100 Pa).
+//! the smallest chamber, SPEC 2.7): h*lambda ~ 2, inside RK4's real-axis
+//! stability limit of 2.78; the 150 Hz spool gives h*lambda ~ 0.2. Measured
+//! (example `rig_probe`, 2 s open loop against 25 us sub-steps): 0.2 ms is off
+//! by < 0.2 um and 15 Pa on a smooth command, and by 140 Pa (0.03 % of the
+//! pressure, half the sensor noise) under bang-bang commands against the
+//! stops; 0.1 ms by 30 Pa there, at twice the cost (4.4 against 2.2 us per
+//! period for two axes). The convergence test halves the sub-step and
+//! asserts the change of a 2 s open-loop run (< 1 um, < 100 Pa). Users who
+//! want more margin set `max_substep` (any value; the period is split into
+//! `ceil(ts / max_substep)` equal steps).
 //!
 //! # Friction: why stick-slip instead of a tanh-smoothed sign
 //! SPEC 2.7 lists "tanh smoothing at 1e-4 m/s". Near rest that smoothing is a
@@ -41,7 +48,7 @@
 
 use crate::error::{check, Error};
 use crate::friction::{smooth_sign, stribeck_magnitude};
-use crate::gas::Gas;
+use crate::gas::{FlowLaw, Gas};
 use crate::model::PlantModel;
 use crate::noise::Noise;
 use crate::num::{c, clamp};
@@ -230,7 +237,7 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
             thermodynamics: Thermodynamics::IdealGas,
             valve_leakage: true,
             ts: c(1e-3),
-            max_substep: c(1e-4),
+            max_substep: c(2e-4),
         }
     }
 
@@ -357,6 +364,7 @@ pub struct AxisSnapshot<T> {
 pub struct Rig<T: RealField + Copy, const N: usize> {
     config: RigConfig<T, N>,
     maps: [ValveMap<T>; N],
+    law: FlowLaw<T>,
     state: [State<T>; N],
     motion: [Motion<T>; N],
     load: SVector<T, N>,
@@ -380,6 +388,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         let mut rig = Self {
             config,
             maps,
+            law: config.model.gas.flow_law(),
             state: [State::zeros(); N],
             motion: [Motion::Stuck; N],
             load: SVector::zeros(),
@@ -715,10 +724,11 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             self.maps[i].open_port_areas(spool)
         };
         // Mass flows (kg/s): into a from the supply, out of a to the exhaust, ...
-        let m_sa = areas.supply_a * g.path_flux(ps, ts, s[PA], ta);
-        let m_ae = areas.a_exhaust * g.path_flux(s[PA], ta, p0, ts);
-        let m_sb = areas.supply_b * g.path_flux(ps, ts, s[PB], tb);
-        let m_be = areas.b_exhaust * g.path_flux(s[PB], tb, p0, ts);
+        let law = &self.law;
+        let m_sa = areas.supply_a * law.path_flux(ps, ts, s[PA], ta);
+        let m_ae = areas.a_exhaust * law.path_flux(s[PA], ta, p0, ts);
+        let m_sb = areas.supply_b * law.path_flux(ps, ts, s[PB], tb);
+        let m_be = areas.b_exhaust * law.path_flux(s[PB], tb, p0, ts);
         // Enthalpy carried at the upstream temperature.
         let carried = |mdot: T, t_pos: T, t_neg: T| {
             if mdot >= T::zero() {

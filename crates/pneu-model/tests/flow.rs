@@ -49,7 +49,14 @@ fn flow_is_zero_at_equal_pressures_and_defined_for_bad_input() {
     for p in [1e3, 1e5, 4e5, 7e5, 1e7] {
         assert_eq!(gas.mass_flux(p, p, 300.0), 0.0);
     }
-    for (pu, pd, t) in [(f64::NAN, 1e5, 300.0), (7e5, f64::NAN, 300.0), (7e5, 1e5, f64::NAN), (-1.0, 1e5, 300.0), (7e5, 1e5, 0.0), (f64::INFINITY, 1e5, 300.0)] {
+    for (pu, pd, t) in [
+        (f64::NAN, 1e5, 300.0),
+        (7e5, f64::NAN, 300.0),
+        (7e5, 1e5, f64::NAN),
+        (-1.0, 1e5, 300.0),
+        (7e5, 1e5, 0.0),
+        (f64::INFINITY, 1e5, 300.0),
+    ] {
         assert!(gas.mass_flux(pu, pd, t).is_finite(), "{pu} {pd} {t}");
     }
 }

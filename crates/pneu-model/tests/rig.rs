@@ -1,0 +1,238 @@
+//! Physics checks on the simulated rig (SPEC 2.7).
+
+use nalgebra::{SVector, Vector2};
+use pneu_model::{Rig, RigConfig};
+
+fn open_loop_command(t: f64) -> Vector2<f64> {
+    // A command that moves both pistons back and forth without hitting the stops.
+    Vector2::new(
+        5.0 + 1.2 * (2.0 * std::f64::consts::PI * 0.8 * t).sin(),
+        5.0 - 1.0 * (2.0 * std::f64::consts::PI * 1.1 * t).sin(),
+    )
+}
+
+fn run_open_loop(cfg: RigConfig<f64, 2>, seconds: f64) -> Rig<f64, 2> {
+    let mut rig = Rig::new(cfg, 1).unwrap();
+    let n = (seconds / cfg.ts).round() as usize;
+    for k in 0..n {
+        rig.step(&open_loop_command(k as f64 * cfg.ts));
+    }
+    rig
+}
+
+#[test]
+fn sealed_chamber_follows_the_adiabat() {
+    // No valve flow (zero gain, so no leakage either), no heat transfer, no
+    // Coulomb friction: an external load pushes the piston and the two gas
+    // springs must follow p V^gamma = const.
+    let mut cfg = RigConfig::<f64, 1>::paper_like();
+    cfg.model.heat_transfer = 0.0;
+    cfg.axes[0].valve_gain = 0.0;
+    cfg.axes[0].coulomb = 0.0;
+    cfg.axes[0].stiction = 0.0;
+    cfg.axes[0].viscous = 30.0;
+    let mut rig = Rig::new(cfg, 0).unwrap();
+    let gamma = 1.4;
+    let inv = |rig: &Rig<f64, 1>| {
+        let s = rig.axis(0).unwrap();
+        let (va, vb) = cfg.model.cylinder.volumes(s.x);
+        (s.pa * va.powf(gamma), s.pb * vb.powf(gamma), s.x)
+    };
+    let (a0, b0, _) = inv(&rig);
+    rig.set_load_force(SVector::from_element(60.0));
+    let mut moved: f64 = 0.0;
+    let mut worst: f64 = 0.0;
+    for _ in 0..2000 {
+        rig.step(&SVector::from_element(5.0));
+        let (a, b, x) = inv(&rig);
+        moved = moved.max(x.abs());
+        worst = worst.max(((a - a0) / a0).abs()).max(((b - b0) / b0).abs());
+    }
+    assert!(moved > 0.01, "the load must move the piston ({moved} m)");
+    assert!(worst < 1e-3, "p V^gamma drifted by {worst}");
+}
+
+#[test]
+fn air_mass_changes_exactly_by_the_integrated_valve_flows() {
+    let rig0 = Rig::<f64, 2>::paper_like();
+    let start: Vec<_> = (0..2).map(|i| rig0.axis(i).unwrap()).collect();
+    let rig = run_open_loop(RigConfig::paper_like(), 2.0);
+    for (i, s0) in start.iter().enumerate() {
+        let s = rig.axis(i).unwrap();
+        let stored = (s.ma + s.mb) - (s0.ma + s0.mb);
+        let through_valve = s.air_in - s.air_out;
+        assert!(s.air_in > 1e-4, "air was used");
+        assert!(
+            (stored - through_valve).abs() < 1e-12,
+            "axis {i}: {stored} vs {through_valve}"
+        );
+    }
+    assert!(
+        (rig.air_consumed() - rig.axis(0).unwrap().air_in - rig.axis(1).unwrap().air_in).abs()
+            < 1e-15
+    );
+}
+
+#[test]
+fn centred_valve_settles_to_the_leakage_equilibrium_and_holds_the_piston() {
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let p_eq = rig.leakage_equilibrium_pressure();
+    assert!(p_eq > 1e5 && p_eq < 7e5);
+    // Unbalanced chambers with the piston held (an obstacle), valve centred.
+    rig.set_axis_at_rest(0, 0.0, 6e5, 1.5e5);
+    rig.set_axis_at_rest(1, 0.1, 2e5, 5.5e5);
+    rig.set_blocked(0, true);
+    rig.set_blocked(1, true);
+    let centre = Vector2::new(5.0, 5.0);
+    for _ in 0..20_000 {
+        rig.step(&centre);
+    }
+    for i in 0..2 {
+        let s = rig.axis(i).unwrap();
+        assert!(
+            (s.pa - p_eq).abs() < 0.005 * p_eq,
+            "axis {i} pa {} vs {p_eq}",
+            s.pa
+        );
+        assert!(
+            (s.pb - p_eq).abs() < 0.005 * p_eq,
+            "axis {i} pb {} vs {p_eq}",
+            s.pb
+        );
+    }
+    // From that equilibrium at mid-stroke the piston stays put.
+    let mut rig = Rig::<f64, 2>::paper_like();
+    for _ in 0..5000 {
+        rig.step(&centre);
+        for i in 0..2 {
+            assert!(rig.axis(i).unwrap().x.abs() < 1e-4);
+        }
+    }
+}
+
+#[test]
+fn full_open_valve_drives_into_the_end_stop_and_holds_it() {
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let half = rig.config().model.cylinder.half_stroke();
+    let mut arrived = None;
+    for k in 0..4000 {
+        rig.step(&Vector2::new(10.0, 0.0));
+        let m = rig.truth();
+        assert!(m
+            .x
+            .iter()
+            .chain(m.xdot.iter())
+            .chain(m.pa.iter())
+            .chain(m.pb.iter())
+            .all(|v| v.is_finite()));
+        for i in 0..2 {
+            let (va, vb) = rig.config().model.cylinder.volumes(m.x[i]);
+            assert!(va > 0.0 && vb > 0.0);
+            assert!(m.pa[i] > 0.0 && m.pb[i] > 0.0);
+        }
+        if arrived.is_none() && (m.x[0] - half).abs() < 1e-12 && (m.x[1] + half).abs() < 1e-12 {
+            arrived = Some(k);
+        }
+        if let Some(k0) = arrived {
+            if k > k0 {
+                assert_eq!(m.x[0], half);
+                assert_eq!(m.x[1], -half);
+                assert_eq!(m.xdot[0], 0.0);
+            }
+        }
+    }
+    let k0 = arrived.expect("both pistons reach their stops");
+    assert!(
+        k0 < 2000,
+        "reached the stops after {k0} ms, then held them for at least 2 s"
+    );
+    let s = rig.axis(0).unwrap();
+    assert!(s.pa > 6.9e5 && s.pb < 1.1e5, "{} {}", s.pa, s.pb);
+}
+
+#[test]
+fn halving_the_substep_changes_a_two_second_run_by_less_than_a_micrometre() {
+    let coarse = RigConfig::<f64, 2>::paper_like();
+    let mut fine = coarse;
+    fine.max_substep = coarse.max_substep / 2.0;
+    let a = run_open_loop(coarse, 2.0);
+    let b = run_open_loop(fine, 2.0);
+    for i in 0..2 {
+        let (sa, sb) = (a.axis(i).unwrap(), b.axis(i).unwrap());
+        assert!(
+            (sa.x - sb.x).abs() < 1e-6,
+            "axis {i}: x {} vs {}",
+            sa.x,
+            sb.x
+        );
+        assert!(
+            (sa.pa - sb.pa).abs() < 100.0,
+            "axis {i}: pa {} vs {}",
+            sa.pa,
+            sb.pa
+        );
+        assert!(
+            (sa.pb - sb.pb).abs() < 100.0,
+            "axis {i}: pb {} vs {}",
+            sa.pb,
+            sb.pb
+        );
+    }
+    // The trajectory really moves.
+    assert!(a.axis(0).unwrap().air_in > 0.0);
+}
+
+#[test]
+fn f32_and_f64_open_loop_runs_agree_within_ten_micrometres() {
+    let mut r64 = Rig::<f64, 2>::paper_like();
+    let mut r32 = Rig::<f32, 2>::paper_like();
+    let mut worst: f64 = 0.0;
+    let mut span: f64 = 0.0;
+    for k in 0..1000 {
+        let u = open_loop_command(k as f64 * 1e-3);
+        r64.step(&u);
+        r32.step(&Vector2::new(u[0] as f32, u[1] as f32));
+        for i in 0..2 {
+            let x64 = r64.axis(i).unwrap().x;
+            worst = worst.max((x64 - r32.axis(i).unwrap().x as f64).abs());
+            span = span.max(x64.abs());
+        }
+    }
+    assert!(span > 0.01, "the pistons move ({span} m)");
+    assert!(worst < 1e-5, "f32 vs f64: {worst} m");
+}
+
+#[test]
+fn same_seed_same_noise_other_seed_other_noise() {
+    let mut a = Rig::<f64, 2>::paper_like().with_seed(3);
+    let mut b = Rig::<f64, 2>::paper_like().with_seed(3);
+    let mut c = Rig::<f64, 2>::paper_like().with_seed(4);
+    let (ma, mb, mc) = (a.measure(), b.measure(), c.measure());
+    assert_eq!(ma, mb);
+    assert_ne!(ma, mc);
+    // Noise levels as configured (position quantized to 1 um).
+    let q = ma.x[0] / 1e-6;
+    assert!((q - q.round()).abs() < 1e-6);
+}
+
+#[test]
+fn invalid_configuration_names_the_field() {
+    let mut cfg = RigConfig::<f64, 2>::paper_like();
+    cfg.axes[1].mass = -1.0;
+    assert_eq!(
+        Rig::new(cfg, 0).err(),
+        Some(pneu_model::Error::NonPositive("mass"))
+    );
+    let mut cfg = RigConfig::<f64, 2>::paper_like();
+    cfg.ts = 0.0;
+    assert_eq!(
+        Rig::new(cfg, 0).err(),
+        Some(pneu_model::Error::NonPositive("ts"))
+    );
+    let mut cfg = RigConfig::<f64, 2>::paper_like();
+    cfg.axes[0].valve_frequency = f64::NAN;
+    assert_eq!(
+        Rig::new(cfg, 0).err(),
+        Some(pneu_model::Error::NonFinite("valve_frequency"))
+    );
+}
