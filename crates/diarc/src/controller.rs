@@ -1,0 +1,533 @@
+//! The DIARC synchronization controller: validated configuration
+//! ([`Diarc`]), state ([`DiarcState`]), one update per sample period, and
+//! the convenience [`Controller`] that owns both.
+
+use crate::compensation::{euler_steps, projected_rates};
+use crate::config::DiarcConfig;
+use crate::error::Error;
+use crate::estimation::{AxisEstimator, EstimationReport, EstimatorInput};
+use crate::law::{LoadFlowTerms, LoadPressureTerms, ValveDirection};
+use crate::trajectory::Reference;
+use nalgebra::{RealField, SVector, Vector3};
+use pneu_model::{
+    convert as c, known_pressure_term, ChamberConditions, Measurement, PathCoefficients,
+};
+use rlse::{RegressorFilter, Rls};
+
+/// A synchronization controller for N axes: one call per sample period.
+pub trait SyncController<T: RealField + Copy, const N: usize> {
+    /// One period: the measurement and the (common) reference in, the valve
+    /// commands out (V, inside the valve's range, [0, 10] V by default).
+    fn step(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> SVector<T, N>;
+    /// Back to the initial state.
+    fn reset(&mut self);
+}
+
+/// Why a period did not run the control law normally.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// A measured value was NaN or infinite: valves centred, nothing updated.
+    NonFiniteMeasurement,
+    /// The reference was NaN or infinite: valves centred, nothing updated.
+    NonFiniteReference,
+    /// The law produced a non-finite q_Ld on some axis (overflow with
+    /// absurd but finite data): that valve centred, states kept finite.
+    NonFiniteDemand,
+}
+
+/// Everything the controller computed in one period, for tuning and
+/// logging. Estimates (theta1, theta2, dc1, dc2) are the values the law
+/// used in this period, before this period's updates.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Diagnostics<T: RealField + Copy, const N: usize> {
+    /// Tracking error e, m.
+    pub e: SVector<T, N>,
+    /// Synchronization error sigma = T e, m.
+    pub sigma: SVector<T, N>,
+    /// Coupled position error E, m.
+    pub e_c: SVector<T, N>,
+    /// Its derivative Ed, m/s.
+    pub e_c_dot: SVector<T, N>,
+    /// Sliding variable r, m/s.
+    pub r: SVector<T, N>,
+    /// Integral of sigma, Z, m s (before this period's update).
+    pub z: SVector<T, N>,
+    /// Desired load pressure p_Ld, Pa.
+    pub p_ld: SVector<T, N>,
+    /// The parts of p_Ld.
+    pub p_ld_terms: LoadPressureTerms<T, N>,
+    /// Pressure error e_p = pL - p_Ld, Pa.
+    pub e_p: SVector<T, N>,
+    /// Desired load flow q_Ld, Pa/s.
+    pub q_ld: SVector<T, N>,
+    /// The parts of q_Ld.
+    pub q_ld_terms: LoadFlowTerms<T, N>,
+    /// Calculable derivative pdot_Ldc, Pa/s.
+    pub pdot_ldc: SVector<T, N>,
+    /// Model acceleration xdd_hat, m/s^2.
+    pub xddot_hat: SVector<T, N>,
+    /// Effective area demanded by Step 3, m^2 (see [`crate::ValveDemand`]).
+    pub valve_area: SVector<T, N>,
+    /// Direction chosen by Step 3.
+    pub valve_direction: [ValveDirection; N],
+    /// Command before the clamp, V (equal to the output unless clamped).
+    pub u_unclamped: SVector<T, N>,
+    /// theta1_hat per axis: [b, A_f, -F_L + f_n].
+    pub theta1: [Vector3<T>; N],
+    /// theta2_hat per axis.
+    pub theta2: SVector<T, N>,
+    /// thetadot1_hat used in pdot_Ldc (the estimator's last rate).
+    pub theta1_rate: [Vector3<T>; N],
+    /// dc1_hat, N.
+    pub dc1: SVector<T, N>,
+    /// Its projected rate, N/s.
+    pub dc1_rate: SVector<T, N>,
+    /// dc2_hat, Pa/s.
+    pub dc2: SVector<T, N>,
+    /// Its projected rate.
+    pub dc2_rate: SVector<T, N>,
+    /// Polytropic chamber temperatures T_a, K.
+    pub temperature_a: SVector<T, N>,
+    /// Polytropic chamber temperatures T_b, K.
+    pub temperature_b: SVector<T, N>,
+    /// Known pressure term F_p, Pa/s.
+    pub f_p: SVector<T, N>,
+    /// The estimators' filtered regression of this period.
+    pub estimation: [EstimationReport<T>; N],
+    /// `None` in normal operation.
+    pub fault: Option<Fault>,
+}
+
+impl<T: RealField + Copy, const N: usize> Diagnostics<T, N> {
+    fn idle(state: &DiarcState<T, N>, fault: Fault) -> Self {
+        let z = SVector::zeros();
+        let zt = LoadPressureTerms {
+            model: z,
+            compensation: z,
+            feedback: z,
+            robust: z,
+        };
+        Self {
+            e: z,
+            sigma: z,
+            e_c: z,
+            e_c_dot: z,
+            r: z,
+            z: state.z,
+            p_ld: z,
+            p_ld_terms: zt,
+            e_p: z,
+            q_ld: z,
+            q_ld_terms: LoadFlowTerms {
+                coupling: z,
+                known: z,
+                offset: z,
+                feedforward: z,
+                feedback: z,
+                compensation: z,
+                robust: z,
+            },
+            pdot_ldc: z,
+            xddot_hat: z,
+            valve_area: z,
+            valve_direction: [ValveDirection::TowardsA; N],
+            u_unclamped: z,
+            theta1: state.theta1(),
+            theta2: state.theta2(),
+            theta1_rate: [Vector3::zeros(); N],
+            dc1: state.dc1,
+            dc1_rate: z,
+            dc2: state.dc2,
+            dc2_rate: z,
+            temperature_a: z,
+            temperature_b: z,
+            f_p: z,
+            estimation: [EstimationReport::held(); N],
+            fault: Some(fault),
+        }
+    }
+}
+
+/// One period's result: the valve commands and the diagnostics.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Output<T: RealField + Copy, const N: usize> {
+    /// Valve commands, V, clamped to the valve's range.
+    pub u: SVector<T, N>,
+    /// What the controller computed.
+    pub diagnostics: Diagnostics<T, N>,
+}
+
+/// The validated DIARC configuration plus everything precomputed from it
+/// (the discretized filter, the combined gains, `T^T` and `T^T T`). Holds
+/// no state: [`Diarc::update`] takes a [`DiarcState`].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Diarc<T: RealField + Copy, const N: usize> {
+    pub(crate) cfg: DiarcConfig<T, N>,
+    pub(crate) filter: RegressorFilter<T>,
+    rls1: Rls<T, 3>,
+    rls2: Rls<T, 1>,
+    /// K_r = K_p + h1^2 / (4 eta1).
+    pub(crate) k_r: SVector<T, N>,
+    /// h1^2 / (4 eta1).
+    pub(crate) robust1: SVector<T, N>,
+    /// h2^2 / (4 eta2).
+    pub(crate) robust2: SVector<T, N>,
+    pub(crate) inv_area: T,
+    pub(crate) inv_mass: T,
+}
+
+/// The controller's state: the integral Z of sigma, dc1_hat, dc2_hat, the
+/// per-axis estimators with their filters, and the command applied in the
+/// previous period.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct DiarcState<T: RealField + Copy, const N: usize> {
+    z: SVector<T, N>,
+    dc1: SVector<T, N>,
+    dc2: SVector<T, N>,
+    estimators: [AxisEstimator<T>; N],
+    u_prev: SVector<T, N>,
+    started: bool,
+}
+
+impl<T: RealField + Copy, const N: usize> DiarcState<T, N> {
+    /// The integral of sigma, Z.
+    pub fn integral(&self) -> &SVector<T, N> {
+        &self.z
+    }
+
+    /// dc1_hat.
+    pub fn dc1(&self) -> &SVector<T, N> {
+        &self.dc1
+    }
+
+    /// dc2_hat.
+    pub fn dc2(&self) -> &SVector<T, N> {
+        &self.dc2
+    }
+
+    /// theta1_hat per axis.
+    pub fn theta1(&self) -> [Vector3<T>; N] {
+        core::array::from_fn(|i| {
+            self.estimators
+                .get(i)
+                .map_or(Vector3::zeros(), |e| e.theta1())
+        })
+    }
+
+    /// theta2_hat per axis.
+    pub fn theta2(&self) -> SVector<T, N> {
+        SVector::from_fn(|i, _| self.estimators.get(i).map_or(T::zero(), |e| e.theta2()))
+    }
+
+    /// thetadot1_hat per axis (the estimators' last rates).
+    pub fn theta1_rate(&self) -> [Vector3<T>; N] {
+        core::array::from_fn(|i| {
+            self.estimators
+                .get(i)
+                .map_or(Vector3::zeros(), |e| e.theta1_rate())
+        })
+    }
+
+    /// The estimator of axis `i`.
+    pub fn estimator(&self, i: usize) -> Option<&AxisEstimator<T>> {
+        self.estimators.get(i)
+    }
+
+    /// The command applied in the previous period (the centre before the
+    /// first).
+    pub fn last_command(&self) -> &SVector<T, N> {
+        &self.u_prev
+    }
+
+    /// Whether the first finite measurement has been seen.
+    pub fn started(&self) -> bool {
+        self.started
+    }
+}
+
+fn measurement_finite<T: RealField + Copy, const N: usize>(m: &Measurement<T, N>) -> bool {
+    m.p_supply.is_finite()
+        && m.x.iter().all(|v| v.is_finite())
+        && m.xdot.iter().all(|v| v.is_finite())
+        && m.pa.iter().all(|v| v.is_finite())
+        && m.pb.iter().all(|v| v.is_finite())
+}
+
+impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
+    /// Validate `cfg` and precompute.
+    pub fn new(cfg: DiarcConfig<T, N>) -> Result<Self, Error> {
+        cfg.validate()?;
+        let (c1, c2) = cfg.estimator_configs();
+        let est = |config, error| Error::Estimator { config, error };
+        let rls1 = Rls::new(c1).map_err(|e| est("theta1", e))?;
+        let rls2 = Rls::new(c2).map_err(|e| est("theta2", e))?;
+        let filter = RegressorFilter::new(cfg.filter, cfg.ts).map_err(|e| est("filter", e))?;
+        let four: T = c(4.0);
+        let robust1 = SVector::from_fn(|i, _| cfg.h1[i] * cfg.h1[i] / (four * cfg.eta1[i]));
+        let robust2 = SVector::from_fn(|i, _| cfg.h2[i] * cfg.h2[i] / (four * cfg.eta2[i]));
+        Ok(Self {
+            cfg,
+            filter,
+            rls1,
+            rls2,
+            k_r: cfg.k_p + robust1,
+            robust1,
+            robust2,
+            inv_area: T::one() / cfg.model.cylinder.area,
+            inv_mass: T::one() / cfg.model.mass,
+        })
+    }
+
+    /// The validated configuration.
+    pub fn config(&self) -> &DiarcConfig<T, N> {
+        &self.cfg
+    }
+
+    /// The discretized regressor filter.
+    pub fn filter(&self) -> &RegressorFilter<T> {
+        &self.filter
+    }
+
+    /// A fresh state: Z = 0, dc1 = dc2 = 0, estimates at theta0, previous
+    /// command at the valve centre; the filters start on the first
+    /// measurement.
+    pub fn state(&self) -> DiarcState<T, N> {
+        DiarcState {
+            z: SVector::zeros(),
+            dc1: SVector::zeros(),
+            dc2: SVector::zeros(),
+            estimators: [AxisEstimator::new(self.rls1, self.rls2); N],
+            u_prev: SVector::repeat(self.cfg.model.valve.centre),
+            started: false,
+        }
+    }
+
+    /// Put `state` back to [`Diarc::state`].
+    pub fn reset(&self, state: &mut DiarcState<T, N>) {
+        *state = self.state();
+    }
+
+    /// The chamber conditions (polytropic temperatures, volumes) of every
+    /// axis.
+    pub fn conditions(&self, m: &Measurement<T, N>) -> [ChamberConditions<T>; N] {
+        core::array::from_fn(|i| {
+            ChamberConditions::from_measurement(
+                &self.cfg.model,
+                m.x[i],
+                m.xdot[i],
+                m.pa[i],
+                m.pb[i],
+                m.p_supply,
+            )
+        })
+    }
+
+    /// One sample period. See the crate docs for the order of updates.
+    pub fn update(
+        &self,
+        state: &mut DiarcState<T, N>,
+        m: &Measurement<T, N>,
+        reference: &Reference<T>,
+    ) -> Output<T, N> {
+        let cfg = &self.cfg;
+        let model = &cfg.model;
+        let centre = SVector::repeat(model.valve.centre);
+        let fault = if !measurement_finite(m) {
+            Some(Fault::NonFiniteMeasurement)
+        } else if !reference.is_finite() {
+            Some(Fault::NonFiniteReference)
+        } else {
+            None
+        };
+        if let Some(f) = fault {
+            for e in state.estimators.iter_mut() {
+                e.hold();
+            }
+            state.u_prev = centre;
+            return Output {
+                u: centre,
+                diagnostics: Diagnostics::idle(state, f),
+            };
+        }
+
+        // Known physics at this measurement.
+        let cond = self.conditions(m);
+        let paths: [PathCoefficients<T>; N] =
+            core::array::from_fn(|i| PathCoefficients::new(model, &cond[i]));
+        let f_p = SVector::<T, N>::from_fn(|i, _| known_pressure_term(model, &cond[i]));
+        let p_load = m.pa - m.pb;
+        // q_L of the command applied in the previous period at the current
+        // pressures (nominal open-path model), plus F_p: the estimator's
+        // known part of pLdot.
+        let known_rate = SVector::<T, N>::from_fn(|i, _| {
+            paths[i].load_flow(&model.valve.open_port_areas(state.u_prev[i])) + f_p[i]
+        });
+        let inputs: [EstimatorInput<T>; N] = core::array::from_fn(|i| EstimatorInput {
+            x: m.x[i],
+            xdot: m.xdot[i],
+            p_load: p_load[i],
+            known_rate: known_rate[i],
+        });
+        if !state.started {
+            for (e, inp) in state.estimators.iter_mut().zip(inputs.iter()) {
+                e.start(inp);
+            }
+            state.started = true;
+        }
+
+        let theta1 = state.theta1();
+        let theta1_rate = state.theta1_rate();
+        let theta2 = state.theta2();
+
+        // Step 1.
+        let demand =
+            self.load_pressure_demand(&m.x, &m.xdot, &theta1, &state.dc1, &state.z, reference);
+        let err = demand.errors;
+        let dc1_rate = projected_rates(&state.dc1, &err.r, &cfg.gamma_c1, &cfg.dc1_max);
+        let rate = self.load_pressure_rate(
+            &m.x,
+            &m.xdot,
+            &p_load,
+            &theta1,
+            &theta1_rate,
+            &dc1_rate,
+            reference,
+        );
+        // Step 2.
+        let flow = self.load_flow_demand(
+            &p_load,
+            &demand.p_ld,
+            &err.r,
+            &f_p,
+            &theta2,
+            &rate.pdot_ldc,
+            &state.dc2,
+        );
+        let dc2_rate = projected_rates(&state.dc2, &flow.e_p, &cfg.gamma_c2, &cfg.dc2_max);
+        // Step 3.
+        let valve = self.valve_command(&flow.q_ld, &paths);
+        let u = valve.u;
+        let u_unclamped = SVector::<T, N>::from_fn(|i, _| {
+            let o = model.valve.offset_for_area(valve.area[i]);
+            match valve.direction[i] {
+                ValveDirection::TowardsA => model.valve.centre + o,
+                ValveDirection::TowardsB => model.valve.centre - o,
+            }
+        });
+        let fault = valve
+            .invalid
+            .iter()
+            .any(|b| *b)
+            .then_some(Fault::NonFiniteDemand);
+
+        let diagnostics_base = (state.z, state.dc1, state.dc2);
+
+        // State updates (forward Euler), then the estimators.
+        let z_next = state.z + err.sigma * cfg.ts;
+        if z_next.iter().all(|v| v.is_finite()) {
+            state.z = z_next;
+        }
+        state.dc1 = euler_steps(&state.dc1, &dc1_rate, cfg.ts, &cfg.dc1_max);
+        state.dc2 = euler_steps(&state.dc2, &dc2_rate, cfg.ts, &cfg.dc2_max);
+        let a = model.cylinder.area;
+        let estimation: [EstimationReport<T>; N] =
+            core::array::from_fn(|i| match (state.estimators.get_mut(i), inputs.get(i)) {
+                (Some(e), Some(inp)) => e.update(&self.filter, model.mass, a, inp),
+                _ => EstimationReport::held(),
+            });
+        state.u_prev = u;
+
+        let (ta, tb) = (
+            SVector::from_fn(|i, _| cond[i].ta),
+            SVector::from_fn(|i, _| cond[i].tb),
+        );
+        Output {
+            u,
+            diagnostics: Diagnostics {
+                e: err.e,
+                sigma: err.sigma,
+                e_c: err.e_c,
+                e_c_dot: err.e_c_dot,
+                r: err.r,
+                z: diagnostics_base.0,
+                p_ld: demand.p_ld,
+                p_ld_terms: demand.terms,
+                e_p: flow.e_p,
+                q_ld: flow.q_ld,
+                q_ld_terms: flow.terms,
+                pdot_ldc: rate.pdot_ldc,
+                xddot_hat: rate.xddot_hat,
+                valve_area: valve.area,
+                valve_direction: valve.direction,
+                u_unclamped,
+                theta1,
+                theta2,
+                theta1_rate,
+                dc1: diagnostics_base.1,
+                dc1_rate,
+                dc2: diagnostics_base.2,
+                dc2_rate,
+                temperature_a: ta,
+                temperature_b: tb,
+                f_p,
+                estimation,
+                fault,
+            },
+        }
+    }
+}
+
+/// [`Diarc`] and its [`DiarcState`] in one value.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Controller<T: RealField + Copy, const N: usize> {
+    diarc: Diarc<T, N>,
+    state: DiarcState<T, N>,
+}
+
+impl<T: RealField + Copy, const N: usize> Controller<T, N> {
+    /// Validate `cfg` and start from the initial state.
+    pub fn new(cfg: DiarcConfig<T, N>) -> Result<Self, Error> {
+        Ok(Self::from_diarc(Diarc::new(cfg)?))
+    }
+
+    /// The paper's configuration ([`DiarcConfig::paper`]).
+    pub fn paper() -> Result<Self, Error> {
+        Self::new(DiarcConfig::paper())
+    }
+
+    /// Own an existing [`Diarc`] with a fresh state.
+    pub fn from_diarc(diarc: Diarc<T, N>) -> Self {
+        let state = diarc.state();
+        Self { diarc, state }
+    }
+
+    /// One period with the full diagnostics.
+    pub fn update(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> Output<T, N> {
+        self.diarc.update(&mut self.state, m, r)
+    }
+
+    /// Back to the initial state.
+    pub fn reset(&mut self) {
+        self.diarc.reset(&mut self.state);
+    }
+
+    /// The configuration and precomputed values.
+    pub fn diarc(&self) -> &Diarc<T, N> {
+        &self.diarc
+    }
+
+    /// The state.
+    pub fn state(&self) -> &DiarcState<T, N> {
+        &self.state
+    }
+}
+
+impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Controller<T, N> {
+    fn step(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> SVector<T, N> {
+        self.update(m, r).u
+    }
+
+    fn reset(&mut self) {
+        self.diarc.reset(&mut self.state);
+    }
+}

@@ -1,0 +1,369 @@
+//! The robust control law, backstepping Steps 1-3 (paper Eqs. 12-40,
+//! SPEC 3 and 4), as pure functions of the validated configuration
+//! ([`Diarc`]) and their inputs: no state is read or written here.
+//!
+//! Products of diagonal gains with vectors are written `k∘v` (per axis).
+
+use crate::controller::Diarc;
+use crate::trajectory::Reference;
+use nalgebra::{RealField, SVector, Vector3};
+use pneu_model::{smooth_sign, smooth_sign_derivative, PathCoefficients};
+
+/// The errors of SPEC 3 (Eqs. 12-15).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SyncErrors<T: RealField + Copy, const N: usize> {
+    /// Tracking error e = x - x_d.
+    pub e: SVector<T, N>,
+    /// Velocity error ed = xd - xd_d.
+    pub e_dot: SVector<T, N>,
+    /// Synchronization error sigma = T e.
+    pub sigma: SVector<T, N>,
+    /// Coupled position error E = e + beta∘(T^T Z).
+    pub e_c: SVector<T, N>,
+    /// Its derivative Ed = ed + beta∘(T^T sigma).
+    pub e_c_dot: SVector<T, N>,
+    /// Sliding variable r = Ed + Lambda∘E.
+    pub r: SVector<T, N>,
+}
+
+/// The four parts of p_Ld (Eqs. 19, 23, 28), Pa; they sum to p_Ld.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LoadPressureTerms<T: RealField + Copy, const N: usize> {
+    /// p_Lda1 = [-phi1^T theta1_hat + M (xdd_d - beta∘(G ed) - Lambda∘Ed)
+    /// - K_sigma∘(T^T sigma)] / A: adaptive model compensation.
+    pub model: SVector<T, N>,
+    /// p_Lda2 = -dc1_hat / A: fast dynamic compensation.
+    pub compensation: SVector<T, N>,
+    /// p_Lds1 = -K_p∘r / A: linear feedback (E7).
+    pub feedback: SVector<T, N>,
+    /// p_Lds2 = -(h1^2 / (4 eta1))∘r / A: nonlinear robust feedback.
+    pub robust: SVector<T, N>,
+}
+
+impl<T: RealField + Copy, const N: usize> LoadPressureTerms<T, N> {
+    /// p_Ld, the sum of the terms.
+    pub fn total(&self) -> SVector<T, N> {
+        self.model + self.compensation + self.feedback + self.robust
+    }
+}
+
+/// Step 1: the desired load pressure p_Ld and the errors it was built from.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LoadPressureDemand<T: RealField + Copy, const N: usize> {
+    /// e, sigma, E, Ed, r.
+    pub errors: SyncErrors<T, N>,
+    /// p_Ld, Pa.
+    pub p_ld: SVector<T, N>,
+    /// Its parts.
+    pub terms: LoadPressureTerms<T, N>,
+}
+
+/// The calculable derivative of p_Ld (SPEC 4.3).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LoadPressureRate<T: RealField + Copy, const N: usize> {
+    /// pdot_Ldc, Pa/s.
+    pub pdot_ldc: SVector<T, N>,
+    /// The model acceleration xdd_hat = (A pL + phi1^T theta1_hat) / M, m/s^2.
+    pub xddot_hat: SVector<T, N>,
+}
+
+/// The seven parts of q_Ld (Eqs. 30, 33, 36, 37), Pa/s; they sum to q_Ld.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LoadFlowTerms<T: RealField + Copy, const N: usize> {
+    /// -A r: the coupling term of the backstepping (cancels r^T A e_p).
+    pub coupling: SVector<T, N>,
+    /// -F_p: the known compression and heat-transfer term.
+    pub known: SVector<T, N>,
+    /// -phi2^T theta2_hat = -theta2_hat: the estimated offset.
+    pub offset: SVector<T, N>,
+    /// +pdot_Ldc: the calculable derivative of p_Ld.
+    pub feedforward: SVector<T, N>,
+    /// -K_q∘e_p: linear pressure feedback.
+    pub feedback: SVector<T, N>,
+    /// -dc2_hat: fast dynamic compensation.
+    pub compensation: SVector<T, N>,
+    /// -(h2^2 / (4 eta2))∘e_p: nonlinear robust feedback.
+    pub robust: SVector<T, N>,
+}
+
+impl<T: RealField + Copy, const N: usize> LoadFlowTerms<T, N> {
+    /// q_Ld, the sum of the terms.
+    pub fn total(&self) -> SVector<T, N> {
+        self.coupling
+            + self.known
+            + self.offset
+            + self.feedforward
+            + self.feedback
+            + self.compensation
+            + self.robust
+    }
+}
+
+/// Step 2: the desired load flow q_Ld.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct LoadFlowDemand<T: RealField + Copy, const N: usize> {
+    /// Pressure error e_p = pL - p_Ld, Pa.
+    pub e_p: SVector<T, N>,
+    /// q_Ld, Pa/s.
+    pub q_ld: SVector<T, N>,
+    /// Its parts.
+    pub terms: LoadFlowTerms<T, N>,
+}
+
+/// Which pair of valve paths Step 3 opens.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ValveDirection {
+    /// q_Ld >= 0: supply -> a and b -> exhaust (u >= u0).
+    TowardsA,
+    /// q_Ld < 0: a -> exhaust and supply -> b (u < u0).
+    TowardsB,
+}
+
+/// Step 3: the valve command.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ValveDemand<T: RealField + Copy, const N: usize> {
+    /// Command u, V, clamped to the valve's range ([0, 10] V).
+    pub u: SVector<T, N>,
+    /// Effective area demanded of the open paths, m^2, before the valve map
+    /// and the clamp (it can exceed the full opening). A demand the model
+    /// cannot size (zero or non-finite denominator) is reported as the full
+    /// opening; a negative denominator (the open paths would move pL the
+    /// wrong way, only possible with pa or pb above supply) as 0.
+    pub area: SVector<T, N>,
+    /// The direction chosen by the sign of q_Ld.
+    pub direction: [ValveDirection; N],
+    /// Per axis: q_Ld was not finite and the valve was centred.
+    pub invalid: [bool; N],
+}
+
+impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
+    /// The errors of SPEC 3 from the measured `x`, `xdot`, the integral
+    /// `z` = Z of sigma and the reference.
+    pub fn sync_errors(
+        &self,
+        x: &SVector<T, N>,
+        xdot: &SVector<T, N>,
+        z: &SVector<T, N>,
+        reference: &Reference<T>,
+    ) -> SyncErrors<T, N> {
+        let c = &self.cfg;
+        let e = x.add_scalar(-reference.x);
+        let e_dot = xdot.add_scalar(-reference.xdot);
+        let sigma = c.coupling.sync_error(&e);
+        let e_c = e + c.beta.component_mul(&c.coupling.back(z));
+        let e_c_dot = e_dot + c.beta.component_mul(&c.coupling.back(&sigma));
+        let r = e_c_dot + c.lambda.component_mul(&e_c);
+        SyncErrors {
+            e,
+            e_dot,
+            sigma,
+            e_c,
+            e_c_dot,
+            r,
+        }
+    }
+
+    /// phi1^T theta1_hat per axis, phi1 = [-xd, -S_f(xd), 1] (E1).
+    pub fn model_force(xdot: &SVector<T, N>, theta1: &[Vector3<T>; N]) -> SVector<T, N> {
+        SVector::from_fn(|i, _| {
+            let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
+            let v = xdot[i];
+            -v * th.x - smooth_sign(v) * th.y + th.z
+        })
+    }
+
+    /// Step 1 (Eqs. 19, 23, 24, 28; E2, E7): the desired load pressure as a
+    /// pure function of the measured `x`, `xdot`, the estimates `theta1`
+    /// (one per axis), `dc1` = dc1_hat, the integral `z` = Z and the
+    /// reference.
+    ///
+    /// ```text
+    /// A p_Lda1 = -phi1^T theta1_hat + M (xdd_d - beta∘(G ed) - Lambda∘Ed) - K_sigma∘(T^T sigma)
+    /// A p_Lda2 = -dc1_hat
+    /// A p_Lds1 = -K_p∘r
+    /// A p_Lds2 = -(h1^2 / (4 eta1))∘r
+    /// ```
+    pub fn load_pressure_demand(
+        &self,
+        x: &SVector<T, N>,
+        xdot: &SVector<T, N>,
+        theta1: &[Vector3<T>; N],
+        dc1: &SVector<T, N>,
+        z: &SVector<T, N>,
+        reference: &Reference<T>,
+    ) -> LoadPressureDemand<T, N> {
+        let c = &self.cfg;
+        let errors = self.sync_errors(x, xdot, z, reference);
+        let inv_a = self.inv_area;
+        let m = c.model.mass;
+        let g_ed = c.coupling.gram() * errors.e_dot;
+        let accel = (-c.beta.component_mul(&g_ed) - c.lambda.component_mul(&errors.e_c_dot))
+            .add_scalar(reference.xddot)
+            * m;
+        let model = (-Self::model_force(xdot, theta1) + accel
+            - c.k_sigma.component_mul(&c.coupling.back(&errors.sigma)))
+            * inv_a;
+        let terms = LoadPressureTerms {
+            model,
+            compensation: -dc1 * inv_a,
+            feedback: -c.k_p.component_mul(&errors.r) * inv_a,
+            robust: -self.robust1.component_mul(&errors.r) * inv_a,
+        };
+        LoadPressureDemand {
+            errors,
+            p_ld: terms.total(),
+            terms,
+        }
+    }
+
+    /// SPEC 4.3: the calculable derivative of p_Ld, with the unknown
+    /// acceleration replaced by xdd_hat = (A pL + phi1^T theta1_hat) / M,
+    /// the estimator rate `theta1_rate` and the compensation rate
+    /// `dc1_rate`. With K_r = K_p + h1^2/(4 eta1), G = T^T T and
+    /// edd_hat = xdd_hat - xdd_d:
+    ///
+    /// ```text
+    /// A pdot_Ldc = -(-theta1_1 - theta1_2 S_f'(xd)) xdd_hat - phi1^T thetadot1_hat
+    ///              + M (xddd_d - beta∘(G edd_hat) - Lambda∘(edd_hat + beta∘(G ed)))
+    ///              - K_sigma∘(G ed) - dcdot1_hat
+    ///              - K_r∘(edd_hat + beta∘(G ed) + Lambda∘Ed)
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn load_pressure_rate(
+        &self,
+        x: &SVector<T, N>,
+        xdot: &SVector<T, N>,
+        p_load: &SVector<T, N>,
+        theta1: &[Vector3<T>; N],
+        theta1_rate: &[Vector3<T>; N],
+        dc1_rate: &SVector<T, N>,
+        reference: &Reference<T>,
+    ) -> LoadPressureRate<T, N> {
+        let c = &self.cfg;
+        let a = c.model.cylinder.area;
+        let m = c.model.mass;
+        let e = x.add_scalar(-reference.x);
+        let e_dot = xdot.add_scalar(-reference.xdot);
+        let g = c.coupling.gram();
+        let g_ed = g * e_dot;
+        let e_c_dot = e_dot
+            + c.beta
+                .component_mul(&(c.coupling.back(&c.coupling.sync_error(&e))));
+        let xddot_hat = (p_load * a + Self::model_force(xdot, theta1)) * self.inv_mass;
+        let e_ddot = xddot_hat.add_scalar(-reference.xddot);
+        // d/dt (phi1^T theta1_hat) through xd, and phi1^T thetadot1_hat.
+        let phi_dot_theta = SVector::<T, N>::from_fn(|i, _| {
+            let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
+            (-th.x - th.y * smooth_sign_derivative(xdot[i])) * xddot_hat[i]
+        });
+        let phi_theta_dot = Self::model_force(xdot, theta1_rate);
+        let beta_g_ed = c.beta.component_mul(&g_ed);
+        let accel = (-c.beta.component_mul(&(g * e_ddot))
+            - c.lambda.component_mul(&(e_ddot + beta_g_ed)))
+        .add_scalar(reference.xdddot)
+            * m;
+        let a_pdot = -phi_dot_theta - phi_theta_dot + accel
+            - c.k_sigma.component_mul(&g_ed)
+            - dc1_rate
+            - self
+                .k_r
+                .component_mul(&(e_ddot + beta_g_ed + c.lambda.component_mul(&e_c_dot)));
+        LoadPressureRate {
+            pdot_ldc: a_pdot * self.inv_area,
+            xddot_hat,
+        }
+    }
+
+    /// Step 2 (Eqs. 30, 33, 36, 37): the desired load flow
+    ///
+    /// ```text
+    /// e_p  = pL - p_Ld
+    /// q_Ld = -A r - F_p - theta2_hat + pdot_Ldc - K_q∘e_p - dc2_hat - (h2^2/(4 eta2))∘e_p
+    /// ```
+    #[allow(clippy::too_many_arguments)]
+    pub fn load_flow_demand(
+        &self,
+        p_load: &SVector<T, N>,
+        p_ld: &SVector<T, N>,
+        r: &SVector<T, N>,
+        f_p: &SVector<T, N>,
+        theta2: &SVector<T, N>,
+        pdot_ldc: &SVector<T, N>,
+        dc2: &SVector<T, N>,
+    ) -> LoadFlowDemand<T, N> {
+        let c = &self.cfg;
+        let e_p = p_load - p_ld;
+        let terms = LoadFlowTerms {
+            coupling: -r * c.model.cylinder.area,
+            known: -f_p,
+            offset: -theta2,
+            feedforward: *pdot_ldc,
+            feedback: -c.k_q.component_mul(&e_p),
+            compensation: -dc2,
+            robust: -self.robust2.component_mul(&e_p),
+        };
+        LoadFlowDemand {
+            e_p,
+            q_ld: terms.total(),
+            terms,
+        }
+    }
+
+    /// Step 3 (SPEC 4.4): invert the nominal open-path flow model for the
+    /// effective area, then the valve map for the command, and clamp.
+    ///
+    /// ```text
+    /// q_Ld >= 0: A_v =  q_Ld / gain_towards_a,  u = u0 + u_map^-1(A_v)
+    /// q_Ld <  0: A_v = -q_Ld / gain_towards_b,  u = u0 - u_map^-1(A_v)
+    /// ```
+    ///
+    /// A zero or non-finite denominator (nothing drives the flow) gives the
+    /// full opening in the requested direction; a negative one (only with a
+    /// chamber above supply) the centre; q_Ld = 0 and a non-finite q_Ld the
+    /// centre.
+    pub fn valve_command(
+        &self,
+        q_ld: &SVector<T, N>,
+        paths: &[PathCoefficients<T>; N],
+    ) -> ValveDemand<T, N> {
+        let valve = &self.cfg.model.valve;
+        let zero = T::zero();
+        let mut out = ValveDemand {
+            u: SVector::repeat(valve.centre),
+            area: SVector::zeros(),
+            direction: [ValveDirection::TowardsA; N],
+            invalid: [false; N],
+        };
+        for (i, p) in paths.iter().enumerate() {
+            let q = q_ld[i];
+            if !q.is_finite() {
+                out.invalid[i] = true;
+                continue;
+            }
+            let (dir, denom, sign) = if q >= zero {
+                (ValveDirection::TowardsA, p.gain_towards_a(), T::one())
+            } else {
+                (ValveDirection::TowardsB, p.gain_towards_b(), -T::one())
+            };
+            out.direction[i] = dir;
+            let area = if q == zero {
+                zero
+            } else if !denom.is_finite() || denom == zero {
+                valve.full_area()
+            } else if denom < zero {
+                zero
+            } else {
+                let a = q.abs() / denom;
+                if a.is_finite() {
+                    a
+                } else {
+                    valve.full_area()
+                }
+            };
+            out.area[i] = area;
+            let offset = valve.offset_for_area(area);
+            out.u[i] = valve.clamp_command(valve.centre + sign * offset);
+        }
+        out
+    }
+}
