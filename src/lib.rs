@@ -1,1 +1,21 @@
-//! pneu: closed-loop runner (in progress).
+//! # pneu: the closed loop, the paper's experiments and their metrics
+//!
+//! The root package of the pneu workspace (std). It puts the simulated rig
+//! (`pneu-model`), the estimator (`rlse`) and the synchronization controller
+//! (`diarc`) into one closed loop and reproduces the experiments of Meng,
+//! Tao et al. (SPEC 6):
+//!
+//! * [`scenario`]: the paper's scenarios as data, with its published figures;
+//! * [`runner`]: the closed loop and the parallel suite runner;
+//! * [`record`]: every signal of a run, and CSV output;
+//! * [`metrics`]: the paper's metrics (L2 = rms and max of e and sigma after
+//!   a settling window), end-of-dwell and load-phase errors, valve activity
+//!   and air use;
+//! * [`table`]: the text table and the JSON document of the `pneu` command.
+
+pub mod controllers;
+pub mod metrics;
+pub mod record;
+pub mod runner;
+pub mod scenario;
+pub mod table;

@@ -80,6 +80,12 @@ pub enum FrictionModel {
     Stribeck,
     /// Viscous + `coulomb * S_f(v)`, the controller's model (SPEC 2.1).
     Smooth,
+    /// Viscous + Stribeck with the sign smoothed as `tanh(v / 1e-4 m/s)`,
+    /// SPEC 2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s): it
+    /// needs `max_substep` <= 5 us for RK4 to be stable; with the default
+    /// sub-step RK4 is unstable there and the friction chatters (see the
+    /// crate docs). For comparison studies only.
+    StribeckTanh,
 }
 
 /// How the rig computes chamber temperatures.
@@ -633,7 +639,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
                 let into_lower = s[X] <= -half && f < T::zero();
                 let breaks = match axis.friction {
                     FrictionModel::Stribeck => f.abs() > axis.stiction,
-                    FrictionModel::Smooth => true,
+                    FrictionModel::Smooth | FrictionModel::StribeckTanh => true,
                 };
                 if breaks && !self.blocked[i] && !into_upper && !into_lower {
                     self.motion[i] =
@@ -757,6 +763,19 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             (FrictionModel::Stribeck, Motion::Sliding(dir)) => {
                 let fr = axis.viscous * v
                     + dir
+                        * stribeck_magnitude(
+                            v.abs(),
+                            axis.coulomb,
+                            axis.stiction,
+                            axis.stribeck_velocity,
+                        );
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+            }
+            (FrictionModel::StribeckTanh, Motion::Sliding(_)) => {
+                let shape = (v / c::<T>(1e-4)).tanh();
+                let fr = axis.viscous * v
+                    + shape
                         * stribeck_magnitude(
                             v.abs(),
                             axis.coulomb,

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Every test of the project, on a fresh machine: installs what is missing
+# (Rust components and the Cortex-M target, qemu-system-arm, a Python
+# virtual environment with maturin), then runs formatting, lints, the Rust
+# tests, the no_std build, the release-mode soak, the firmware under QEMU and
+# the Python package's tests.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+step() { printf '\n==== %s ====\n' "$*"; }
+
+step "toolchain"
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+rustup target add thumbv7em-none-eabihf
+if ! command -v qemu-system-arm >/dev/null 2>&1; then
+  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm
+fi
+
+step "rustfmt"
+cargo fmt --all -- --check
+
+step "clippy"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test (workspace)"
+cargo test --workspace
+
+step "no_std build of the core crates for thumbv7em-none-eabihf"
+cargo build --release -p pneu-model -p rlse -p diarc --target thumbv7em-none-eabihf
+
+if [ -f tests/soak.rs ]; then
+  step "soak: one simulated hour, release build"
+  cargo test --release --test soak
+fi
+
+if [ -x scripts/firmware.sh ]; then
+  step "firmware under QEMU"
+  bash scripts/firmware.sh
+fi
+
+if [ -x scripts/python-test.sh ]; then
+  step "python package"
+  bash scripts/python-test.sh
+fi
+
+step "all tests passed"

@@ -1,0 +1,185 @@
+//! The paper's metrics (SPEC 6) and the valve-activity metrics (SPEC 7).
+
+use crate::record::Record;
+use serde::Serialize;
+
+/// Default settling window, s: metrics ignore the first two seconds.
+pub const SETTLE: f64 = 2.0;
+
+/// Tolerance for "the command sits at a limit", V.
+const AT_LIMIT: f64 = 1e-9;
+
+/// The end of every dwell of a point-to-point scenario.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EndOfDwell {
+    /// Mean |sigma| over the last 0.1 s of each complete dwell, mm.
+    pub per_dwell_mm: Vec<f64>,
+    /// The largest of them, mm.
+    pub max_mm: f64,
+}
+
+/// The load phase of the disturbance scenario.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LoadPhase {
+    /// L2[sigma] while the load acts, mm.
+    pub l2_sigma_mm: f64,
+    /// max|sigma| while the load acts, mm.
+    pub max_sigma_mm: f64,
+    /// Seconds after each load change (on, off) until |sigma| stays below
+    /// 0.3 mm until the next change or the end of the run (None: never).
+    pub recovery_s: [Option<f64>; 2],
+}
+
+/// How hard the valve works and how much air it costs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ValveActivity {
+    /// Fraction of periods with a command at 0 or 10 V (both axes pooled).
+    pub at_limit_fraction: f64,
+    /// Mean |u(k) - u(k-1)|, V (both axes pooled).
+    pub mean_abs_du: f64,
+    /// Air taken from the supply per second of motion, g/s (whole run).
+    pub air_g_per_s: f64,
+}
+
+/// The metrics of one run, in mm unless named otherwise.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Metrics {
+    /// Settling window: the metrics use t >= settle_s.
+    pub settle_s: f64,
+    /// L2[e_i] = rms of e_i, mm.
+    pub l2_e: [f64; 2],
+    /// max|e_i|, mm.
+    pub max_e: [f64; 2],
+    /// L2[sigma_1], mm.
+    pub l2_sigma: f64,
+    /// max|sigma_1|, mm.
+    pub max_sigma: f64,
+    /// End-of-dwell synchronization error (point-to-point scenarios).
+    pub end_of_dwell: Option<EndOfDwell>,
+    /// Load-phase synchronization error (scenarios with a load step).
+    pub load_phase: Option<LoadPhase>,
+    /// Valve activity and air use.
+    pub valve: ValveActivity,
+}
+
+fn rms_max(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let ss: f64 = v.iter().map(|x| x * x).sum();
+    let mx = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    ((ss / v.len() as f64).sqrt(), mx)
+}
+
+/// Mean |sigma| over the last 0.1 s of each complete dwell (|xdot_d| == 0
+/// for at least 1 s, ended by motion, or by the end of the run after a full
+/// `min_dwell`), restricted to dwells that end after the settling window.
+fn end_of_dwell(r: &Record, settle: f64) -> Option<EndOfDwell> {
+    let n = r.len();
+    let mut out = Vec::new();
+    let mut start: Option<usize> = None;
+    for k in 0..=n {
+        let resting = k < n && r.xdot_d[k] == 0.0;
+        match (resting, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                let end = k - 1;
+                let len = r.t[end] - r.t[s];
+                if len >= 1.0 && r.t[end] >= settle {
+                    let t_end = r.t[end];
+                    let window: Vec<f64> = (s..=end)
+                        .filter(|&j| r.t[j] > t_end - 0.1)
+                        .map(|j| r.sigma[j].abs())
+                        .collect();
+                    if !window.is_empty() {
+                        out.push(window.iter().sum::<f64>() / window.len() as f64 * 1e3);
+                    }
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if out.is_empty() {
+        return None;
+    }
+    let max_mm = out.iter().fold(0.0f64, |m, v| m.max(*v));
+    Some(EndOfDwell {
+        per_dwell_mm: out,
+        max_mm,
+    })
+}
+
+fn load_phase(r: &Record, start: f64, end: f64) -> LoadPhase {
+    let during: Vec<f64> = (0..r.len())
+        .filter(|&k| r.t[k] >= start && r.t[k] < end)
+        .map(|k| r.sigma[k])
+        .collect();
+    let (l2, mx) = rms_max(&during);
+    let t_end = r.t.last().copied().unwrap_or(end);
+    let dt = if r.len() > 1 { r.t[1] - r.t[0] } else { 1e-3 };
+    // Time from `from` until |sigma| < 0.3 mm for good (until `until`);
+    // None if it is still above in the last 50 ms before `until`.
+    let recovery = |from: f64, until: f64| -> Option<f64> {
+        let last_bad = (0..r.len())
+            .rev()
+            .find(|&k| r.t[k] >= from && r.t[k] < until && r.sigma[k].abs() >= 0.3e-3)
+            .map(|k| r.t[k]);
+        match last_bad {
+            None => Some(0.0),
+            Some(t) if t < until.min(t_end) - 0.05 => Some(t - from + dt),
+            Some(_) => None,
+        }
+    };
+    LoadPhase {
+        l2_sigma_mm: l2 * 1e3,
+        max_sigma_mm: mx * 1e3,
+        recovery_s: [recovery(start, end), recovery(end, t_end + dt)],
+    }
+}
+
+/// Compute the metrics of a record. `load_window` is the (start, end) of a
+/// load step, if the scenario has one.
+pub fn compute(r: &Record, settle: f64, load_window: Option<(f64, f64)>) -> Metrics {
+    let idx: Vec<usize> = (0..r.len()).filter(|&k| r.t[k] >= settle).collect();
+    let pick = |v: &Vec<f64>| -> Vec<f64> { idx.iter().map(|&k| v[k]).collect() };
+    let (l2e1, mxe1) = rms_max(&pick(&r.e[0]));
+    let (l2e2, mxe2) = rms_max(&pick(&r.e[1]));
+    let (l2s, mxs) = rms_max(&pick(&r.sigma));
+    let mut at_limit = 0usize;
+    let mut du = 0.0;
+    let mut du_n = 0usize;
+    for u in r.u.iter() {
+        for k in 0..u.len() {
+            if u[k] <= AT_LIMIT || u[k] >= 10.0 - AT_LIMIT {
+                at_limit += 1;
+            }
+            if k > 0 {
+                du += (u[k] - u[k - 1]).abs();
+                du_n += 1;
+            }
+        }
+    }
+    let total = r.u.iter().map(|u| u.len()).sum::<usize>().max(1);
+    let duration = r.t.last().copied().unwrap_or(0.0) + r.t.get(1).copied().unwrap_or(0.0)
+        - r.t.first().copied().unwrap_or(0.0);
+    let air = r.air.last().copied().unwrap_or(0.0);
+    Metrics {
+        settle_s: settle,
+        l2_e: [l2e1 * 1e3, l2e2 * 1e3],
+        max_e: [mxe1 * 1e3, mxe2 * 1e3],
+        l2_sigma: l2s * 1e3,
+        max_sigma: mxs * 1e3,
+        end_of_dwell: end_of_dwell(r, settle),
+        load_phase: load_window.map(|(a, b)| load_phase(r, a, b)),
+        valve: ValveActivity {
+            at_limit_fraction: at_limit as f64 / total as f64,
+            mean_abs_du: if du_n > 0 { du / du_n as f64 } else { 0.0 },
+            air_g_per_s: if duration > 0.0 {
+                air * 1e3 / duration
+            } else {
+                0.0
+            },
+        },
+    }
+}
