@@ -21,12 +21,13 @@ cargo fmt --all -- --check
 
 step "clippy"
 cargo clippy --workspace --all-targets -- -D warnings
+(cd firmware && cargo fmt -- --check && cargo clippy --release -- -D warnings)
 
 step "cargo test (workspace)"
 cargo test --workspace
 
 step "no_std build of the core crates for thumbv7em-none-eabihf"
-cargo build --release -p pneu-model -p rlse -p diarc --target thumbv7em-none-eabihf
+cargo build --release -p pneu-model -p rlse -p diarc -p pneu-sim --target thumbv7em-none-eabihf
 
 if [ -f tests/soak.rs ]; then
   step "soak: one simulated hour, release build"

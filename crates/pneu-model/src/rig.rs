@@ -303,7 +303,9 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
 
     /// Number of RK4 sub-steps per period.
     pub fn substeps(&self) -> usize {
-        let r = (self.ts / self.max_substep).ceil();
+        // The small shrink keeps rounding (1e-3f32 / 2e-4f32 = 5.0000005) from
+        // adding a sub-step.
+        let r = (self.ts / self.max_substep * c(1.0 - 1e-6)).ceil();
         let mut n = 0usize;
         // Count without float->int casts (generic T); bounded by validate().
         let mut k = T::zero();

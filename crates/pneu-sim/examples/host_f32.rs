@@ -1,0 +1,43 @@
+//! The host side of the firmware comparison: runs
+//! [`pneu_sim::run_paper_sine`] in f32 with [`LoopSetup::FIRMWARE`] and
+//! prints the metrics line exactly as `firmware/` prints it (plus the
+//! footprint line, which is target-dependent and not compared).
+//!
+//! ```text
+//! cargo run --release --manifest-path crates/pneu-sim/Cargo.toml --example host_f32
+//! ```
+//!
+//! `PNEU_PERIODS` (environment) overrides the number of periods, as it does
+//! for the firmware build.
+
+use pneu_sim::{run_paper_sine, write_footprint, write_metrics, LoopSetup, NoProbe};
+
+fn main() {
+    let mut setup = LoopSetup::FIRMWARE;
+    if let Ok(p) = std::env::var("PNEU_PERIODS") {
+        match p.parse() {
+            Ok(p) => setup = setup.with_periods(p),
+            Err(_) => {
+                eprintln!("PNEU_PERIODS must be a decimal number, got {p:?}");
+                std::process::exit(2);
+            }
+        }
+    }
+    let m = match run_paper_sine::<f32, _>(&setup, &mut NoProbe) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("configuration error: {e}");
+            std::process::exit(2);
+        }
+    };
+    let mut line = String::new();
+    write_metrics(&mut line, &setup, &m).expect("format");
+    println!("{line}");
+    line.clear();
+    write_footprint(&mut line).expect("format");
+    println!("{line}");
+    if !m.is_finite() {
+        eprintln!("run did not complete with finite metrics");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,129 @@
+//! The shared closed loop on the host, in f32 and f64: it completes, its
+//! metrics are finite and plausible (rms well below a few mm), it is
+//! deterministic, the probe sees every section of every period, and the
+//! metrics line has the format the firmware comparison relies on.
+
+use pneu_sim::{run_paper_sine, write_metrics, LoopMetrics, LoopSetup, NoProbe, Probe, Section};
+
+const MM: f64 = 1e-3;
+
+fn check_sane<T: Into<f64> + Copy + core::fmt::Debug>(
+    name: &str,
+    m: &LoopMetrics<T>,
+    setup: &LoopSetup,
+) {
+    println!("{name}: {m:?}");
+    assert!(m.completed, "{name}: did not complete");
+    assert_eq!(m.periods, setup.periods);
+    assert_eq!(m.samples, setup.periods - setup.settle_periods);
+    let rms = [m.rms_e1.into(), m.rms_e2.into(), m.rms_sigma.into()];
+    let max = [m.max_e1.into(), m.max_e2.into(), m.max_sigma.into()];
+    for (k, v) in rms.iter().chain(max.iter()).enumerate() {
+        assert!(v.is_finite() && *v > 0.0, "{name}: metric {k} = {v}");
+    }
+    // SPEC 7 orientation for this rig and gains: L2[e] ~ 0.15 mm.
+    for v in rms {
+        assert!(v < 1.0 * MM, "{name}: rms {v} m");
+    }
+    for v in max {
+        assert!(v < 3.0 * MM, "{name}: max {v} m");
+    }
+    for (r, x) in rms.iter().zip(max.iter()) {
+        assert!(r <= x, "{name}: rms above max");
+    }
+    assert!(m.at_limit <= 2 * m.periods);
+    assert!(m.mean_abs_du.into().is_finite() && m.mean_abs_du.into() >= 0.0);
+    assert!(m.air.into() > 0.0 && m.air.into().is_finite());
+}
+
+#[test]
+fn f32_and_f64_runs_are_sane_and_close() {
+    let setup = LoopSetup::FIRMWARE;
+    let m32 = run_paper_sine::<f32, _>(&setup, &mut NoProbe).expect("paper config validates");
+    let m64 = run_paper_sine::<f64, _>(&setup, &mut NoProbe).expect("paper config validates");
+    check_sane("f32", &m32, &setup);
+    check_sane("f64", &m64, &setup);
+    assert!(m32.is_finite() && m64.is_finite());
+    // The loop is a noisy bang-bang modulator: f32 and f64 trajectories part
+    // after a while, but the statistics must agree.
+    let pairs = [
+        (m32.rms_e1 as f64, m64.rms_e1),
+        (m32.rms_e2 as f64, m64.rms_e2),
+        (m32.rms_sigma as f64, m64.rms_sigma),
+    ];
+    for (a, b) in pairs {
+        assert!((a - b).abs() < 0.3 * b, "f32 {a} vs f64 {b}");
+    }
+    let mut s = String::new();
+    write_metrics(&mut s, &setup, &m64).unwrap();
+    println!("{s}");
+    s.clear();
+    write_metrics(&mut s, &setup, &m32).unwrap();
+    println!("{s}");
+}
+
+#[test]
+fn deterministic_bit_for_bit() {
+    let setup = LoopSetup::FIRMWARE.with_periods(3000);
+    let a = run_paper_sine::<f32, _>(&setup, &mut NoProbe).unwrap();
+    let b = run_paper_sine::<f32, _>(&setup, &mut NoProbe).unwrap();
+    assert_eq!(a.rms_e1.to_bits(), b.rms_e1.to_bits());
+    assert_eq!(a.max_sigma.to_bits(), b.max_sigma.to_bits());
+    assert_eq!(a.air.to_bits(), b.air.to_bits());
+    assert_eq!(a, b);
+    // Another seed is another noise realization.
+    let c = run_paper_sine::<f32, _>(&LoopSetup { seed: 2, ..setup }, &mut NoProbe).unwrap();
+    assert_ne!(a.rms_e1.to_bits(), c.rms_e1.to_bits());
+}
+
+#[derive(Default)]
+struct Counting {
+    open: Option<Section>,
+    counts: [u32; 4],
+}
+
+impl Probe for Counting {
+    fn enter(&mut self, s: Section) {
+        assert_eq!(self.open, None, "sections nest");
+        self.open = Some(s);
+    }
+    fn leave(&mut self, s: Section) {
+        assert_eq!(self.open, Some(s), "leave without enter");
+        self.open = None;
+        self.counts[s as usize] += 1;
+    }
+}
+
+#[test]
+fn probe_sees_every_section_of_every_period() {
+    let setup = LoopSetup::FIRMWARE.with_periods(50);
+    let mut p = Counting::default();
+    let m = run_paper_sine::<f32, _>(&setup, &mut p).unwrap();
+    assert_eq!(p.open, None);
+    assert_eq!(p.counts, [50; 4]);
+    // Shorter than the settling window: no samples, NaN metrics, not "finite".
+    assert_eq!(m.samples, 0);
+    assert!(!m.is_finite());
+}
+
+#[test]
+fn metrics_line_format() {
+    let setup = LoopSetup::FIRMWARE.with_periods(2100);
+    let m = run_paper_sine::<f32, _>(&setup, &mut NoProbe).unwrap();
+    let mut s = String::new();
+    write_metrics(&mut s, &setup, &m).unwrap();
+    assert!(
+        s.starts_with("metrics f32: seed=1 periods=2100 settle=2000 samples=100 completed=1 "),
+        "{s}"
+    );
+    assert!(!s.contains('\n'));
+    let fields: Vec<&str> = s.split(' ').filter(|f| f.contains('/')).collect();
+    assert_eq!(fields.len(), 8, "{s}");
+    for f in fields {
+        let (name_val, bits) = f.split_once('/').unwrap();
+        let (_, val) = name_val.split_once('=').unwrap();
+        let v: f32 = val.parse().unwrap();
+        assert_eq!(bits.len(), 8);
+        assert_eq!(u32::from_str_radix(bits, 16).unwrap(), v.to_bits(), "{f}");
+    }
+}

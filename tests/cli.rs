@@ -1,0 +1,95 @@
+//! The `pneu` command: options, errors, JSON.
+
+use std::process::Command;
+
+fn pneu(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pneu"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn json_output_has_the_documented_schema() {
+    let out = pneu(&[
+        "--scenario",
+        "sine-0.25",
+        "--controller",
+        "diarc",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["schema"], "pneu.suite/1");
+    let run = &doc["runs"][0];
+    assert_eq!(run["scenario"], "sine-0.25");
+    assert_eq!(run["controller"], "diarc");
+    assert_eq!(run["rig"], "paper-like");
+    assert_eq!(run["outcome"]["status"], "completed");
+    for key in [
+        "l2_e",
+        "max_e",
+        "l2_sigma",
+        "max_sigma",
+        "valve",
+        "settle_s",
+    ] {
+        assert!(!run["metrics"][key].is_null(), "{key}");
+    }
+    assert_eq!(run["paper"]["l2_e"][0], 0.72);
+    // Progress goes to stderr, results to stdout.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("sine-0.25"));
+}
+
+#[test]
+fn table_output_names_every_row() {
+    let out = pneu(&["--scenario", "smooth-step"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for row in [
+        "diarc ",
+        "diarc-uncoupled",
+        "pid",
+        "paper (exp.)",
+        "end-of-dwell",
+        "settling window 2 s",
+    ] {
+        assert!(text.contains(row), "missing {row}:\n{text}");
+    }
+}
+
+#[test]
+fn bad_options_get_a_clear_message_and_a_non_zero_exit() {
+    let out = pneu(&["--scenario", "sine-9"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown scenario `sine-9`"));
+    let out = pneu(&["--ts=-1"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--ts"));
+    let out = pneu(&["--rig", "moon"]);
+    assert!(!out.status.success());
+}
+
+#[test]
+fn csv_files_are_written_per_run() {
+    let dir = std::env::temp_dir().join(format!("pneu-csv-{}", std::process::id()));
+    let out = pneu(&[
+        "--scenario",
+        "sine-0.25",
+        "--controller",
+        "pid",
+        "--csv",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let file = dir.join("sine-0.25_pid_paper-like_seed1.csv");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.starts_with("t,x_d,"));
+    assert_eq!(text.lines().count(), 20_001);
+    let _ = std::fs::remove_dir_all(dir);
+}
