@@ -70,9 +70,19 @@ pub fn diarc_config(kind: ControllerKind, ts: f64) -> Option<DiarcConfig<f64, 2>
     }
 }
 
-/// Build a controller of the given kind at sample period `ts`.
-pub fn build(kind: ControllerKind, ts: f64) -> Result<AnyController, String> {
-    match diarc_config(kind, ts) {
+/// Build a controller of the given kind at sample period `ts`; `custom`
+/// replaces the kind's DIARC configuration.
+pub fn build(
+    kind: ControllerKind,
+    custom: Option<DiarcConfig<f64, 2>>,
+    ts: f64,
+) -> Result<AnyController, String> {
+    let cfg = match (kind, custom) {
+        (ControllerKind::Pid, _) => None,
+        (_, Some(c)) => Some(c.with_ts(ts)),
+        (k, None) => diarc_config(k, ts),
+    };
+    match cfg {
         Some(cfg) => Controller::new(cfg)
             .map(|c| AnyController::Diarc(Box::new(c), Box::new(None)))
             .map_err(|e| format!("invalid controller configuration: {e}")),

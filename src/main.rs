@@ -98,6 +98,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
                 controller: *c,
                 rig: cli.rig,
                 rig_config: None,
+                diarc_config: None,
                 ts: cli.ts,
                 seed: cli.seed,
                 settle: cli.settle,

@@ -89,6 +89,9 @@ pub struct RunOptions {
     /// A user-defined rig instead of the preset (its `ts` is replaced by the
     /// run's `ts`).
     pub rig_config: Option<RigConfig<f64, 2>>,
+    /// A user-defined DIARC configuration instead of the kind's (its `ts` is
+    /// replaced by the run's `ts`; ignored for the PID baseline).
+    pub diarc_config: Option<diarc::DiarcConfig<f64, 2>>,
     /// Sample period, s.
     pub ts: f64,
     /// Sensor-noise seed.
@@ -105,6 +108,7 @@ impl RunOptions {
             controller,
             rig: RigPreset::PaperLike,
             rig_config: None,
+            diarc_config: None,
             ts: 1e-3,
             seed: 1,
             settle: metrics::SETTLE,
@@ -168,11 +172,12 @@ pub fn run(opts: &RunOptions) -> RunResult {
         }
         None => opts.rig.config(opts.ts),
     };
-    let built = crate::controllers::build(opts.controller, opts.ts).and_then(|c| {
-        Rig::new(rig_cfg, opts.seed)
-            .map(|r| (c, r))
-            .map_err(|e| format!("invalid rig: {e}"))
-    });
+    let built =
+        crate::controllers::build(opts.controller, opts.diarc_config, opts.ts).and_then(|c| {
+            Rig::new(rig_cfg, opts.seed)
+                .map(|r| (c, r))
+                .map_err(|e| format!("invalid rig: {e}"))
+        });
     let (mut ctrl, mut rig) = match built {
         Ok(pair) => pair,
         Err(reason) => {
