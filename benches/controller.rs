@@ -1,0 +1,164 @@
+//! One controller period: DIARC (Steps 1-3, the fast compensation and both
+//! RLS estimators with their regressor filters, i.e. `Controller::update`)
+//! for f64 and f32, N = 2 and N = 4, and the PID baseline.
+//!
+//! Inputs are recorded closed-loop trajectories (2000 periods of sine-0.25
+//! on `Rig::paper_like()`), replayed in order from the controller's initial
+//! state, so every period takes the branches of a real run (valve
+//! direction, clamps, projections, estimator rate limits). When the
+//! recording wraps, the controller restarts from its initial state.
+//!
+//! `cargo bench --bench controller`
+
+mod common;
+
+use std::hint::black_box;
+
+use common::{Cursor, Recording};
+use criterion::{criterion_group, criterion_main, Criterion};
+use diarc::pid::{Pid, PidConfig};
+use diarc::{Controller, SyncController, ValveDirection};
+use nalgebra::RealField;
+
+/// Replay `rec` through a fresh `Controller::update`, one period per
+/// iteration (the full `Output`, diagnostics included, is returned to
+/// criterion, which black-boxes it).
+fn bench_diarc<T: RealField + Copy, const N: usize>(
+    c: &mut Criterion,
+    id: &str,
+    rec: &Recording<T, N>,
+) {
+    let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
+    let mut ctrl = fresh;
+    let mut cursor = Cursor::new(rec.len());
+    c.bench_function(id, |b| {
+        b.iter(|| {
+            let (k, restart) = cursor.advance();
+            if restart {
+                ctrl = fresh;
+            }
+            ctrl.update(
+                black_box(&rec.measurements[k]),
+                black_box(&rec.references[k]),
+            )
+        })
+    });
+}
+
+/// The same through `SyncController::step` (commands only: the compiler may
+/// drop diagnostics nobody reads).
+fn bench_diarc_step<T: RealField + Copy, const N: usize>(
+    c: &mut Criterion,
+    id: &str,
+    rec: &Recording<T, N>,
+) {
+    let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
+    let mut ctrl = fresh;
+    let mut cursor = Cursor::new(rec.len());
+    c.bench_function(id, |b| {
+        b.iter(|| {
+            let (k, restart) = cursor.advance();
+            if restart {
+                ctrl = fresh;
+            }
+            ctrl.step(
+                black_box(&rec.measurements[k]),
+                black_box(&rec.references[k]),
+            )
+        })
+    });
+}
+
+fn bench_pid<T: RealField + Copy, const N: usize>(
+    c: &mut Criterion,
+    id: &str,
+    rec: &Recording<T, N>,
+) {
+    let fresh = Pid::<T, N>::new(PidConfig::tuned()).expect("tuned PID configuration is valid");
+    let mut pid = fresh;
+    let mut cursor = Cursor::new(rec.len());
+    c.bench_function(id, |b| {
+        b.iter(|| {
+            let (k, restart) = cursor.advance();
+            if restart {
+                pid = fresh;
+            }
+            pid.update(
+                black_box(&rec.measurements[k]),
+                black_box(&rec.references[k]),
+            )
+        })
+    });
+}
+
+/// Replay `rec` once outside the timing and summarize which branches the
+/// controller took; with `exact`, also check that it reproduces the
+/// recorded commands bit for bit (so the benched periods are the recorded
+/// closed loop's periods).
+fn check_replay<T: RealField + Copy, const N: usize>(
+    label: &str,
+    rec: &Recording<T, N>,
+    exact: bool,
+) {
+    let mut ctrl = Controller::<T, N>::paper().expect("paper configuration is valid");
+    let (mut towards_a, mut towards_b, mut clamped, mut faults) = (0usize, 0usize, 0usize, 0usize);
+    let (mut dc1_projected, mut est_nonzero_rate) = (0usize, 0usize);
+    for k in 0..rec.len() {
+        let out = ctrl.update(&rec.measurements[k], &rec.references[k]);
+        let d = &out.diagnostics;
+        if exact {
+            assert_eq!(
+                out.u, rec.commands[k],
+                "{label}: replay differs from the recording at period {k}"
+            );
+        }
+        faults += usize::from(d.fault.is_some());
+        for i in 0..N {
+            match d.valve_direction[i] {
+                ValveDirection::TowardsA => towards_a += 1,
+                ValveDirection::TowardsB => towards_b += 1,
+            }
+            clamped += usize::from(d.u_unclamped[i] != out.u[i]);
+            dc1_projected += usize::from(d.dc1_rate[i] == T::zero());
+            est_nonzero_rate += usize::from(d.theta1_rate[i].iter().any(|v| *v != T::zero()));
+        }
+    }
+    eprintln!(
+        "{label}: {} periods x {N} axes replayed{}: towards A {towards_a}, towards B {towards_b}, \
+         clamped {clamped}, dc1 rate projected to 0 {dc1_projected}, theta1 moving {est_nonzero_rate}, \
+         faults {faults}",
+        rec.len(),
+        if exact { " (commands bit-identical)" } else { "" },
+    );
+    assert_eq!(faults, 0, "{label}: the replay raised faults");
+}
+
+fn controller_period(c: &mut Criterion) {
+    let rec2 = common::record_diarc::<f64, 2>();
+    let rec2_32 = common::to_f32(&rec2);
+    let rec4 = common::record_diarc::<f64, 4>();
+    let rec4_32 = common::to_f32(&rec4);
+    check_replay("diarc f64 N=2", &rec2, true);
+    check_replay("diarc f32 N=2", &rec2_32, false);
+    check_replay("diarc f64 N=4", &rec4, true);
+    check_replay("diarc f32 N=4", &rec4_32, false);
+
+    bench_diarc(c, "controller_period/diarc/f64/N2", &rec2);
+    bench_diarc(c, "controller_period/diarc/f32/N2", &rec2_32);
+    bench_diarc(c, "controller_period/diarc/f64/N4", &rec4);
+    bench_diarc(c, "controller_period/diarc/f32/N4", &rec4_32);
+    bench_diarc_step(c, "controller_period/diarc_step/f64/N2", &rec2);
+    bench_diarc_step(c, "controller_period/diarc_step/f32/N2", &rec2_32);
+
+    let pid2 = common::record_pid::<f64, 2>();
+    let pid2_32 = common::to_f32(&pid2);
+    bench_pid(c, "controller_period/pid/f64/N2", &pid2);
+    bench_pid(c, "controller_period/pid/f32/N2", &pid2_32);
+}
+
+criterion_group! {
+    name = benches;
+    config = common::quick();
+    targets = controller_period
+}
+criterion_main!(benches);
