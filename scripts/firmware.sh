@@ -79,7 +79,7 @@ done
 
 # ---- 2. firmware ---------------------------------------------------------------
 say "build firmware (release, $TARGET)"
-(cd "$FW" && cargo build --release --quiet)
+(cd "$FW" && cargo build --release --quiet --target-dir "$FW/target")
 ELF="$FW/target/$TARGET/release/pneu-firmware"
 if command -v llvm-size >/dev/null; then
     llvm-size -A "$ELF" | awk '$1 ~ /^\.(vector_table|text|rodata|data|bss|uninit)$/ {printf "  %-14s %8d bytes\n", $1, $2}'
