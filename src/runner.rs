@@ -1,9 +1,10 @@
 //! The closed loop: rig, sensors and controller stepped at the controller's
 //! period, every signal recorded.
 
+use crate::controllers::AnyController;
 use crate::metrics::{self, Metrics};
 use crate::record::Record;
-use crate::scenario::Scenario;
+use crate::scenario::{LoadStep, Scenario};
 use clap::ValueEnum;
 use diarc::trajectory::Trajectory;
 use nalgebra::Vector2;
@@ -161,7 +162,7 @@ pub struct RunResult {
 }
 
 /// A piston within this distance of an end stop counts as having hit it.
-const STOP_MARGIN: f64 = 1e-4;
+pub const STOP_MARGIN: f64 = 1e-4;
 
 /// Run one closed loop.
 pub fn run(opts: &RunOptions) -> RunResult {
@@ -178,7 +179,7 @@ pub fn run(opts: &RunOptions) -> RunResult {
                 .map(|r| (c, r))
                 .map_err(|e| format!("invalid rig: {e}"))
         });
-    let (mut ctrl, mut rig) = match built {
+    let (ctrl, rig) = match built {
         Ok(pair) => pair,
         Err(reason) => {
             return RunResult {
@@ -191,42 +192,67 @@ pub fn run(opts: &RunOptions) -> RunResult {
     };
     let sc = &opts.scenario;
     let n = (sc.duration / opts.ts).round() as usize;
-    let half = rig_cfg.model.cylinder.half_stroke();
+    let mut reference =
+        |_k: usize, t: f64| -> Result<_, std::convert::Infallible> { Ok(sc.reference.at(t)) };
+    let Ok((outcome, rec, metrics)) =
+        run_loop(&mut reference, sc.load, ctrl, rig, n, opts.ts, opts.settle);
+    RunResult {
+        options: *opts,
+        outcome,
+        metrics,
+        record: rec,
+    }
+}
+
+/// The closed loop itself, for any reference (a preset's trajectory, samples,
+/// or a user's function that may fail with `E`), controller and rig: `n`
+/// periods of `ts`. Per period: the load is set, the reference taken, the
+/// sensors read, the controller stepped, the true state recorded with the
+/// command computed from it, then the rig advanced. A non-finite signal or a
+/// piston at its end stop ends the run as diverged (no metrics).
+pub fn run_loop<E>(
+    reference: &mut dyn FnMut(usize, f64) -> Result<diarc::Reference<f64>, E>,
+    load: Option<LoadStep>,
+    mut ctrl: AnyController,
+    mut rig: Rig<f64, 2>,
+    n: usize,
+    ts: f64,
+    settle: f64,
+) -> Result<(Outcome, Record, Option<Metrics>), E> {
+    let half = rig.config().model.cylinder.half_stroke();
     let mut rec = Record::with_capacity(n);
     let mut outcome = Outcome::Completed;
     for k in 0..n {
-        let t = k as f64 * opts.ts;
-        let load = sc.load_at(t);
-        rig.set_load_force(Vector2::new(load[0], load[1]));
-        let reference = sc.reference.at(t);
+        let t = k as f64 * ts;
+        let l = load.map(|l| l.force_at(t)).unwrap_or([0.0; 2]);
+        rig.set_load_force(Vector2::new(l[0], l[1]));
+        let r = reference(k, t)?;
         let m = rig.measure();
-        let u = ctrl.step(&m, &reference);
+        let u = ctrl.step(&m, &r);
         let truth = rig.truth();
-        // Record the state at t with the command computed from it.
         rec.t.push(t);
-        rec.x_d.push(reference.x);
-        rec.xdot_d.push(reference.xdot);
+        rec.x_d.push(r.x);
+        rec.xdot_d.push(r.xdot);
         for i in 0..2 {
             rec.x[i].push(truth.x[i]);
             rec.xdot[i].push(truth.xdot[i]);
             rec.pa[i].push(truth.pa[i]);
             rec.pb[i].push(truth.pb[i]);
             rec.u[i].push(u[i]);
-            rec.e[i].push(truth.x[i] - reference.x);
-            rec.load[i].push(load[i]);
+            rec.e[i].push(truth.x[i] - r.x);
+            rec.load[i].push(l[i]);
         }
-        rec.sigma
-            .push((truth.x[0] - reference.x) - (truth.x[1] - reference.x));
+        rec.sigma.push((truth.x[0] - r.x) - (truth.x[1] - r.x));
         ctrl.record(&mut rec);
         rec.air.push(rig.air_consumed());
-        let bad = !(truth
+        let finite = truth
             .x
             .iter()
             .chain(truth.pa.iter())
             .chain(truth.pb.iter())
             .all(|v| v.is_finite())
-            && u.iter().all(|v| v.is_finite()));
-        if bad {
+            && u.iter().all(|v| v.is_finite());
+        if !finite {
             outcome = Outcome::Diverged {
                 t,
                 reason: "non-finite signal".into(),
@@ -245,18 +271,13 @@ pub fn run(opts: &RunOptions) -> RunResult {
     let metrics = if outcome.completed() {
         Some(metrics::compute(
             &rec,
-            opts.settle,
-            sc.load.map(|l| (l.start, l.end)),
+            settle,
+            load.map(|l| (l.start, l.end)),
         ))
     } else {
         None
     };
-    RunResult {
-        options: *opts,
-        outcome,
-        metrics,
-        record: rec,
-    }
+    Ok((outcome, rec, metrics))
 }
 
 /// Run many closed loops in parallel on all cores; `progress` is called as

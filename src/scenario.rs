@@ -53,6 +53,17 @@ pub struct LoadStep {
     pub end: f64,
 }
 
+impl LoadStep {
+    /// The load force on each axis at time `t`.
+    pub fn force_at(&self, t: f64) -> [f64; 2] {
+        let mut f = [0.0; 2];
+        if t >= self.start && t < self.end && self.axis < 2 {
+            f[self.axis] = self.force;
+        }
+        f
+    }
+}
+
 /// One experiment.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -162,12 +173,6 @@ impl Scenario {
 
     /// The load force on each axis at time `t`.
     pub fn load_at(&self, t: f64) -> [f64; 2] {
-        let mut f = [0.0; 2];
-        if let Some(l) = self.load {
-            if t >= l.start && t < l.end && l.axis < 2 {
-                f[l.axis] = l.force;
-            }
-        }
-        f
+        self.load.map(|l| l.force_at(t)).unwrap_or([0.0; 2])
     }
 }

@@ -1,1 +1,48 @@
-//! Python bindings (not yet built).
+//! # pneu-py: the `pneu` Python package (module `pneu._pneu`)
+//!
+//! Python bindings of the pneu workspace, built with maturin
+//! (`pip install ./crates/pneu-py`). The Python layer (`python/pneu`) adds
+//! plotting and the `python -m pneu` command; this crate provides:
+//!
+//! * [`controller`]: `Controller` (DIARC or PID, one `step` per period,
+//!   diagnostics, estimates);
+//! * [`rig`]: `Rig` (the simulated rig) and `Measurement`;
+//! * [`config`]: `DiarcConfig`, `PidConfig`, `RigConfig` (every field
+//!   readable and writable, validated by the Rust `validate()`);
+//! * [`trajectory`]: `Trajectory` and `Scenario`;
+//! * [`sim`]: `simulate`, `run_suite` and `RunResult` (the closed loop in
+//!   Rust without the GIL; presets through `pneu::runner::run`).
+
+use pyo3::prelude::*;
+
+pub mod config;
+pub mod controller;
+pub mod convert;
+pub mod rig;
+pub mod sim;
+pub mod trajectory;
+
+/// Native part of the `pneu` package (import `pneu`, not this).
+#[pymodule]
+fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<config::PyDiarcConfig>()?;
+    m.add_class::<config::PyPidConfig>()?;
+    m.add_class::<config::PyRigConfig>()?;
+    m.add_class::<config::ConfigSection>()?;
+    m.add_class::<rig::PyMeasurement>()?;
+    m.add_class::<rig::PyRig>()?;
+    m.add_class::<controller::PyController>()?;
+    m.add_class::<trajectory::PyTrajectory>()?;
+    m.add_class::<trajectory::PyScenario>()?;
+    m.add_class::<sim::PyRunResult>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::run_suite, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::paper_figures, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::bench_step, m)?)?;
+    let (kinds, rigs) = sim::names(m.py())?;
+    m.add("CONTROLLERS", kinds)?;
+    m.add("RIG_PRESETS", rigs)?;
+    m.add("RUST_VERSION", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

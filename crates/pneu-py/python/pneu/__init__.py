@@ -1,0 +1,95 @@
+"""pneu: adaptive robust synchronization control of two pneumatic cylinders.
+
+DIARC (direct-integration adaptive robust control) with cross-coupling of
+the synchronization error, after Meng, Tao et al., on a simulated rig of two
+rodless cylinders with proportional valves. Everything numerical runs in
+Rust; this package is its NumPy interface.
+
+Real-time use (one call per sample period from a rig driver)::
+
+    import pneu
+    ctrl = pneu.Controller("diarc")                 # the paper's gains, Ts = 1 ms
+    u = ctrl.step(measurement, (x_d, xd_d, xdd_d, xddd_d))   # -> array of 2 V
+    ctrl.diagnostics["sigma"], ctrl.estimates["theta1"]
+
+The simulated rig, stepped from Python::
+
+    rig = pneu.Rig("paper-like", seed=1)
+    m = rig.measure(); u = ctrl.step(m, ref); rig.step(u)
+
+Whole closed-loop runs in Rust (GIL released)::
+
+    res = pneu.simulate("sine-0.25", controller="diarc", seed=1)
+    res.metrics()          # identical to `pneu --scenario sine-0.25 --format json`
+    res.t, res.e, res.sigma, res.theta1
+
+Figures of the paper: ``pneu.plot`` (needs matplotlib) and
+``python -m pneu reproduce --plots DIR``.
+"""
+
+from __future__ import annotations
+
+from ._pneu import (
+    CONTROLLERS,
+    RIG_PRESETS,
+    ConfigSection,
+    Controller,
+    DiarcConfig,
+    Measurement,
+    PidConfig,
+    Rig,
+    RigConfig,
+    RunResult,
+    Scenario,
+    Trajectory,
+    paper_figures,
+    run_suite,
+    scenarios,
+    simulate,
+)
+
+try:  # the installed distribution's version
+    from importlib.metadata import PackageNotFoundError, version as _version
+
+    try:
+        __version__ = _version("pneu")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        from ._pneu import RUST_VERSION as __version__
+except ImportError:  # pragma: no cover
+    from ._pneu import RUST_VERSION as __version__
+
+
+def scenario(name: str) -> Scenario:
+    """The scenario preset ``name`` (see :func:`scenarios`)."""
+    return Scenario(name)
+
+
+def __getattr__(name: str):
+    # `pneu.plot` is imported lazily: matplotlib is optional.
+    if name == "plot":
+        import importlib
+
+        return importlib.import_module(".plot", __name__)
+    raise AttributeError(f"module 'pneu' has no attribute {name!r}")
+
+
+__all__ = [
+    "CONTROLLERS",
+    "RIG_PRESETS",
+    "ConfigSection",
+    "Controller",
+    "DiarcConfig",
+    "Measurement",
+    "PidConfig",
+    "Rig",
+    "RigConfig",
+    "RunResult",
+    "Scenario",
+    "Trajectory",
+    "__version__",
+    "paper_figures",
+    "run_suite",
+    "scenario",
+    "scenarios",
+    "simulate",
+]

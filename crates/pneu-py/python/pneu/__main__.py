@@ -1,0 +1,144 @@
+"""``python -m pneu``: the paper's experiments from Python.
+
+    python -m pneu reproduce [--plots DIR] [--compare] [--rig R] [--seed N]
+        Run every scenario (DIARC with the paper's gains), print the metrics
+        beside the paper's figures and, with --plots, write Figs. 4-11 as PNG.
+    python -m pneu simulate --scenario sine-0.25 [--controller diarc] [--format json]
+        One run; --format json prints the entry the Rust CLI prints in
+        ``runs[0]``.
+    python -m pneu scenarios
+        The scenario presets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import List, Optional, Sequence
+
+
+def _fmt_pair(v: Optional[Sequence[float]]) -> str:
+    return "-" if v is None else f"{v[0]:.2f}/{v[1]:.2f}"
+
+
+def _fmt(v: Optional[float]) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
+def _table(results) -> str:
+    lines = [
+        f"{'scenario':<12} {'controller':<16} {'L2[e1/e2]':>11} {'max|e1/e2|':>11} "
+        f"{'L2[sig]':>8} {'max|sig|':>8} {'limit%':>7} {'air g/s':>8}"
+    ]
+    seen = set()
+    for r in results:
+        m = r.metrics()
+        if m is None:
+            lines.append(f"{r.scenario:<12} {r.controller:<16} DIVERGED: {r.outcome}")
+        else:
+            lines.append(
+                f"{r.scenario:<12} {r.controller:<16} {_fmt_pair(m['l2_e']):>11} "
+                f"{_fmt_pair(m['max_e']):>11} {_fmt(m['l2_sigma']):>8} {_fmt(m['max_sigma']):>8} "
+                f"{m['valve']['at_limit_fraction'] * 100:>7.1f} {m['valve']['air_g_per_s']:>8.2f}"
+            )
+        if r.scenario not in seen and r.paper:
+            seen.add(r.scenario)
+            p = r.paper
+            lines.append(
+                f"{r.scenario:<12} {'paper (exp.)':<16} {_fmt_pair(p['l2_e']):>11} "
+                f"{_fmt_pair(p['max_e']):>11} {_fmt(p['l2_sigma']):>8} {_fmt(p['max_sigma']):>8} "
+                f"{'-':>7} {'-':>8}"
+            )
+    return "\n".join(lines)
+
+
+def _reproduce(args) -> int:
+    import pneu
+
+    kinds: List[str] = ["diarc"]
+    if args.compare:
+        kinds += ["diarc-uncoupled", "pid"]
+    results = pneu.run_suite(None, kinds, args.rig, ts=args.ts, seed=args.seed)
+    print(f"rig {args.rig}, Ts = {args.ts * 1e3:g} ms, seed {args.seed}; "
+          f"errors in mm over t >= 2 s")
+    print(_table(results))
+    if args.plots:
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+        except ImportError:
+            print("python -m pneu reproduce --plots needs matplotlib: "
+                  "pip install 'pneu[plot]'", file=sys.stderr)
+            return 2
+        from . import plot
+
+        written = plot.reproduce(
+            args.plots, rig=args.rig, seed=args.seed, ts=args.ts, dpi=args.dpi,
+            compare_controllers=kinds if args.compare else (),
+        )
+        for name, path in written.items():
+            print(f"wrote {path}")
+    return 0 if all(r.completed for r in results) else 1
+
+
+def _simulate(args) -> int:
+    import pneu
+
+    r = pneu.simulate(args.scenario, controller=args.controller, rig=args.rig,
+                      ts=args.ts, seed=args.seed, settle=args.settle,
+                      duration=args.duration)
+    if args.format == "json":
+        print(json.dumps(r.to_json(), indent=2, sort_keys=True))
+    else:
+        print(_table([r]))
+    if args.csv:
+        r.to_csv(args.csv)
+    return 0 if r.completed else 1
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    import pneu
+
+    ap = argparse.ArgumentParser(prog="python -m pneu", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    rp = sub.add_parser("reproduce", help="run every scenario, print metrics, write figures")
+    rp.add_argument("--plots", metavar="DIR", help="write the paper's Figs. 4-11 as PNG into DIR")
+    rp.add_argument("--compare", action="store_true",
+                    help="also run diarc-uncoupled and pid (and plot comparisons)")
+    rp.add_argument("--rig", default="paper-like", choices=list(pneu.RIG_PRESETS))
+    rp.add_argument("--seed", type=int, default=1)
+    rp.add_argument("--ts", type=float, default=1e-3)
+    rp.add_argument("--dpi", type=int, default=110)
+    rp.set_defaults(func=_reproduce)
+
+    sp = sub.add_parser("simulate", help="one closed-loop run")
+    sp.add_argument("--scenario", default="sine-0.25", choices=pneu.scenarios())
+    sp.add_argument("--controller", default="diarc", choices=list(pneu.CONTROLLERS))
+    sp.add_argument("--rig", default="paper-like", choices=list(pneu.RIG_PRESETS))
+    sp.add_argument("--seed", type=int, default=1)
+    sp.add_argument("--ts", type=float, default=1e-3)
+    sp.add_argument("--settle", type=float, default=2.0)
+    sp.add_argument("--duration", type=float, default=None)
+    sp.add_argument("--format", choices=["table", "json"], default="table")
+    sp.add_argument("--csv", metavar="FILE", help="write every signal as CSV")
+    sp.set_defaults(func=_simulate)
+
+    sc = sub.add_parser("scenarios", help="list the scenario presets")
+    sc.set_defaults(func=lambda a: (print("\n".join(
+        f"{n:<12} {pneu.Scenario(n).duration:>5.0f} s  {pneu.Scenario(n).description}"
+        for n in pneu.scenarios())), 0)[1])
+
+    args = ap.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, TypeError) as e:
+        print(f"python -m pneu: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,410 @@
+# Hand-kept type stubs of the native module `pneu._pneu` (crates/pneu-py/src).
+# Keep in step with the Rust code: tests/test_stubs.py checks that every
+# public name here exists at run time and vice versa.
+
+from os import PathLike
+from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+#: A float per axis: one float (used for both axes) or a sequence of two.
+Axes = Union[float, Sequence[float], npt.ArrayLike]
+#: Three floats (theta1's per-parameter settings) or one for all three.
+Three = Union[float, Sequence[float], npt.ArrayLike]
+#: (x, xdot, xddot, xdddot), a float (hold at x) or a dict with those keys.
+ReferenceLike = Union[Tuple[float, float, float, float], Sequence[float], float, Mapping[str, float]]
+#: A Measurement, a dict or an object with x, xdot, pa, pb (and optionally p_supply).
+MeasurementLike = Union["Measurement", Mapping[str, Any], Any]
+ControllerLike = Union[str, "DiarcConfig", "PidConfig", "Controller"]
+RigLike = Union[str, "RigConfig"]
+LoadLike = Union[Tuple[int, float, float, float], Mapping[str, float], bool, None]
+ReferenceSpec = Union[
+    str,
+    "Scenario",
+    "Trajectory",
+    Callable[[float], Sequence[float]],
+    npt.ArrayLike,
+    Mapping[str, npt.ArrayLike],
+]
+
+CONTROLLERS: List[str]
+RIG_PRESETS: List[str]
+RUST_VERSION: str
+
+class ConfigSection:
+    """A section of a configuration (``cfg.theta1``, ``cfg.model``, ...);
+    attribute reads and writes go to the configuration it came from."""
+
+    def __getattr__(self, name: str) -> Any: ...
+    def __setattr__(self, name: str, value: Any) -> None: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+
+class _Config:
+    @property
+    def editable(self) -> bool: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def update(self, **fields: Any) -> None: ...
+    def copy(self: Any) -> Any: ...
+    def validate(self) -> None: ...
+    @staticmethod
+    def fields() -> Dict[str, str]: ...
+    def __getattr__(self, name: str) -> Any: ...
+    def __setattr__(self, name: str, value: Any) -> None: ...
+    def _get(self, name: str) -> Any: ...
+    def _set(self, name: str, value: Any) -> None: ...
+    def _section_dict(self, section: str) -> Dict[str, Any]: ...
+    def _section_repr(self, section: str) -> str: ...
+
+class _EstimatorSection(ConfigSection):
+    gamma0: Any
+    forgetting: float
+    normalization: float
+    rate_limit: Any
+    covariance_bound: float
+    theta_min: Any
+    theta_max: Any
+    theta0: Any
+
+class _FilterSection(ConfigSection):
+    pole: float
+    natural_frequency: float
+    damping: float
+
+class _ModelSection(ConfigSection):
+    mass: float  # DiarcConfig only
+    area: float
+    bore: float
+    stroke: float
+    dead_volume_a: float
+    dead_volume_b: float
+    heat_transfer: float
+    supply_pressure: float
+    polytropic_exponent: float
+    gamma: float
+    r: float
+    t_supply: float
+    p_exhaust: float
+    critical_ratio: float
+    laminar_ratio: float
+    valve_centre: float
+    valve_command_min: float
+    valve_command_max: float
+    valve_table: Tuple[FloatArray, FloatArray]
+
+class DiarcConfig(_Config):
+    """The DIARC controller's gains and parameters (SPEC 7), paper defaults.
+    Per-axis fields read as read-only arrays of 2 and accept one float or
+    two; every change is validated (ValueError naming the field)."""
+
+    beta: FloatArray
+    lambda_: FloatArray
+    k_sigma: FloatArray
+    k_p: FloatArray
+    k_q: FloatArray
+    h1: FloatArray
+    eta1: FloatArray
+    h2: FloatArray
+    eta2: FloatArray
+    gamma_c1: FloatArray
+    dc1_max: FloatArray
+    gamma_c2: FloatArray
+    dc2_max: FloatArray
+    ts: float
+    theta1: _EstimatorSection
+    theta2: _EstimatorSection
+    filter: _FilterSection
+    model: _ModelSection
+    def __init__(self, preset: str = "paper", **fields: Any) -> None: ...
+    @staticmethod
+    def paper() -> DiarcConfig: ...
+    def uncoupled(self) -> DiarcConfig: ...
+    def with_ts(self, ts: float) -> DiarcConfig: ...
+    def replace(self, **fields: Any) -> DiarcConfig: ...
+    def copy(self) -> DiarcConfig: ...
+
+class PidConfig(_Config):
+    """Gains of the PID + feed-forward + cross-coupled PI baseline."""
+
+    kp: FloatArray
+    ki: FloatArray
+    kd: FloatArray
+    kv: FloatArray
+    ka: FloatArray
+    kc: FloatArray
+    kci: FloatArray
+    kpl: FloatArray
+    integral_limit: FloatArray
+    overlap: float
+    overlap_width: float
+    ts: float
+    valve_centre: float
+    valve_command_min: float
+    valve_command_max: float
+    def __init__(self, preset: str = "tuned", **fields: Any) -> None: ...
+    @staticmethod
+    def tuned() -> PidConfig: ...
+    def uncoupled(self) -> PidConfig: ...
+    def replace(self, **fields: Any) -> PidConfig: ...
+    def copy(self) -> PidConfig: ...
+
+class RigConfig(_Config):
+    """The simulated rig: true parameters per axis, sensors, physics."""
+
+    mass: FloatArray
+    viscous: FloatArray
+    coulomb: FloatArray
+    stiction: FloatArray
+    stribeck_velocity: FloatArray
+    valve_gain: FloatArray
+    valve_frequency: FloatArray
+    valve_damping: FloatArray
+    initial_position: FloatArray
+    friction: Tuple[str, str]
+    spool_dynamics: Tuple[bool, bool]
+    position_resolution: float
+    position_noise: float
+    velocity_noise: float
+    pressure_noise: float
+    supply_noise: float
+    thermodynamics: str
+    valve_leakage: bool
+    ts: float
+    max_substep: float
+    model: _ModelSection
+    @property
+    def half_stroke(self) -> float: ...
+    def __init__(self, preset: str = "paper-like", **fields: Any) -> None: ...
+    @staticmethod
+    def paper_like() -> RigConfig: ...
+    @staticmethod
+    def ideal() -> RigConfig: ...
+    @staticmethod
+    def harsh() -> RigConfig: ...
+    def replace(self, **fields: Any) -> RigConfig: ...
+    def copy(self) -> RigConfig: ...
+
+class Measurement:
+    """Sensor values of one period (or the rig's true values)."""
+
+    def __init__(
+        self,
+        x: Axes,
+        xdot: Axes,
+        pa: Axes,
+        pb: Axes,
+        p_supply: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def x(self) -> FloatArray: ...
+    @property
+    def xdot(self) -> FloatArray: ...
+    @property
+    def pa(self) -> FloatArray: ...
+    @property
+    def pb(self) -> FloatArray: ...
+    @property
+    def p_supply(self) -> float: ...
+    def to_dict(self) -> Dict[str, Union[FloatArray, float]]: ...
+
+class Rig:
+    """The simulated two-axis rig (SPEC 2.7)."""
+
+    def __init__(
+        self,
+        config: Optional[RigLike] = None,
+        seed: Optional[int] = None,
+        ts: Optional[float] = None,
+        **fields: Any,
+    ) -> None: ...
+    def step(self, u: Axes) -> None: ...
+    def measure(self) -> Measurement: ...
+    def truth(self) -> Measurement: ...
+    def reset(self) -> None: ...
+    load_force: FloatArray
+    def set_blocked(self, axis: int, blocked: bool) -> None: ...
+    def set_axis_at_rest(self, axis: int, x: float, pa: float, pb: float) -> None: ...
+    def axis(self, axis: int) -> Dict[str, Union[float, bool]]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def air_consumed(self) -> float: ...
+    @property
+    def half_stroke(self) -> float: ...
+    @property
+    def leakage_equilibrium_pressure(self) -> float: ...
+    @property
+    def config(self) -> RigConfig: ...
+
+class Controller:
+    """DIARC (or the PID baseline): one ``step`` per sample period."""
+
+    def __init__(
+        self,
+        kind: Optional[Union[str, DiarcConfig, PidConfig, Controller]] = None,
+        ts: Optional[float] = None,
+    ) -> None: ...
+    def step(self, measurement: MeasurementLike, reference: ReferenceLike) -> FloatArray: ...
+    def reset(self) -> None: ...
+    @property
+    def diagnostics(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def estimates(self) -> Optional[Dict[str, FloatArray]]: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def preset(self) -> Optional[str]: ...
+    @property
+    def config(self) -> Union[DiarcConfig, PidConfig]: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def command_range(self) -> FloatArray: ...
+
+class Trajectory:
+    """A reference x_d(t) with analytic derivatives, evaluated in Rust."""
+
+    @staticmethod
+    def sine(amplitude: float, frequency_hz: float, phase: float = 0.0, offset: float = 0.0) -> Trajectory: ...
+    @staticmethod
+    def multisine(components: Sequence[Union[Trajectory, Sequence[float], Mapping[str, float]]]) -> Trajectory: ...
+    @staticmethod
+    def smooth_move(start: float, end: float, v_max: float, a_max: float) -> Trajectory: ...
+    @staticmethod
+    def smooth_steps(
+        start: Optional[float] = None,
+        high: Optional[float] = None,
+        low: Optional[float] = None,
+        v_max: Optional[float] = None,
+        a_max: Optional[float] = None,
+        dwell: Optional[float] = None,
+    ) -> Trajectory: ...
+    @staticmethod
+    def constant(x: float) -> Trajectory: ...
+    @staticmethod
+    def samples(
+        x: npt.ArrayLike,
+        xdot: Optional[npt.ArrayLike] = None,
+        xddot: Optional[npt.ArrayLike] = None,
+        xdddot: Optional[npt.ArrayLike] = None,
+        ts: float = 1e-3,
+    ) -> Trajectory: ...
+    def offset(self, dx: float) -> Trajectory: ...
+    def delayed(self, delay: float) -> Trajectory: ...
+    def hold_after(self, duration: float) -> Trajectory: ...
+    def at(self, t: Union[float, npt.ArrayLike]) -> Any: ...
+    def __call__(self, t: Union[float, npt.ArrayLike]) -> Any: ...
+
+class Scenario:
+    """One of the paper's experiments."""
+
+    def __init__(self, name: str) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def reference(self) -> Trajectory: ...
+    @property
+    def load(self) -> Optional[Dict[str, float]]: ...
+    @property
+    def paper(self) -> Dict[str, Any]: ...
+    def load_at(self, t: float) -> FloatArray: ...
+
+class RunResult:
+    """One closed-loop run: signals (NumPy, fresh copies), outcome, metrics."""
+
+    @property
+    def t(self) -> FloatArray: ...
+    @property
+    def x_d(self) -> FloatArray: ...
+    @property
+    def xdot_d(self) -> FloatArray: ...
+    @property
+    def x(self) -> FloatArray: ...
+    @property
+    def xdot(self) -> FloatArray: ...
+    @property
+    def pa(self) -> FloatArray: ...
+    @property
+    def pb(self) -> FloatArray: ...
+    @property
+    def u(self) -> FloatArray: ...
+    @property
+    def e(self) -> FloatArray: ...
+    @property
+    def sigma(self) -> FloatArray: ...
+    @property
+    def theta1(self) -> FloatArray: ...
+    @property
+    def theta2(self) -> FloatArray: ...
+    @property
+    def dc1(self) -> FloatArray: ...
+    @property
+    def dc2(self) -> FloatArray: ...
+    @property
+    def load(self) -> FloatArray: ...
+    @property
+    def air(self) -> FloatArray: ...
+    @property
+    def fault(self) -> npt.NDArray[np.uint32]: ...
+    def metrics(self) -> Optional[Dict[str, Any]]: ...
+    @property
+    def outcome(self) -> Dict[str, Any]: ...
+    @property
+    def completed(self) -> bool: ...
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def rig(self) -> str: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def settle(self) -> float: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def load_step(self) -> Optional[Dict[str, float]]: ...
+    @property
+    def paper(self) -> Optional[Dict[str, Any]]: ...
+    def to_json(self) -> Dict[str, Any]: ...
+    def to_csv(self, path: Union[str, PathLike[str]]) -> None: ...
+    def __len__(self) -> int: ...
+
+def simulate(
+    reference: ReferenceSpec,
+    controller: Optional[ControllerLike] = None,
+    rig: Optional[RigLike] = None,
+    *,
+    duration: Optional[float] = None,
+    ts: Optional[float] = None,
+    seed: Optional[int] = None,
+    settle: float = 2.0,
+    load: LoadLike = None,
+) -> RunResult: ...
+def run_suite(
+    scenarios: Optional[Sequence[str]] = None,
+    controllers: Optional[Sequence[str]] = None,
+    rig: str = "paper-like",
+    *,
+    ts: float = 1e-3,
+    seed: Optional[int] = None,
+    settle: float = 2.0,
+) -> List[RunResult]: ...
+def scenarios() -> List[str]: ...
+def paper_figures(name: str) -> Dict[str, Any]: ...

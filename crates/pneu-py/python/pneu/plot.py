@@ -1,0 +1,305 @@
+"""The paper's figures from a :class:`pneu.RunResult` (needs matplotlib).
+
+Every function returns a :class:`matplotlib.figure.Figure` built without
+pyplot (no global state, no GUI backend needed; ``fig.savefig("x.png")``
+renders with Agg). In Jupyter the figure displays itself.
+
+========  ==============================================  =====================
+paper     content                                         function
+========  ==============================================  =====================
+Fig. 4    errors, 0.25 Hz sine                            :func:`tracking_errors`
+Fig. 5    parameter estimates, 0.25 Hz sine               :func:`parameter_estimates`
+Fig. 6    errors, 0.5 Hz sine                             :func:`tracking_errors`
+Fig. 7    parameter estimates, 0.5 Hz sine                :func:`parameter_estimates`
+Fig. 8    steady-state response, smooth steps             :func:`step_response`
+Fig. 9    errors, multisine (period 8 s)                  :func:`tracking_errors`
+Fig. 10   parameter estimates, multisine                  :func:`parameter_estimates`
+Fig. 11   synchronization error with a load disturbance   :func:`synchronization_error`
+========  ==============================================  =====================
+
+:func:`paper_figure` draws figure N (running its scenario if needed),
+:func:`reproduce` writes all of them as PNG files.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Dict, Iterable, Optional, Sequence, Tuple
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+    from ._pneu import RunResult
+
+#: Paper figure number -> (scenario, kind of plot).
+FIGURES: Dict[int, Tuple[str, str]] = {
+    4: ("sine-0.25", "errors"),
+    5: ("sine-0.25", "estimates"),
+    6: ("sine-0.5", "errors"),
+    7: ("sine-0.5", "estimates"),
+    8: ("smooth-step", "step"),
+    9: ("multisine", "errors"),
+    10: ("multisine", "estimates"),
+    11: ("disturbance", "sigma"),
+}
+
+_TITLES = {
+    4: "Tracking errors and synchronization error, 0.25 Hz sine",
+    5: "Parameter estimation, 0.25 Hz sine",
+    6: "Tracking errors and synchronization error, 0.5 Hz sine",
+    7: "Parameter estimation, 0.5 Hz sine",
+    8: "Steady-state tracking response, smooth step trajectory",
+    9: "Tracking errors and synchronization error, periodic trajectory (period 8 s)",
+    10: "Parameter estimation, periodic trajectory (period 8 s)",
+    11: "Synchronization error, 0.5 Hz sine with a load disturbance on cylinder 1",
+}
+
+
+def _figure(nrows: int, height: float = 2.0, width: float = 8.0):
+    try:
+        from matplotlib.figure import Figure
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "pneu.plot needs matplotlib: pip install 'pneu[plot]' (or pip install matplotlib)"
+        ) from e
+    fig = Figure(figsize=(width, 0.8 + height * nrows), layout="constrained")
+    axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
+    return fig, axes
+
+
+def _note(ax, text: str) -> None:
+    ax.text(0.99, 0.95, text, transform=ax.transAxes, ha="right", va="top", fontsize=8,
+            bbox=dict(facecolor="white", alpha=0.85, lw=0, pad=1.5))
+
+
+def _label(result: "RunResult") -> str:
+    return f"{result.scenario}, {result.controller}, rig {result.rig}, seed {result.seed}"
+
+
+def _shade_load(ax, result: "RunResult") -> None:
+    load = result.load_step
+    if load:
+        ax.axvspan(load["start"], load["end"], color="tab:orange", alpha=0.12, lw=0)
+
+
+def _settle(ax, result: "RunResult") -> None:
+    if result.settle > 0:
+        ax.axvline(result.settle, color="0.6", lw=0.8, ls=":")
+
+
+def tracking_errors(result: "RunResult", title: Optional[str] = None) -> "Figure":
+    """Tracking errors e1, e2 and the synchronization error sigma_1 (mm)
+    against time (paper Figs. 4, 6, 9). The dotted line marks the settling
+    window of the metrics."""
+    fig, (a1, a2, a3) = _figure(3)
+    t = result.t
+    e = result.e * 1e3
+    s = result.sigma * 1e3
+    m = result.metrics() or {}
+    for ax, y, name, i in ((a1, e[:, 0], "$e_1$", 0), (a2, e[:, 1], "$e_2$", 1)):
+        ax.plot(t, y, lw=0.8, color="tab:blue")
+        ax.set_ylabel(f"{name} (mm)")
+        if m:
+            _note(ax, f"L2 {m['l2_e'][i]:.3f} mm, max {m['max_e'][i]:.3f} mm")
+    a3.plot(t, s, lw=0.8, color="tab:red")
+    a3.set_ylabel(r"$\varsigma_1$ (mm)")
+    if m:
+        _note(a3, f"L2 {m['l2_sigma']:.3f} mm, max {m['max_sigma']:.3f} mm")
+    for ax in (a1, a2, a3):
+        ax.grid(True, lw=0.3)
+        _settle(ax, result)
+        _shade_load(ax, result)
+    a3.set_xlabel("t (s)")
+    fig.suptitle(title or f"Tracking and synchronization errors ({_label(result)})", fontsize=10)
+    return fig
+
+
+def synchronization_error(result: "RunResult", title: Optional[str] = None) -> "Figure":
+    """The synchronization error sigma_1 (mm) and the load force (N) against
+    time, the load phase shaded (paper Fig. 11)."""
+    fig, (a1, a2) = _figure(2, height=2.2)
+    t = result.t
+    a1.plot(t, result.sigma * 1e3, lw=0.8, color="tab:red")
+    a1.set_ylabel(r"$\varsigma_1$ (mm)")
+    m = result.metrics() or {}
+    lp = m.get("load_phase") if m else None
+    if lp:
+        _note(a1, f"load phase: L2 {lp['l2_sigma_mm']:.3f} mm, max {lp['max_sigma_mm']:.3f} mm")
+    load = result.load
+    a2.plot(t, load[:, 0], lw=1.0, label="cylinder 1")
+    a2.plot(t, load[:, 1], lw=1.0, ls="--", label="cylinder 2")
+    a2.set_ylabel("$F_L$ (N)")
+    a2.legend(fontsize=8, loc="upper right")
+    for ax in (a1, a2):
+        ax.grid(True, lw=0.3)
+        _shade_load(ax, result)
+        _settle(ax, result)
+    a2.set_xlabel("t (s)")
+    fig.suptitle(title or f"Synchronization error under a load step ({_label(result)})", fontsize=10)
+    return fig
+
+
+def parameter_estimates(result: "RunResult", title: Optional[str] = None) -> "Figure":
+    """The online estimates theta1 = [b, A_f, -F_L + f_n] and theta2 = d_n
+    of both cylinders against time (paper Figs. 5, 7, 10). DIARC only."""
+    th1 = result.theta1
+    th2 = result.theta2
+    if th1.size == 0 or np.all(np.isnan(th1)):
+        raise ValueError(
+            f"{result.controller!r} has no parameter estimates (only DIARC controllers do)"
+        )
+    fig, axes = _figure(4, height=1.7)
+    t = result.t
+    names = [r"$\hat b$ (N s/m)", r"$\hat A_f$ (N)", r"$-\hat F_L + \hat f_n$ (N)"]
+    for j in range(3):
+        axes[j].plot(t, th1[:, 0, j], lw=1.0, label="cylinder 1")
+        axes[j].plot(t, th1[:, 1, j], lw=1.0, ls="--", label="cylinder 2")
+        axes[j].set_ylabel(names[j])
+    axes[3].plot(t, th2[:, 0], lw=1.0, label="cylinder 1")
+    axes[3].plot(t, th2[:, 1], lw=1.0, ls="--", label="cylinder 2")
+    axes[3].set_ylabel(r"$\hat d_n$")
+    axes[0].legend(fontsize=8, loc="best")
+    for ax in axes:
+        ax.grid(True, lw=0.3)
+        _shade_load(ax, result)
+    axes[-1].set_xlabel("t (s)")
+    fig.suptitle(title or f"Parameter estimates ({_label(result)})", fontsize=10)
+    return fig
+
+
+def step_response(result: "RunResult", title: Optional[str] = None) -> "Figure":
+    """Reference and both positions (m), and the synchronization error
+    (mm), for a point-to-point run (paper Fig. 8). The end-of-dwell metric
+    is annotated if the run has one."""
+    fig, (a1, a2) = _figure(2, height=2.6)
+    t = result.t
+    x = result.x
+    a1.plot(t, result.x_d, lw=1.6, color="0.7", label="$x_d$")
+    a1.plot(t, x[:, 0], lw=0.9, label="$x_1$")
+    a1.plot(t, x[:, 1], lw=0.9, ls="--", label="$x_2$")
+    a1.set_ylabel("position (m)")
+    a1.legend(fontsize=8, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), frameon=False)
+    a2.plot(t, result.sigma * 1e3, lw=0.8, color="tab:red")
+    a2.set_ylabel(r"$\varsigma_1$ (mm)")
+    m = result.metrics() or {}
+    eod = m.get("end_of_dwell") if m else None
+    text = []
+    if m:
+        text.append(f"max {m['max_sigma']:.3f} mm")
+    if eod:
+        text.append(f"end of dwell max {eod['max_mm']:.3f} mm")
+    if text:
+        _note(a2, ", ".join(text))
+    for ax in (a1, a2):
+        ax.grid(True, lw=0.3)
+        _settle(ax, result)
+    a2.set_xlabel("t (s)")
+    fig.suptitle(title or f"Step response ({_label(result)})", fontsize=10)
+    return fig
+
+
+def compare(results: Sequence["RunResult"], title: Optional[str] = None) -> "Figure":
+    """The synchronization error and the first tracking error of several
+    runs (e.g. diarc, diarc-uncoupled and pid on one scenario) overlaid."""
+    if not results:
+        raise ValueError("compare: no results")
+    fig, (a1, a2) = _figure(2, height=2.4)
+    for r in results:
+        a1.plot(r.t, r.e[:, 0] * 1e3, lw=0.8, label=r.controller)
+        a2.plot(r.t, r.sigma * 1e3, lw=0.8, label=r.controller)
+    a1.set_ylabel("$e_1$ (mm)")
+    a2.set_ylabel(r"$\varsigma_1$ (mm)")
+    a1.legend(fontsize=8, loc="upper right")
+    for ax in (a1, a2):
+        ax.grid(True, lw=0.3)
+        _settle(ax, results[0])
+        _shade_load(ax, results[0])
+    a2.set_xlabel("t (s)")
+    fig.suptitle(title or f"Controllers compared ({results[0].scenario}, rig {results[0].rig})",
+                 fontsize=10)
+    return fig
+
+
+_DRAW = {
+    "errors": tracking_errors,
+    "estimates": parameter_estimates,
+    "step": step_response,
+    "sigma": synchronization_error,
+}
+
+
+def paper_figure(number: int, result: Optional["RunResult"] = None, **simulate_kw) -> "Figure":
+    """Paper figure ``number`` (4-11) from ``result``, or from a fresh
+    ``pneu.simulate(<its scenario>, **simulate_kw)`` (default: DIARC with
+    the paper's gains, paper-like rig, seed 1)."""
+    if number not in FIGURES:
+        raise ValueError(f"no such figure: {number} (the paper's result figures are 4-11)")
+    scenario, kind = FIGURES[number]
+    if result is None:
+        from . import simulate
+
+        result = simulate(scenario, **simulate_kw)
+    elif result.scenario != scenario:
+        raise ValueError(
+            f"Fig. {number} shows scenario {scenario!r}, the result is {result.scenario!r}"
+        )
+    return _DRAW[kind](result, title=f"Fig. {number}: {_TITLES[number]}\n({_label(result)})")
+
+
+def reproduce(
+    outdir: "os.PathLike[str] | str",
+    *,
+    controller: str = "diarc",
+    rig: str = "paper-like",
+    seed: int = 1,
+    ts: float = 1e-3,
+    dpi: int = 110,
+    compare_controllers: Iterable[str] = (),
+) -> Dict[str, str]:
+    """Run every scenario and write the paper's Figs. 4-11 as PNG files into
+    ``outdir`` (``fig04_sine-0.25_errors.png``, ...). With
+    ``compare_controllers`` (e.g. ``("diarc", "diarc-uncoupled", "pid")``)
+    also one comparison figure per scenario (``compare_<scenario>.png``).
+    Returns {file name: path}."""
+    from . import run_suite
+
+    os.makedirs(outdir, exist_ok=True)
+    scen = []
+    for s, _ in FIGURES.values():
+        if s not in scen:
+            scen.append(s)
+    kinds = [controller] + [c for c in compare_controllers if c != controller]
+    results = run_suite(scen, kinds, rig, ts=ts, seed=seed)
+    by = {(r.scenario, r.controller): r for r in results}
+    written: Dict[str, str] = {}
+    for number, (s, kind) in FIGURES.items():
+        r = by[(s, controller)]
+        if not r.completed:
+            raise RuntimeError(f"{s} / {controller} diverged: {r.outcome}")
+        fig = paper_figure(number, r)
+        name = f"fig{number:02d}_{s}_{kind}.png"
+        path = os.path.join(os.fspath(outdir), name)
+        fig.savefig(path, dpi=dpi)
+        written[name] = path
+    if len(kinds) > 1:
+        for s in scen:
+            fig = compare([by[(s, k)] for k in kinds])
+            name = f"compare_{s}.png"
+            path = os.path.join(os.fspath(outdir), name)
+            fig.savefig(path, dpi=dpi)
+            written[name] = path
+    return written
+
+
+__all__ = [
+    "FIGURES",
+    "compare",
+    "paper_figure",
+    "parameter_estimates",
+    "reproduce",
+    "step_response",
+    "synchronization_error",
+    "tracking_errors",
+]

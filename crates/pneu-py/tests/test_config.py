@@ -1,0 +1,172 @@
+"""Configuration objects: paper defaults, read/write, validation, copies."""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import pneu
+
+PAPER = {
+    "beta": [0.3, 0.3],
+    "lambda_": [100.0, 100.0],
+    "k_sigma": [45.0, 45.0],
+    "k_p": [30.0, 40.0],
+    "k_q": [400.0, 400.0],
+    "h1": [100.0, 100.0],
+    "eta1": [4.0, 4.0],
+    "h2": [400.0, 400.0],
+    "eta2": [10.0, 10.0],
+    "gamma_c1": [150.0, 150.0],
+    "dc1_max": [10.0, 10.0],
+    "gamma_c2": [10.0, 10.0],
+    "dc2_max": [10.0, 10.0],
+}
+
+
+def test_paper_defaults():
+    cfg = pneu.DiarcConfig()
+    for k, v in PAPER.items():
+        assert getattr(cfg, k).tolist() == v, k
+    assert cfg.ts == 1e-3
+    assert cfg.theta1.gamma0.tolist() == [100.0] * 3
+    assert cfg.theta1.forgetting == 0.1 and cfg.theta1.normalization == 0.1
+    assert cfg.theta1.rate_limit.tolist() == [10.0] * 3
+    assert cfg.theta1.covariance_bound == 1000.0
+    assert cfg.theta1.theta_min.tolist() == [0.0, 0.0, -100.0]
+    assert cfg.theta1.theta_max.tolist() == [300.0, 250.0, 100.0]
+    assert cfg.theta1.theta0.tolist() == [100.0, 80.0, 0.0]
+    assert cfg.theta2.gamma0 == 10.0 and cfg.theta2.rate_limit == 5.0
+    assert cfg.theta2.covariance_bound == 100.0
+    assert (cfg.theta2.theta_min, cfg.theta2.theta_max, cfg.theta2.theta0) == (-100.0, 100.0, 0.0)
+    assert (cfg.filter.pole, cfg.filter.natural_frequency, cfg.filter.damping) == (50.0, 100.0, 1.0)
+    assert cfg.model.mass == 2.6 and cfg.model.supply_pressure == 7e5
+    assert cfg == pneu.DiarcConfig.paper()
+    u = pneu.DiarcConfig("uncoupled")
+    assert u.beta.tolist() == [0, 0] and u.k_sigma.tolist() == [0, 0]
+    assert u == cfg.uncoupled()
+
+
+def test_write_fields():
+    cfg = pneu.DiarcConfig()
+    cfg.k_p = [35, 45]
+    cfg.beta = 0.2  # one value for both axes
+    cfg.theta1.forgetting = 0.2
+    cfg.theta1.theta0 = [90, 70, 0]
+    cfg.theta2.gamma0 = 5
+    cfg.filter.pole = 40
+    cfg.model.mass = 2.7
+    cfg.ts = 5e-4
+    assert cfg.k_p.tolist() == [35, 45] and cfg.beta.tolist() == [0.2, 0.2]
+    assert cfg.theta1.forgetting == 0.2 and cfg.theta1.theta0.tolist() == [90, 70, 0]
+    assert cfg.theta2.gamma0 == 5 and cfg.filter.pole == 40 and cfg.model.mass == 2.7
+    assert cfg.ts == 5e-4
+    d = cfg.to_dict()
+    assert d["k_p"] == [35, 45] and d["theta1"]["forgetting"] == 0.2
+    assert pneu.DiarcConfig(**d) == cfg
+    # Arrays are read-only copies: an in-place edit raises instead of being lost.
+    with pytest.raises(ValueError):
+        cfg.k_p[0] = 1.0
+
+
+def test_validation_names_the_field():
+    cfg = pneu.DiarcConfig()
+    cases = [
+        ("k_p", [-1.0, 40.0], "k_p"),
+        ("beta", math.nan, "beta"),
+        ("lambda_", 0.0, "lambda"),
+        ("eta2", [10.0, math.inf], "eta2"),
+        ("ts", -1e-3, "ts"),
+    ]
+    for name, value, field in cases:
+        with pytest.raises(ValueError, match=f"`{field}`"):
+            setattr(cfg, name, value)
+    with pytest.raises(ValueError, match="theta1.*forgetting"):
+        cfg.theta1.forgetting = -0.5
+    with pytest.raises(ValueError, match="theta_max|theta0"):
+        cfg.theta1.theta0 = [1000, 0, 0]
+    with pytest.raises(ValueError, match="pole"):
+        cfg.filter.pole = math.nan
+    # A rejected change leaves the configuration as it was.
+    assert cfg == pneu.DiarcConfig()
+    with pytest.raises(ValueError, match="k_q"):
+        pneu.DiarcConfig(k_q=-5)
+
+
+def test_update_is_atomic_and_rig_fields():
+    rig = pneu.RigConfig()
+    assert rig.friction == ("stribeck", "stribeck")
+    # coulomb above stiction alone is invalid; together with stiction it is fine.
+    with pytest.raises(ValueError, match="stiction"):
+        rig.coulomb = [100, 100]
+    rig.update(coulomb=[100, 100], stiction=[120, 130])
+    assert rig.coulomb.tolist() == [100, 100] and rig.stiction.tolist() == [120, 130]
+    rig.valve_frequency = [120, 140]
+    rig.valve_gain = [1.0, 1.1]
+    rig.pressure_noise = 0
+    rig.thermodynamics = "polytropic"
+    rig.spool_dynamics = False
+    rig.friction = ["smooth", "stribeck"]
+    assert rig.spool_dynamics == (False, False) and rig.friction == ("smooth", "stribeck")
+    with pytest.raises(ValueError, match="friction"):
+        rig.friction = "sticky"
+    with pytest.raises(ValueError, match="mass"):
+        rig.mass = [2.6, -1]
+    offsets, areas = rig.model.valve_table
+    assert offsets[0] == 0 and len(offsets) == len(areas) == 7
+    rig.model.valve_table = (offsets, areas * 1.1)
+    with pytest.raises(ValueError, match="valve_map"):
+        rig.model.valve_table = ([0.0, 1.0], [1e-6])
+    assert pneu.RigConfig("ideal") == pneu.RigConfig.ideal()
+    assert pneu.RigConfig("harsh").valve_frequency.tolist() == [100, 100]
+
+
+def test_copies_and_pickle():
+    cfg = pneu.DiarcConfig(k_p=[31, 41])
+    for c in (cfg.copy(), copy.copy(cfg), copy.deepcopy(cfg), pickle.loads(pickle.dumps(cfg))):
+        assert c == cfg and c is not cfg
+    c = cfg.replace(beta=0.1)
+    assert c.beta.tolist() == [0.1, 0.1] and cfg.beta.tolist() == [0.3, 0.3]
+    pid = pneu.PidConfig(kp=1000)
+    assert pickle.loads(pickle.dumps(pid)) == pid
+    rig = pneu.RigConfig(mass=[2.7, 2.5])
+    assert pickle.loads(pickle.dumps(rig)) == rig
+    m = pneu.Rig().measure()
+    assert pickle.loads(pickle.dumps(m)) == m
+
+
+def test_fields_and_repr():
+    f = pneu.DiarcConfig.fields()
+    assert "k_p" in f and "theta1.forgetting" in f and "K_p" in f["k_p"]
+    assert "DiarcConfig(beta=[0.3, 0.3]" in repr(pneu.DiarcConfig())
+    assert "k_p" in dir(pneu.DiarcConfig()) and "theta1" in dir(pneu.DiarcConfig())
+    assert "forgetting" in dir(pneu.DiarcConfig().theta1)
+    assert set(pneu.PidConfig.fields()) >= {"kp", "ki", "kd", "kc", "kci"}
+    assert set(pneu.RigConfig.fields()) >= {"mass", "viscous", "coulomb", "stiction",
+                                            "valve_gain", "valve_frequency", "pressure_noise"}
+
+
+def test_copies_from_rig_and_controller_are_read_only():
+    rig = pneu.Rig(mass=[2.7, 2.5])
+    cfg = rig.config
+    assert cfg.mass.tolist() == [2.7, 2.5] and not cfg.editable
+    with pytest.raises(AttributeError, match="read-only copy of the rig's configuration"):
+        cfg.mass = [2.6, 2.6]
+    with pytest.raises(AttributeError, match="read-only copy"):
+        cfg.model.supply_pressure = 6e5
+    with pytest.raises(AttributeError, match="read-only copy"):
+        cfg.update(viscous=1.0)
+    editable = cfg.copy()
+    editable.mass = [2.6, 2.6]
+    assert editable.editable and pneu.Rig(editable).config.mass.tolist() == [2.6, 2.6]
+    ctrl = pneu.Controller("diarc")
+    with pytest.raises(AttributeError, match="controller's configuration"):
+        ctrl.config.k_p = 1.0
+    with pytest.raises(AttributeError, match="controller's configuration"):
+        ctrl.config.theta1.forgetting = 0.3
+    c2 = ctrl.config.replace(k_p=[50, 60])
+    assert c2.editable and pneu.Controller(c2).config.k_p.tolist() == [50, 60]

@@ -1,0 +1,112 @@
+"""A closed loop stepped from Python (Rig and Controller, one call each per
+period) reproduces simulate() bit for bit with the same seed. The order is
+the runner's (src/runner.rs): set the load, evaluate the reference, measure,
+controller step, record the truth, rig step."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pneu
+
+
+def python_loop(scenario: str, controller, seed: int, duration: float, ts: float = 1e-3,
+                rig="paper-like"):
+    sc = pneu.Scenario(scenario)
+    plant = pneu.Rig(rig, seed=seed, ts=ts)
+    ctrl = pneu.Controller(controller, ts=ts) if isinstance(controller, str) else pneu.Controller(controller)
+    n = int(round(duration / ts))
+    x = np.empty((n, 2))
+    u = np.empty((n, 2))
+    pa = np.empty((n, 2))
+    theta1 = np.full((n, 2, 3), np.nan)
+    for k in range(n):
+        t = k * ts  # the runner's `k as f64 * ts`
+        plant.load_force = sc.load_at(t)
+        ref = sc.reference(t)
+        m = plant.measure()
+        u[k] = ctrl.step(m, ref)
+        truth = plant.truth()
+        x[k] = truth.x
+        pa[k] = truth.pa
+        d = ctrl.diagnostics
+        if ctrl.kind == "diarc":
+            theta1[k] = d["theta1"]
+        plant.step(u[k])
+    return x, u, pa, theta1
+
+
+@pytest.mark.parametrize(
+    "scenario,controller,seed,duration",
+    [
+        ("sine-0.25", "diarc", 1, 20.0),
+        ("disturbance", "diarc", 5, 9.0),  # includes the load step at 7.5 s
+        ("smooth-step", "pid", 2, 5.0),
+        ("sine-0.5", "diarc-uncoupled", 11, 4.0),
+    ],
+)
+def test_step_loop_equals_simulate(scenario, controller, seed, duration):
+    res = pneu.simulate(scenario, controller=controller, seed=seed, duration=duration)
+    assert res.completed
+    x, u, pa, theta1 = python_loop(scenario, controller, seed, duration)
+    assert len(res) == len(x)
+    np.testing.assert_array_equal(x, res.x)
+    np.testing.assert_array_equal(u, res.u)
+    np.testing.assert_array_equal(pa, res.pa)
+    if controller.startswith("diarc"):
+        np.testing.assert_array_equal(theta1, res.theta1)
+
+
+def test_step_loop_custom_config_and_rig():
+    cfg = pneu.DiarcConfig(k_q=300.0, h2=[350.0, 380.0])
+    rig = pneu.RigConfig("harsh", mass=[2.7, 2.5], pressure_noise=100.0)
+    res = pneu.simulate("sine-0.25", controller=cfg, rig=rig, seed=4, duration=3.0)
+    assert res.rig == "custom" and res.controller == "diarc (custom)"
+    x, u, _, _ = python_loop("sine-0.25", cfg, 4, 3.0, rig=rig)
+    np.testing.assert_array_equal(x, res.x)
+    np.testing.assert_array_equal(u, res.u)
+
+
+def test_dict_and_object_measurements_equal_measurement():
+    rig = pneu.Rig("paper-like", seed=9)
+    a, b, c = pneu.Controller("diarc"), pneu.Controller("diarc"), pneu.Controller("diarc")
+    sc = pneu.Scenario("sine-0.5")
+
+    class Obj:
+        def __init__(self, m):
+            self.x, self.xdot, self.pa, self.pb, self.p_supply = m.x, m.xdot, m.pa, m.pb, m.p_supply
+
+    for k in range(500):
+        t = k * 1e-3
+        r = sc.reference(t)
+        m = rig.measure()
+        ua = a.step(m, r)
+        ub = b.step(m.to_dict(), np.array(r))
+        uc = c.step(Obj(m), list(r))
+        np.testing.assert_array_equal(ua, ub)
+        np.testing.assert_array_equal(ua, uc)
+        rig.step(ua)
+
+
+def test_reset_reproduces():
+    sc = pneu.Scenario("sine-0.25")
+    rig = pneu.Rig(seed=3)
+    ctrl = pneu.Controller()
+
+    def run():
+        us = []
+        for k in range(300):
+            m = rig.measure()
+            u = ctrl.step(m, sc.reference(k * 1e-3))
+            us.append(u)
+            rig.step(u)
+        return np.array(us), ctrl.estimates["theta1"].copy()
+
+    u1, th1 = run()
+    rig.reset()
+    ctrl.reset()
+    assert ctrl.steps == 0 and rig.steps == 0 and ctrl.diagnostics is None
+    u2, th2 = run()
+    np.testing.assert_array_equal(u1, u2)
+    np.testing.assert_array_equal(th1, th2)

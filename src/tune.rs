@@ -1,0 +1,1 @@
+//! Gain tuner (work in progress).
