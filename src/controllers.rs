@@ -44,7 +44,7 @@ impl AnyController {
                     rec.dc1[i].push(d.dc1[i]);
                     rec.dc2[i].push(d.dc2[i]);
                 }
-                rec.fault.push(d.fault.map(|f| f as u32 + 1).unwrap_or(0));
+                rec.fault.push(d.fault_code());
             }
             _ => {
                 for i in 0..2 {

@@ -1,8 +1,11 @@
 //! The controller's configuration: every gain of SPEC 7, the nominal plant
 //! model, the estimator and filter configurations and the sample period.
 
+use crate::antiwindup::AntiWindup;
 use crate::coupling::Coupling;
 use crate::error::{check, Error};
+use crate::fault::{FaultPolicy, MeasurementLimits};
+use crate::supervisor::SupervisorConfig;
 use nalgebra::{RealField, SVector, Vector1, Vector3};
 use pneu_model::{convert as c, PlantModel};
 use rlse::{FilterConfig, RegressorFilter, RlsConfig};
@@ -57,6 +60,16 @@ pub struct DiarcConfig<T: RealField + Copy, const N: usize> {
     /// Sample period Ts, s (default 1e-3). The discretizations of Z, dc1,
     /// dc2, the estimators and the filter use it.
     pub ts: T,
+    /// Plausibility limits of the measurement (see [`crate::fault`]).
+    pub limits: MeasurementLimits<T>,
+    /// The command of a fault period and how the controller resumes (see
+    /// [`crate::fault`]).
+    pub fault_policy: FaultPolicy<T, N>,
+    /// Conditional integration of Z, dc1, dc2 (see [`crate::antiwindup`]).
+    pub anti_windup: AntiWindup<T, N>,
+    /// The synchronization supervisor of
+    /// [`crate::Controller::update_tracking`] (see [`crate::supervisor`]).
+    pub supervisor: SupervisorConfig<T>,
 }
 
 impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
@@ -67,6 +80,10 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
     /// thetadot1_M = [10, 10, 10], thetadot2_M = 5, rho1_M 1000, rho2_M 100,
     /// theta1 in [0, 0, -100]..[300, 250, 100] from [100, 80, 0], theta2 in
     /// [-100, 100] from 0; the filter p_f 50, w_f 100, zeta 1; Ts = 1 ms.
+    ///
+    /// Reliability defaults (not in the paper): [`MeasurementLimits::paper`],
+    /// the valve centre as the safe command with automatic resume,
+    /// [`AntiWindup::paper`] and [`SupervisorConfig::paper`].
     pub fn paper() -> Self {
         let v = |x: f64| SVector::<T, N>::repeat(c(x));
         let ts: T = c(1e-3);
@@ -110,7 +127,21 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
             },
             filter: FilterConfig::paper(),
             ts,
+            limits: MeasurementLimits::paper(),
+            fault_policy: FaultPolicy::centred(PlantModel::<T>::paper().valve.centre),
+            anti_windup: AntiWindup::paper(),
+            supervisor: SupervisorConfig::paper(),
         }
+    }
+
+    /// This configuration with the paper's behaviour only: no anti-windup
+    /// (Z unbounded), no supervisor holds, only finiteness checks of the
+    /// measurement. Fault periods still command the safe command.
+    pub fn without_safeguards(mut self) -> Self {
+        self.limits = MeasurementLimits::finite_only();
+        self.anti_windup = AntiWindup::disabled();
+        self.supervisor = SupervisorConfig::disabled();
+        self
     }
 
     /// The "no cross-coupling" baseline (SPEC 6 (a)): this configuration
@@ -180,6 +211,15 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
             config: "filter",
             error,
         })?;
+        self.limits.validate()?;
+        let valve = &self.model.valve;
+        for u in self.fault_policy.safe_command.iter() {
+            if !(u.is_finite() && *u >= valve.command_min && *u <= valve.command_max) {
+                return Err(Error::OutOfRange("safe_command"));
+            }
+        }
+        self.anti_windup.validate()?;
+        self.supervisor.validate()?;
         Ok(())
     }
 }

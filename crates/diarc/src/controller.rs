@@ -2,12 +2,15 @@
 //! ([`Diarc`]), state ([`DiarcState`]), one update per sample period, and
 //! the convenience [`Controller`] that owns both.
 
+use crate::antiwindup::{against, StallMonitor, WindupReport};
 use crate::compensation::{euler_steps, projected_rates};
 use crate::config::DiarcConfig;
 use crate::error::Error;
 use crate::estimation::{AxisEstimator, EstimationReport, EstimatorInput};
+use crate::fault::{Bounds, FaultKind, MeasurementFault, Resume};
 use crate::law::{LoadFlowTerms, LoadPressureTerms, ValveDirection};
-use crate::trajectory::Reference;
+use crate::supervisor::{SupervisorStatus, SyncSupervisor};
+use crate::trajectory::{Reference, Trajectory};
 use nalgebra::{RealField, SVector, Vector3};
 use pneu_model::{
     convert as c, known_pressure_term, ChamberConditions, Measurement, PathCoefficients,
@@ -24,15 +27,54 @@ pub trait SyncController<T: RealField + Copy, const N: usize> {
 }
 
 /// Why a period did not run the control law normally.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+///
+/// A field-less enum (its discriminant is a stable code, see
+/// [`Fault::code`]); the measurement faults carry their detail (axis,
+/// signal, kind) in [`Diagnostics::measurement_fault`]. In every variant
+/// but `NonFiniteDemand` the period is a fault period: the safe command
+/// ([`crate::FaultPolicy::safe_command`]) on every axis and no state update.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 pub enum Fault {
-    /// A measured value was NaN or infinite: valves centred, nothing updated.
+    /// A measured value was NaN or infinite (detail in
+    /// [`Diagnostics::measurement_fault`]).
     NonFiniteMeasurement,
-    /// The reference was NaN or infinite: valves centred, nothing updated.
+    /// The reference was NaN or infinite.
     NonFiniteReference,
     /// The law produced a non-finite q_Ld on some axis (overflow with
-    /// absurd but finite data): that valve centred, states kept finite.
+    /// absurd but finite data): that valve gets its safe command, the
+    /// states are kept finite. Not a fault period otherwise.
     NonFiniteDemand,
+    /// A measured value was finite but implausible: a position beyond the
+    /// stops by more than the margin, a pressure outside (0, 1.5 p_s], a
+    /// speed above the limit (detail in [`Diagnostics::measurement_fault`]).
+    MeasurementOutOfRange,
+    /// The supply pressure is too low to move the pistons.
+    SupplyLow,
+    /// The measurement is valid again but a measurement fault latched under
+    /// [`crate::Resume::Rearm`]: waiting for [`Controller::rearm`].
+    AwaitingRearm,
+}
+
+impl Fault {
+    /// A stable numeric code: 1 + the variant's position in declaration
+    /// order (0 is left for "no fault"), the same as `fault as u32 + 1`.
+    pub fn code(self) -> u32 {
+        self as u32 + 1
+    }
+
+    /// The fault of a rejected measurement.
+    pub fn of_measurement(f: &MeasurementFault) -> Self {
+        match f.kind {
+            FaultKind::NonFinite => Fault::NonFiniteMeasurement,
+            FaultKind::OutOfRange => Fault::MeasurementOutOfRange,
+            FaultKind::Low => Fault::SupplyLow,
+        }
+    }
+
+    /// Whether this is a fault period (safe command, nothing updated).
+    pub fn is_fault_period(self) -> bool {
+        !matches!(self, Fault::NonFiniteDemand)
+    }
 }
 
 /// Everything the controller computed in one period, for tuning and
@@ -96,10 +138,24 @@ pub struct Diagnostics<T: RealField + Copy, const N: usize> {
     pub estimation: [EstimationReport<T>; N],
     /// `None` in normal operation.
     pub fault: Option<Fault>,
+    /// The rejected signal of a measurement fault (axis, signal, kind).
+    pub measurement_fault: Option<MeasurementFault>,
+    /// What the anti-windup held in this period.
+    pub anti_windup: WindupReport<N>,
 }
 
 impl<T: RealField + Copy, const N: usize> Diagnostics<T, N> {
-    fn idle(state: &DiarcState<T, N>, fault: Fault) -> Self {
+    /// The fault code of this period: 0 in normal operation, else
+    /// [`Fault::code`].
+    pub fn fault_code(&self) -> u32 {
+        self.fault.map_or(0, Fault::code)
+    }
+
+    fn idle(
+        state: &DiarcState<T, N>,
+        fault: Fault,
+        measurement_fault: Option<MeasurementFault>,
+    ) -> Self {
         let z = SVector::zeros();
         let zt = LoadPressureTerms {
             model: z,
@@ -144,6 +200,8 @@ impl<T: RealField + Copy, const N: usize> Diagnostics<T, N> {
             f_p: z,
             estimation: [EstimationReport::held(); N],
             fault: Some(fault),
+            measurement_fault,
+            anti_windup: WindupReport::none(),
         }
     }
 }
@@ -174,6 +232,7 @@ pub struct Diarc<T: RealField + Copy, const N: usize> {
     pub(crate) robust2: SVector<T, N>,
     pub(crate) inv_area: T,
     pub(crate) inv_mass: T,
+    bounds: Bounds<T>,
 }
 
 /// The controller's state: the integral Z of sigma, dc1_hat, dc2_hat, the
@@ -187,6 +246,13 @@ pub struct DiarcState<T: RealField + Copy, const N: usize> {
     estimators: [AxisEstimator<T>; N],
     u_prev: SVector<T, N>,
     started: bool,
+    /// The filters restart at rest on the next valid period (after a fault
+    /// period).
+    restart: bool,
+    /// A measurement fault latched under `Resume::Rearm`.
+    latched: bool,
+    stall: StallMonitor<N>,
+    supervisor: SyncSupervisor<T>,
 }
 
 impl<T: RealField + Copy, const N: usize> DiarcState<T, N> {
@@ -243,14 +309,30 @@ impl<T: RealField + Copy, const N: usize> DiarcState<T, N> {
     pub fn started(&self) -> bool {
         self.started
     }
-}
 
-fn measurement_finite<T: RealField + Copy, const N: usize>(m: &Measurement<T, N>) -> bool {
-    m.p_supply.is_finite()
-        && m.x.iter().all(|v| v.is_finite())
-        && m.xdot.iter().all(|v| v.is_finite())
-        && m.pa.iter().all(|v| v.is_finite())
-        && m.pb.iter().all(|v| v.is_finite())
+    /// Whether a measurement fault has latched (under
+    /// [`crate::Resume::Rearm`]) and the controller waits for
+    /// [`DiarcState::rearm`].
+    pub fn awaiting_rearm(&self) -> bool {
+        self.latched
+    }
+
+    /// Clear a latched measurement fault: the next period with a valid
+    /// measurement runs the law again (filters restarted at rest). A no-op
+    /// if nothing latched.
+    pub fn rearm(&mut self) {
+        self.latched = false;
+    }
+
+    /// The anti-windup's stall counters.
+    pub fn stall_monitor(&self) -> &StallMonitor<N> {
+        &self.stall
+    }
+
+    /// The synchronization supervisor of [`Diarc::update_tracking`].
+    pub fn supervisor(&self) -> &SyncSupervisor<T> {
+        &self.supervisor
+    }
 }
 
 impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
@@ -275,7 +357,18 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             robust2,
             inv_area: T::one() / cfg.model.cylinder.area,
             inv_mass: T::one() / cfg.model.mass,
+            bounds: Bounds::new(
+                &cfg.limits,
+                cfg.model.cylinder.half_stroke(),
+                cfg.model.supply_pressure,
+            ),
         })
+    }
+
+    /// Check a measurement against [`DiarcConfig::limits`]: the first
+    /// offending signal, or `None` if the measurement is valid.
+    pub fn check_measurement(&self, m: &Measurement<T, N>) -> Option<MeasurementFault> {
+        self.bounds.check(m)
     }
 
     /// The validated configuration.
@@ -299,6 +392,10 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             estimators: [AxisEstimator::new(self.rls1, self.rls2); N],
             u_prev: SVector::repeat(self.cfg.model.valve.centre),
             started: false,
+            restart: true,
+            latched: false,
+            stall: StallMonitor::new(),
+            supervisor: SyncSupervisor::from_valid(self.cfg.supervisor),
         }
     }
 
@@ -331,23 +428,21 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     ) -> Output<T, N> {
         let cfg = &self.cfg;
         let model = &cfg.model;
-        let centre = SVector::repeat(model.valve.centre);
-        let fault = if !measurement_finite(m) {
-            Some(Fault::NonFiniteMeasurement)
+        let measurement_fault = self.bounds.check(m);
+        let fault = if let Some(f) = &measurement_fault {
+            Some(Fault::of_measurement(f))
         } else if !reference.is_finite() {
             Some(Fault::NonFiniteReference)
+        } else if state.latched {
+            Some(Fault::AwaitingRearm)
         } else {
             None
         };
         if let Some(f) = fault {
-            for e in state.estimators.iter_mut() {
-                e.hold();
+            if measurement_fault.is_some() && cfg.fault_policy.resume == Resume::Rearm {
+                state.latched = true;
             }
-            state.u_prev = centre;
-            return Output {
-                u: centre,
-                diagnostics: Diagnostics::idle(state, f),
-            };
+            return self.fault_period(state, f, measurement_fault);
         }
 
         // Known physics at this measurement.
@@ -368,11 +463,14 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             p_load: p_load[i],
             known_rate: known_rate[i],
         });
-        if !state.started {
+        if state.restart || !state.started {
+            // First valid period, or the first after fault periods: every
+            // filter channel at rest for this input (no derivative spike).
             for (e, inp) in state.estimators.iter_mut().zip(inputs.iter()) {
                 e.start(inp);
             }
             state.started = true;
+            state.restart = false;
         }
 
         let theta1 = state.theta1();
@@ -383,7 +481,24 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let demand =
             self.load_pressure_demand(&m.x, &m.xdot, &theta1, &state.dc1, &state.z, reference);
         let err = demand.errors;
-        let dc1_rate = projected_rates(&state.dc1, &err.r, &cfg.gamma_c1, &cfg.dc1_max);
+        // Anti-windup: which axes are stalled, and in which direction (from
+        // the previous commands, this velocity and this E).
+        let aw = &cfg.anti_windup;
+        let mut windup = WindupReport::<N>::none();
+        if aw.enabled {
+            state.stall.observe(&m.xdot, aw.stall_velocity);
+            let force = SVector::<T, N>::from_fn(|i, _| {
+                model.cylinder.area * p_load[i] + theta1.get(i).map_or(T::zero(), |t| t.z)
+            });
+            windup.stalled = state.stall.stalled(aw, &m.xdot, &err.e_c, &force);
+        }
+        let mut dc1_rate = projected_rates(&state.dc1, &err.r, &cfg.gamma_c1, &cfg.dc1_max);
+        for i in 0..N {
+            if against(windup.stalled[i], dc1_rate[i]) {
+                dc1_rate[i] = T::zero();
+                windup.dc1_held[i] = true;
+            }
+        }
         let rate = self.load_pressure_rate(
             &m.x,
             &m.xdot,
@@ -403,10 +518,15 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             &rate.pdot_ldc,
             &state.dc2,
         );
-        let dc2_rate = projected_rates(&state.dc2, &flow.e_p, &cfg.gamma_c2, &cfg.dc2_max);
+        let mut dc2_rate = projected_rates(&state.dc2, &flow.e_p, &cfg.gamma_c2, &cfg.dc2_max);
+        for i in 0..N {
+            if against(windup.stalled[i], dc2_rate[i]) {
+                dc2_rate[i] = T::zero();
+                windup.dc2_held[i] = true;
+            }
+        }
         // Step 3.
-        let valve = self.valve_command(&flow.q_ld, &paths);
-        let u = valve.u;
+        let mut valve = self.valve_command(&flow.q_ld, &paths);
         let u_unclamped = SVector::<T, N>::from_fn(|i, _| {
             let o = model.valve.offset_for_area(valve.area[i]);
             match valve.direction[i] {
@@ -414,6 +534,12 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
                 ValveDirection::TowardsB => model.valve.centre - o,
             }
         });
+        for i in 0..N {
+            if valve.invalid[i] {
+                valve.u[i] = cfg.fault_policy.safe_command[i];
+            }
+        }
+        let u = valve.u;
         let fault = valve
             .invalid
             .iter()
@@ -423,8 +549,27 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let diagnostics_base = (state.z, state.dc1, state.dc2);
 
         // State updates (forward Euler), then the estimators.
-        let z_next = state.z + err.sigma * cfg.ts;
+        let dz = err.sigma * cfg.ts;
+        if windup.any() {
+            let t = cfg.coupling.matrix();
+            for j in 0..N {
+                // dZ_j moves E_i by beta_i T_ji dZ_j.
+                windup.z_held[j] =
+                    (0..N).any(|i| against(windup.stalled[i], cfg.beta[i] * t[(j, i)] * dz[j]));
+            }
+        }
+        let mut z_next = state.z + dz;
+        for j in 0..N {
+            if windup.z_held[j] {
+                z_next[j] = state.z[j];
+            }
+        }
         if z_next.iter().all(|v| v.is_finite()) {
+            if aw.enabled {
+                for j in 0..N {
+                    z_next[j] = pneu_model::clamp(z_next[j], -aw.z_max[j], aw.z_max[j]);
+                }
+            }
             state.z = z_next;
         }
         state.dc1 = euler_steps(&state.dc1, &dc1_rate, cfg.ts, &cfg.dc1_max);
@@ -436,6 +581,9 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
                 _ => EstimationReport::held(),
             });
         state.u_prev = u;
+        state
+            .stall
+            .record(&u, model.valve.command_min, model.valve.command_max);
 
         let (ta, tb) = (
             SVector::from_fn(|i, _| cond[i].ta),
@@ -472,9 +620,82 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
                 f_p,
                 estimation,
                 fault,
+                measurement_fault: None,
+                anti_windup: windup,
             },
         }
     }
+
+    /// A fault period: the safe command on every axis, nothing updated
+    /// (estimator rates 0), the filters restart on the next valid period.
+    fn fault_period(
+        &self,
+        state: &mut DiarcState<T, N>,
+        fault: Fault,
+        measurement_fault: Option<MeasurementFault>,
+    ) -> Output<T, N> {
+        for e in state.estimators.iter_mut() {
+            e.hold();
+        }
+        let safe = self.cfg.fault_policy.safe_command;
+        state.u_prev = safe;
+        state.restart = true;
+        state.stall = StallMonitor::new();
+        Output {
+            u: safe,
+            diagnostics: Diagnostics::idle(state, fault, measurement_fault),
+        }
+    }
+
+    /// Clear a latched measurement fault ([`DiarcState::rearm`]).
+    pub fn rearm(&self, state: &mut DiarcState<T, N>) {
+        state.rearm();
+    }
+
+    /// One period that follows `traj` through the synchronization
+    /// supervisor ([`crate::supervisor`]): the supervisor decides from this
+    /// period's measured synchronization error (`T (x - x_d(tau))` at the
+    /// current supervised time tau) whether the common reference runs,
+    /// holds or ramps back up, then [`Diarc::update`] runs with that
+    /// reference. A fault period (invalid measurement, latched fault) holds
+    /// the supervised time too. `t` is the caller's (absolute) time, s.
+    pub fn update_tracking<Tr: Trajectory<T> + ?Sized>(
+        &self,
+        state: &mut DiarcState<T, N>,
+        m: &Measurement<T, N>,
+        traj: &Tr,
+        t: T,
+    ) -> Tracking<T, N> {
+        let valid = !state.latched && self.bounds.check(m).is_none();
+        let reference = if valid {
+            let x_d = traj.at(state.supervisor.time_at(t)).x;
+            let sigma = self.cfg.coupling.sync_error(&m.x.add_scalar(-x_d));
+            state.supervisor.reference(traj, t, &sigma)
+        } else {
+            state.supervisor.hold_reference(traj, t)
+        };
+        let out = self.update(state, m, &reference);
+        Tracking {
+            u: out.u,
+            diagnostics: out.diagnostics,
+            reference,
+            supervisor: state.supervisor.status(),
+        }
+    }
+}
+
+/// The result of [`Diarc::update_tracking`]: the output of the period, the
+/// reference the law used and the supervisor's status.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Tracking<T: RealField + Copy, const N: usize> {
+    /// Valve commands, V.
+    pub u: SVector<T, N>,
+    /// What the controller computed.
+    pub diagnostics: Diagnostics<T, N>,
+    /// The (supervised) reference fed to the law.
+    pub reference: Reference<T>,
+    /// The supervisor after this period.
+    pub supervisor: SupervisorStatus<T>,
 }
 
 /// [`Diarc`] and its [`DiarcState`] in one value.
@@ -504,6 +725,23 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> {
     /// One period with the full diagnostics.
     pub fn update(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> Output<T, N> {
         self.diarc.update(&mut self.state, m, r)
+    }
+
+    /// One period following `traj` at time `t` through the synchronization
+    /// supervisor (see [`Diarc::update_tracking`]).
+    pub fn update_tracking<Tr: Trajectory<T> + ?Sized>(
+        &mut self,
+        m: &Measurement<T, N>,
+        traj: &Tr,
+        t: T,
+    ) -> Tracking<T, N> {
+        self.diarc.update_tracking(&mut self.state, m, traj, t)
+    }
+
+    /// Clear a latched measurement fault (under [`crate::Resume::Rearm`]):
+    /// the next period with a valid measurement runs the law again.
+    pub fn rearm(&mut self) {
+        self.state.rearm();
     }
 
     /// Back to the initial state.
