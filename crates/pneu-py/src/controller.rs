@@ -328,6 +328,18 @@ fn diarc_diagnostics<'py>(
     out.set_item("eps1", array(py, &eps(|r| r.eps1)))?;
     out.set_item("eps2", array(py, &eps(|r| r.eps2)))?;
     out.set_item("fault", fault_name(d.fault))?;
+    out.set_item("fault_code", d.fault_code())?;
+    // Which axis and signal a measurement fault names (None in normal periods).
+    match d.measurement_fault {
+        Some(mf) => {
+            let f = PyDict::new(py);
+            f.set_item("axis", mf.axis)?;
+            f.set_item("signal", kebab(&format!("{:?}", mf.signal)))?;
+            f.set_item("kind", kebab(&format!("{:?}", mf.kind)))?;
+            out.set_item("measurement_fault", f)?;
+        }
+        None => out.set_item("measurement_fault", py.None())?,
+    }
     Ok(out)
 }
 

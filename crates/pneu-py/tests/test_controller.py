@@ -89,3 +89,21 @@ def test_reference_forms():
     del d["p_supply"]
     c = pneu.Controller()
     c.step(d, 0.02)
+
+
+def test_measurement_fault_names_axis_and_signal():
+    import math
+
+    import pneu
+
+    ctrl = pneu.Controller("diarc")
+    rig = pneu.Rig("paper-like", seed=1)
+    m = rig.measure()
+    ctrl.step(m, (0.0, 0.0, 0.0, 0.0))
+    assert ctrl.diagnostics["measurement_fault"] is None
+    bad = {"x": list(m.x), "xdot": list(m.xdot), "pa": [m.pa[0], math.nan], "pb": list(m.pb), "p_supply": m.p_supply}
+    u = ctrl.step(bad, (0.0, 0.0, 0.0, 0.0))
+    d = ctrl.diagnostics
+    assert d["fault"] is not None and d["fault_code"] != 0
+    assert d["measurement_fault"] == {"axis": 1, "signal": "pressure-a", "kind": "non-finite"}
+    assert list(u) == [5.0, 5.0]
