@@ -13,7 +13,7 @@ use crate::supervisor::{SupervisorStatus, SyncSupervisor};
 use crate::trajectory::{Reference, Trajectory};
 use nalgebra::{RealField, SVector, Vector3};
 use pneu_model::{
-    convert as c, known_pressure_term, ChamberConditions, Measurement, PathCoefficients,
+    convert as c, known_pressure_term, ChamberConditions, FlowLaw, Measurement, PathCoefficients,
 };
 use rlse::{RegressorFilter, Rls};
 
@@ -232,6 +232,8 @@ pub struct Diarc<T: RealField + Copy, const N: usize> {
     pub(crate) robust2: SVector<T, N>,
     pub(crate) inv_area: T,
     pub(crate) inv_mass: T,
+    /// The orifice law with its constants evaluated once (C1 costs a pow).
+    pub(crate) flow_law: FlowLaw<T>,
     bounds: Bounds<T>,
 }
 
@@ -357,6 +359,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             robust2,
             inv_area: T::one() / cfg.model.cylinder.area,
             inv_mass: T::one() / cfg.model.mass,
+            flow_law: cfg.model.gas.flow_law(),
             bounds: Bounds::new(
                 &cfg.limits,
                 cfg.model.cylinder.half_stroke(),
@@ -447,8 +450,9 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
 
         // Known physics at this measurement.
         let cond = self.conditions(m);
-        let paths: [PathCoefficients<T>; N] =
-            core::array::from_fn(|i| PathCoefficients::new(model, &cond[i]));
+        let paths: [PathCoefficients<T>; N] = core::array::from_fn(|i| {
+            PathCoefficients::with_flow_law(model, &self.flow_law, &cond[i])
+        });
         let f_p = SVector::<T, N>::from_fn(|i, _| known_pressure_term(model, &cond[i]));
         let p_load = m.pa - m.pb;
         // q_L of the command applied in the previous period at the current
