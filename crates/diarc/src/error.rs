@@ -55,30 +55,29 @@ pub(crate) mod check {
     use super::Error;
     use nalgebra::{RealField, SVector};
 
-    pub fn finite<T: RealField + Copy>(v: T, name: &'static str) -> Result<(), Error> {
-        if v.is_finite() {
-            Ok(())
-        } else {
-            Err(Error::NonFinite(name))
+    use pneu_model::error::check as model;
+
+    /// The field checks are pneu-model's; only the error type differs.
+    fn field(e: pneu_model::Error) -> Error {
+        match e {
+            pneu_model::Error::NonPositive(n) => Error::NonPositive(n),
+            pneu_model::Error::Negative(n) => Error::Negative(n),
+            pneu_model::Error::NonFinite(n) => Error::NonFinite(n),
+            pneu_model::Error::OutOfRange(n) => Error::OutOfRange(n),
+            other => Error::Model(other),
         }
+    }
+
+    pub fn finite<T: RealField + Copy>(v: T, name: &'static str) -> Result<(), Error> {
+        model::finite(v, name).map_err(field)
     }
 
     pub fn positive<T: RealField + Copy>(v: T, name: &'static str) -> Result<(), Error> {
-        finite(v, name)?;
-        if v > T::zero() {
-            Ok(())
-        } else {
-            Err(Error::NonPositive(name))
-        }
+        model::positive(v, name).map_err(field)
     }
 
     pub fn non_negative<T: RealField + Copy>(v: T, name: &'static str) -> Result<(), Error> {
-        finite(v, name)?;
-        if v >= T::zero() {
-            Ok(())
-        } else {
-            Err(Error::Negative(name))
-        }
+        model::non_negative(v, name).map_err(field)
     }
 
     pub fn all_finite<T: RealField + Copy, const N: usize>(

@@ -51,7 +51,8 @@
 //! 0.16/0.18 mm, at a limit 99.8 % of the periods, 487 g); harsh sine-0.25
 //! 0.63/0.65 mm.
 //!
-//! The test `tests/pid_baseline.rs` prints the resulting metrics.
+//! The test `tests/pid_baseline.rs` prints the resulting metrics; the grid is
+//! `cargo run --release -p diarc --example pid_tuning_grid`.
 
 use crate::coupling::Coupling;
 use crate::error::{check, Error};
