@@ -236,6 +236,7 @@ pub mod controller;
 pub mod coupling;
 pub mod error;
 pub mod estimation;
+pub mod extended;
 pub mod fault;
 pub mod law;
 pub mod pid;
