@@ -1,7 +1,7 @@
 //! The controllers the runner can drive, behind one enum.
 
 use crate::record::Record;
-use crate::runner::ControllerKind;
+use crate::runner::{ControllerKind, RigPreset};
 use diarc::{Controller, DiarcConfig, Reference, SyncController};
 use nalgebra::Vector2;
 use pneu_model::Measurement;
@@ -67,6 +67,23 @@ pub fn diarc_config(kind: ControllerKind, ts: f64) -> Option<DiarcConfig<f64, 2>
         ControllerKind::Diarc => Some(DiarcConfig::paper().with_ts(ts)),
         ControllerKind::DiarcUncoupled => Some(DiarcConfig::paper().uncoupled().with_ts(ts)),
         ControllerKind::Pid => None,
+        ControllerKind::DiarcTuned => Some(DiarcConfig::tuned().with_ts(ts)),
+    }
+}
+
+/// The DIARC configuration a kind stands for on a rig preset: as
+/// [`diarc_config`], except that `diarc-tuned` takes
+/// `DiarcConfig::tuned_harsh()` on the harsh rig.
+pub fn diarc_config_for(
+    kind: ControllerKind,
+    rig: RigPreset,
+    ts: f64,
+) -> Option<DiarcConfig<f64, 2>> {
+    match (kind, rig) {
+        (ControllerKind::DiarcTuned, RigPreset::Harsh) => {
+            Some(DiarcConfig::tuned_harsh().with_ts(ts))
+        }
+        _ => diarc_config(kind, ts),
     }
 }
 

@@ -11,11 +11,15 @@
 //! * [`metrics`]: the paper's metrics (L2 = rms and max of e and sigma after
 //!   a settling window), end-of-dwell and load-phase errors, valve activity
 //!   and air use;
-//! * [`table`]: the text table and the JSON document of the `pneu` command.
+//! * [`table`]: the text table and the JSON document of the `pneu` command;
+//! * [`tune`]: the gain tuner (Nelder-Mead over the closed loop);
+//! * [`maps`]: robustness maps over valve bandwidth and friction.
 
 pub mod controllers;
+pub mod maps;
 pub mod metrics;
 pub mod record;
 pub mod runner;
 pub mod scenario;
 pub mod table;
+pub mod tune;

@@ -18,7 +18,12 @@ use serde::Serialize;
 pub enum ControllerKind {
     /// DIARC with cross-coupling, the paper's gains (`DiarcConfig::paper()`).
     Diarc,
-    /// The same without cross-coupling (beta = 0, K_sigma = 0).
+    /// DIARC with gains tuned for the rig's valve by `pneu tune`:
+    /// `DiarcConfig::tuned()`, or `DiarcConfig::tuned_harsh()` when the rig
+    /// preset is `harsh` (also for a user-defined rig run under that preset).
+    DiarcTuned,
+    /// DIARC with the paper's gains without cross-coupling (beta = 0,
+    /// K_sigma = 0).
     DiarcUncoupled,
     /// Per-axis PID with feed-forward plus a cross-coupled PI on sigma.
     Pid,
@@ -31,6 +36,7 @@ impl ControllerKind {
             ControllerKind::Diarc,
             ControllerKind::DiarcUncoupled,
             ControllerKind::Pid,
+            ControllerKind::DiarcTuned,
         ]
     }
 
@@ -40,6 +46,7 @@ impl ControllerKind {
             ControllerKind::Diarc => "diarc",
             ControllerKind::DiarcUncoupled => "diarc-uncoupled",
             ControllerKind::Pid => "pid",
+            ControllerKind::DiarcTuned => "diarc-tuned",
         }
     }
 }
@@ -173,12 +180,14 @@ pub fn run(opts: &RunOptions) -> RunResult {
         }
         None => opts.rig.config(opts.ts),
     };
-    let built =
-        crate::controllers::build(opts.controller, opts.diarc_config, opts.ts).and_then(|c| {
-            Rig::new(rig_cfg, opts.seed)
-                .map(|r| (c, r))
-                .map_err(|e| format!("invalid rig: {e}"))
-        });
+    let custom = opts
+        .diarc_config
+        .or_else(|| crate::controllers::diarc_config_for(opts.controller, opts.rig, opts.ts));
+    let built = crate::controllers::build(opts.controller, custom, opts.ts).and_then(|c| {
+        Rig::new(rig_cfg, opts.seed)
+            .map(|r| (c, r))
+            .map_err(|e| format!("invalid rig: {e}"))
+    });
     let (ctrl, rig) = match built {
         Ok(pair) => pair,
         Err(reason) => {

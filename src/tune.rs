@@ -1,1 +1,912 @@
-//! Gain tuner (work in progress).
+//! The gain tuner: search the DIARC gains by simulation.
+//!
+//! [`tune`] runs the closed loop ([`crate::runner::run`] with
+//! [`RunOptions::diarc_config`]) on a rig (a preset or a user-defined
+//! [`RigConfig`]) for a set of scenarios and sensor-noise seeds, scores every
+//! run with a weighted [`Weights`] objective and minimises the mean score
+//! with argmin's Nelder-Mead simplex (no gradients) over a handful of gains
+//! in log-space ([`Param`]). The runs of one evaluation go in parallel
+//! (rayon); the result is deterministic for given options (the simulation is
+//! bit-for-bit reproducible and the scores are summed in a fixed order).
+//!
+//! The objective of one run, in natural units:
+//!
+//! ```text
+//! J = w_acc  * (L2[e1] + L2[e2]) / 2       mm
+//!   + w_sync * L2[sigma]                   mm
+//!   + w_valve * at_limit_fraction          (0..1)
+//!   + w_air  * air_g_per_s                 g/s
+//!   + w_peak * max(max|e1|, max|e2|, max|sigma|)   mm
+//!   + w_du   * mean_abs_du                 V
+//! ```
+//!
+//! averaged over every (scenario, noise seed) run; a diverged run scores
+//! [`DIVERGED_PENALTY`] (finite, so the simplex moves away from it), and a
+//! gain outside its [`Param::bounds`] adds a penalty growing with the
+//! distance (the simulation uses the clamped gain).
+//!
+//! The initial simplex is drawn from [`TuneOptions::seed`]
+//! (xoshiro256++): vertex 0 is the start configuration, vertex j a random
+//! log-space step of about [`TuneOptions::spread`] along parameter j plus a
+//! smaller random step along every parameter.
+
+use crate::metrics::Metrics;
+use crate::runner::{self, ControllerKind, Outcome, RigPreset, RunOptions};
+use crate::scenario::Scenario;
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{CostFunction, Executor, IterState, State, KV};
+use argmin::solver::neldermead::NelderMead;
+use diarc::DiarcConfig;
+use nalgebra::SVector;
+use pneu_model::RigConfig;
+use rand_xoshiro::rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Write;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// Score of a run that diverged (finite: the simplex needs numbers).
+pub const DIVERGED_PENALTY: f64 = 1000.0;
+
+/// Penalty per unit of log-distance outside a parameter's bounds.
+const BOUND_PENALTY: f64 = 100.0;
+
+/// A gain the tuner can move (every axis together; searched in log-space).
+///
+/// K_p and h1^2/(4 eta1) enter the law only as their sum K_r (Eqs. 19, 28
+/// and pdot_Ldc), K_q and h2^2/(4 eta2) only as their sum (Eqs. 33, 37):
+/// the tuner moves the sums, scaling both parts by the same factor.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Param {
+    /// The position-loop gain K_r = K_p + h1^2/(4 eta1) of axis 1, N s/m
+    /// (K_p and eta1 scaled; the other axes keep their ratio to axis 1).
+    KR,
+    /// The pressure-loop gain K_q + h2^2/(4 eta2), 1/s (K_q and eta2
+    /// scaled; h2 fixed).
+    KPressure,
+    /// The ratio of axis 2's position-loop gain K_r to axis 1's (axes 3, 5,
+    /// ... follow axis 1, 4, 6, ... axis 2).
+    KRRatio,
+    /// Lambda, 1/s.
+    Lambda,
+    /// K_sigma, N/m.
+    KSigma,
+    /// beta.
+    Beta,
+    /// gamma_c1: adaptation rate of the fast compensation dc1.
+    GammaC1,
+    /// dc1M, N: bound of the fast compensation dc1.
+    Dc1Max,
+    /// Upper bound of the Coulomb-friction estimate A_f (theta1[1]), N; the
+    /// initial estimate is lowered to it if above. A_f S_f(xd) with the
+    /// measured velocity acts as a relay at velocity reversals (a piston
+    /// that slips the wrong way gets pushed further); capping it stops that
+    /// limit cycle and leaves the friction to dc1 and the feedback.
+    AfMax,
+    /// Bound of the offset estimate theta1[2] = -F_L + f_n, N (symmetric,
+    /// +-value). The estimator's plant model does not know dc1, so with the
+    /// Coulomb estimate capped it reads the uncompensated friction as an
+    /// offset and ramps it (rate-limited) after every reversal, dragging a
+    /// tracking error along; a tight bound keeps it near 0.
+    FlMax,
+}
+
+impl Param {
+    /// Every parameter.
+    pub const ALL: [Param; 10] = [
+        Param::KR,
+        Param::KRRatio,
+        Param::KPressure,
+        Param::Lambda,
+        Param::KSigma,
+        Param::Beta,
+        Param::GammaC1,
+        Param::Dc1Max,
+        Param::AfMax,
+        Param::FlMax,
+    ];
+
+    /// Command-line name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Param::KR => "k_r",
+            Param::KPressure => "k_pl",
+            Param::KRRatio => "k_r_ratio",
+            Param::Lambda => "lambda",
+            Param::KSigma => "k_sigma",
+            Param::Beta => "beta",
+            Param::GammaC1 => "gamma_c1",
+            Param::Dc1Max => "dc1_max",
+            Param::AfMax => "af_max",
+            Param::FlMax => "fl_max",
+        }
+    }
+
+    /// Parse a command-line name.
+    pub fn parse(s: &str) -> Option<Param> {
+        Param::ALL.into_iter().find(|p| p.name() == s)
+    }
+
+    /// The range searched (values outside are clamped and penalised).
+    pub fn bounds(&self) -> (f64, f64) {
+        match self {
+            Param::KR => (10.0, 20000.0),
+            Param::KPressure => (5.0, 20000.0),
+            Param::KRRatio => (0.1, 10.0),
+            Param::Lambda => (5.0, 2000.0),
+            Param::KSigma => (0.01, 1e5),
+            Param::Beta => (1e-4, 30.0),
+            Param::GammaC1 => (1.0, 1e6),
+            Param::Dc1Max => (0.1, 500.0),
+            Param::AfMax => (0.1, 250.0),
+            Param::FlMax => (0.01, 100.0),
+        }
+    }
+
+    /// The value in a configuration (axis 1).
+    pub fn get(&self, c: &DiarcConfig<f64, 2>) -> f64 {
+        match self {
+            Param::KR => c.k_p[0] + c.h1[0] * c.h1[0] / (4.0 * c.eta1[0]),
+            Param::KPressure => c.k_q[0] + c.h2[0] * c.h2[0] / (4.0 * c.eta2[0]),
+            Param::KRRatio => {
+                (c.k_p[1] + c.h1[1] * c.h1[1] / (4.0 * c.eta1[1]))
+                    / (c.k_p[0] + c.h1[0] * c.h1[0] / (4.0 * c.eta1[0]))
+            }
+            Param::Lambda => c.lambda[0],
+            Param::KSigma => c.k_sigma[0],
+            Param::Beta => c.beta[0],
+            Param::GammaC1 => c.gamma_c1[0],
+            Param::Dc1Max => c.dc1_max[0],
+            Param::AfMax => c.theta1.theta_max[1],
+            Param::FlMax => c.theta1.theta_max[2],
+        }
+    }
+
+    /// Set the value in a configuration (see the variants).
+    pub fn set(&self, c: &mut DiarcConfig<f64, 2>, v: f64) {
+        let all = SVector::<f64, 2>::repeat(v);
+        match self {
+            Param::KR => {
+                let f = v / self.get(c);
+                c.k_p *= f;
+                c.eta1 /= f;
+            }
+            Param::KPressure => {
+                let f = v / self.get(c);
+                c.k_q *= f;
+                c.eta2 /= f;
+            }
+            Param::KRRatio => {
+                let f = v / self.get(c);
+                c.k_p[1] *= f;
+                c.eta1[1] /= f;
+            }
+            Param::Lambda => c.lambda = all,
+            Param::KSigma => c.k_sigma = all,
+            Param::Beta => c.beta = all,
+            Param::GammaC1 => c.gamma_c1 = all,
+            Param::Dc1Max => c.dc1_max = all,
+            Param::AfMax => {
+                c.theta1.theta_max[1] = v;
+                c.theta1.theta0[1] = DiarcConfig::<f64, 2>::paper().theta1.theta0[1].min(v);
+            }
+            Param::FlMax => {
+                c.theta1.theta_max[2] = v;
+                c.theta1.theta_min[2] = -v;
+                c.theta1.theta0[2] = c.theta1.theta0[2].clamp(-v, v);
+            }
+        }
+    }
+
+    /// The default search set: every parameter.
+    pub fn default_set() -> Vec<Param> {
+        Param::ALL.to_vec()
+    }
+}
+
+/// Weights of the objective (see the module documentation for the units).
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+pub struct Weights {
+    /// Accuracy: mean of `L2[e1]`, `L2[e2]`, per mm.
+    pub accuracy: f64,
+    /// Synchronization: `L2[sigma]`, per mm.
+    pub sync: f64,
+    /// Valve activity: fraction of periods at a command limit.
+    pub valve: f64,
+    /// Air use, per g/s.
+    pub air: f64,
+    /// Peak error: max(max|e1|, max|e2|, max|sigma|), per mm.
+    pub peak: f64,
+    /// Valve activity: mean |u(k) - u(k-1)|, per V.
+    pub du: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        Self {
+            accuracy: 1.0,
+            sync: 1.0,
+            valve: 5.0,
+            air: 0.01,
+            peak: 1.0,
+            du: 0.0,
+        }
+    }
+}
+
+impl Weights {
+    /// Parse `acc,sync,valve,air[,peak[,du]]` (missing trailing weights keep
+    /// their defaults).
+    pub fn parse(s: &str) -> Result<Weights, String> {
+        let v: Vec<f64> = s
+            .split(',')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("--weights: {e} in `{s}`"))?;
+        if !(4..=6).contains(&v.len()) {
+            return Err(format!(
+                "--weights wants acc,sync,valve,air[,peak[,du]] (4 to 6 numbers), got `{s}`"
+            ));
+        }
+        if v.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
+            return Err(format!("--weights must be finite and >= 0, got `{s}`"));
+        }
+        let d = Weights::default();
+        Ok(Weights {
+            accuracy: v[0],
+            sync: v[1],
+            valve: v[2],
+            air: v[3],
+            peak: v.get(4).copied().unwrap_or(d.peak),
+            du: v.get(5).copied().unwrap_or(d.du),
+        })
+    }
+
+    /// The weights as `acc,sync,valve,air,peak,du`.
+    pub fn to_arg(&self) -> String {
+        format!(
+            "{},{},{},{},{},{}",
+            self.accuracy, self.sync, self.valve, self.air, self.peak, self.du
+        )
+    }
+
+    /// The score of one run's metrics (None: diverged).
+    pub fn score(&self, m: Option<&Metrics>) -> f64 {
+        let Some(m) = m else {
+            return DIVERGED_PENALTY;
+        };
+        let peak = m.max_e[0].max(m.max_e[1]).max(m.max_sigma);
+        let j = self.accuracy * 0.5 * (m.l2_e[0] + m.l2_e[1])
+            + self.sync * m.l2_sigma
+            + self.valve * m.valve.at_limit_fraction
+            + self.air * m.valve.air_g_per_s
+            + self.peak * peak
+            + self.du * m.valve.mean_abs_du;
+        if j.is_finite() {
+            j.min(DIVERGED_PENALTY)
+        } else {
+            DIVERGED_PENALTY
+        }
+    }
+}
+
+/// What to tune, on what, how hard.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TuneOptions {
+    /// The rig preset (also its label in the report).
+    pub rig: RigPreset,
+    /// A user-defined rig instead of the preset.
+    pub rig_config: Option<RigConfig<f64, 2>>,
+    /// The scenarios of every evaluation.
+    pub scenarios: Vec<Scenario>,
+    /// The sensor-noise seeds of every evaluation (each scenario runs once
+    /// per seed).
+    pub noise_seeds: Vec<u64>,
+    /// The objective.
+    pub weights: Weights,
+    /// Seed of the initial simplex.
+    pub seed: u64,
+    /// Nelder-Mead iterations (each costs 1-2 evaluations, a shrink n).
+    pub iterations: u64,
+    /// The gains searched.
+    pub params: Vec<Param>,
+    /// The configuration the search starts from; every gain not in
+    /// `params` keeps its value.
+    pub start: DiarcConfig<f64, 2>,
+    /// Size of the initial simplex, log-space (natural log).
+    pub spread: f64,
+    /// Controller sample period, s.
+    pub ts: f64,
+    /// Settling window of the metrics, s.
+    pub settle: f64,
+    /// Print progress on stderr.
+    pub progress: bool,
+}
+
+impl TuneOptions {
+    /// Defaults for a rig preset: sine-0.25, sine-0.5 and multisine, noise
+    /// seed 1, [`Weights::default`], seed 1, 80 iterations,
+    /// [`Param::default_set`], starting from [`start_for_valve`] at the
+    /// rig's slowest valve, spread 0.5, Ts 1 ms.
+    pub fn new(rig: RigPreset) -> Self {
+        let rig_cfg = rig.config(1e-3);
+        Self {
+            rig,
+            rig_config: None,
+            scenarios: ["sine-0.25", "sine-0.5", "multisine"]
+                .iter()
+                .filter_map(|n| Scenario::preset(n))
+                .collect(),
+            noise_seeds: vec![1],
+            weights: Weights::default(),
+            seed: 1,
+            iterations: 80,
+            params: Param::default_set(),
+            start: start_for_valve(slowest_valve_hz(&rig_cfg)),
+            spread: 0.5,
+            ts: 1e-3,
+            settle: crate::metrics::SETTLE,
+            progress: false,
+        }
+    }
+
+    fn rig_config(&self) -> RigConfig<f64, 2> {
+        self.rig_config.unwrap_or_else(|| self.rig.config(self.ts))
+    }
+}
+
+/// The slowest valve of a rig, Hz.
+pub fn slowest_valve_hz(rig: &RigConfig<f64, 2>) -> f64 {
+    rig.axes
+        .iter()
+        .map(|a| a.valve_frequency)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The default starting point for a valve of natural frequency
+/// `valve_hz`, from `paper()` (found by hand on paper_like(); the reasons):
+///
+/// * the pressure-loop gain K_q + h2^2/(4 eta2) from 4400 1/s down to a
+///   quarter of the valve's bandwidth 2 pi f (236 1/s at 150 Hz): the
+///   paper's gain is far above what the valve can follow, so the law runs
+///   bang-bang (SPEC 7); above about half the bandwidth the pressure loop
+///   (spool lag + one period of delay) limit-cycles;
+/// * the Coulomb-friction estimate A_f capped at 5 N ([`Param::AfMax`]):
+///   the compensation A_f S_f(xd) of the noisy measured velocity drives a
+///   limit cycle at every velocity reversal once the pressure loop is slow
+///   enough to follow it;
+/// * the friction goes to the fast compensation instead: dc1M 10 -> 120 N,
+///   gamma_c1 150 -> 15000 (an integral of r that flips within ~0.1 s at a
+///   reversal);
+/// * the offset estimate theta1[2] bounded to +-1 N ([`Param::FlMax`]):
+///   otherwise it takes the friction the capped A_f leaves as an offset;
+/// * K_r 655 -> 715 N s/m (axis 2 x1.17), Lambda 100 -> 166 1/s.
+pub fn start_for_valve(valve_hz: f64) -> DiarcConfig<f64, 2> {
+    let mut c = DiarcConfig::<f64, 2>::paper();
+    Param::KPressure.set(&mut c, 2.0 * std::f64::consts::PI * valve_hz / 4.0);
+    Param::KR.set(&mut c, 715.0);
+    Param::KRRatio.set(&mut c, 1.17);
+    Param::Lambda.set(&mut c, 166.0);
+    Param::AfMax.set(&mut c, 5.0);
+    Param::FlMax.set(&mut c, 1.0);
+    Param::Dc1Max.set(&mut c, 120.0);
+    Param::GammaC1.set(&mut c, 15000.0);
+    c
+}
+
+/// One run of the best configuration.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunScore {
+    /// Scenario name.
+    pub scenario: &'static str,
+    /// Sensor-noise seed.
+    pub noise_seed: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// The metrics (None: diverged).
+    pub metrics: Option<Metrics>,
+    /// Its score.
+    pub score: f64,
+}
+
+/// What the tuner found.
+#[derive(Clone, Debug)]
+pub struct TuneReport {
+    /// The best configuration (validated).
+    pub config: DiarcConfig<f64, 2>,
+    /// The tuned gains (axis 1 for K_p).
+    pub gains: Vec<(Param, f64)>,
+    /// Its objective (mean score).
+    pub objective: f64,
+    /// The objective of the start configuration.
+    pub start_objective: f64,
+    /// The runs of the best configuration.
+    pub runs: Vec<RunScore>,
+    /// Closed-loop evaluations (each = every scenario x noise seed).
+    pub evaluations: usize,
+    /// Nelder-Mead iterations made.
+    pub iterations: u64,
+    /// Seed of the initial simplex.
+    pub seed: u64,
+    /// Best objective after each iteration.
+    pub history: Vec<f64>,
+    /// Why the search stopped.
+    pub termination: String,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// The options (for the report).
+    pub options: TuneOptions,
+}
+
+/// The search space: log-values of the parameters around a base config.
+struct Space {
+    params: Vec<Param>,
+    base: DiarcConfig<f64, 2>,
+}
+
+impl Space {
+    fn x0(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.get(&self.base).ln()).collect()
+    }
+
+    /// The configuration of a point and the out-of-bounds penalty.
+    fn config(&self, x: &[f64]) -> (DiarcConfig<f64, 2>, f64) {
+        let mut c = self.base;
+        let mut penalty = 0.0;
+        for (p, &xi) in self.params.iter().zip(x) {
+            let (lo, hi) = p.bounds();
+            let (llo, lhi) = (lo.ln(), hi.ln());
+            let xi = if xi.is_finite() { xi } else { llo };
+            let clamped = xi.clamp(llo, lhi);
+            penalty += BOUND_PENALTY * (xi - clamped).abs();
+            p.set(&mut c, clamped.exp());
+        }
+        (c, penalty)
+    }
+}
+
+struct Objective<'a> {
+    opts: &'a TuneOptions,
+    space: &'a Space,
+    rig: RigConfig<f64, 2>,
+    evals: Arc<AtomicUsize>,
+}
+
+impl Objective<'_> {
+    fn runs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<RunScore> {
+        let jobs: Vec<RunOptions> = self
+            .opts
+            .scenarios
+            .iter()
+            .flat_map(|s| {
+                self.opts.noise_seeds.iter().map(move |&seed| RunOptions {
+                    scenario: *s,
+                    controller: ControllerKind::Diarc,
+                    rig: self.opts.rig,
+                    rig_config: Some(self.rig),
+                    diarc_config: Some(*cfg),
+                    ts: self.opts.ts,
+                    seed,
+                    settle: self.opts.settle,
+                })
+            })
+            .collect();
+        let w = self.opts.weights;
+        jobs.par_iter()
+            .map(|j| {
+                let r = runner::run(j);
+                let score = w.score(r.metrics.as_ref());
+                RunScore {
+                    scenario: j.scenario.name,
+                    noise_seed: j.seed,
+                    outcome: r.outcome,
+                    metrics: r.metrics,
+                    score,
+                }
+            })
+            .collect()
+    }
+
+    fn mean(runs: &[RunScore]) -> f64 {
+        if runs.is_empty() {
+            return DIVERGED_PENALTY;
+        }
+        runs.iter().map(|r| r.score).sum::<f64>() / runs.len() as f64
+    }
+
+    fn evaluate(&self, x: &[f64]) -> f64 {
+        let (cfg, penalty) = self.space.config(x);
+        self.evals.fetch_add(1, Ordering::SeqCst);
+        if cfg.validate().is_err() {
+            return DIVERGED_PENALTY + penalty;
+        }
+        Self::mean(&self.runs(&cfg)) + penalty
+    }
+}
+
+impl CostFunction for Objective<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Self::Param) -> Result<f64, argmin::core::Error> {
+        Ok(self.evaluate(x))
+    }
+}
+
+/// Progress on stderr and the best-objective history.
+struct Progress {
+    enabled: bool,
+    total: u64,
+    evals: Arc<AtomicUsize>,
+    history: Arc<Mutex<Vec<f64>>>,
+    started: std::time::Instant,
+}
+
+type NmState = IterState<Vec<f64>, (), (), (), (), f64>;
+
+impl Observe<NmState> for Progress {
+    fn observe_iter(&mut self, state: &NmState, _kv: &KV) -> Result<(), argmin::core::Error> {
+        let best = state.get_best_cost();
+        if let Ok(mut h) = self.history.lock() {
+            h.push(best);
+        }
+        if self.enabled {
+            eprintln!(
+                "tune: iteration {:>3}/{} best objective {:.5} ({} evaluations, {:.1} s)",
+                state.get_iter(),
+                self.total,
+                best,
+                self.evals.load(Ordering::SeqCst),
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The initial simplex: n + 1 points in log-space drawn from `seed`.
+fn simplex(x0: &[f64], spread: f64, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut uniform = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let n = x0.len();
+    let mut pts = vec![x0.to_vec()];
+    for j in 0..n {
+        let mut p = x0.to_vec();
+        for (i, v) in p.iter_mut().enumerate() {
+            let u = 2.0 * uniform() - 1.0;
+            if i == j {
+                let sign = if u < 0.0 { -1.0 } else { 1.0 };
+                *v += sign * spread * (0.5 + 0.5 * u.abs());
+            } else {
+                *v += 0.25 * spread * u;
+            }
+        }
+        pts.push(p);
+    }
+    pts
+}
+
+/// The objective of one configuration under `opts` (its scenarios, noise
+/// seeds, weights, rig, Ts, settling window; the search options are not
+/// used): the mean score and every run. This is the number [`tune`]
+/// minimises, e.g. to compare a shipped configuration with a rerun.
+pub fn evaluate(
+    opts: &TuneOptions,
+    cfg: &DiarcConfig<f64, 2>,
+) -> Result<(f64, Vec<RunScore>), String> {
+    let cfg = cfg.with_ts(opts.ts);
+    cfg.validate()
+        .map_err(|e| format!("invalid configuration: {e}"))?;
+    let mut rig = opts.rig_config();
+    rig.ts = opts.ts;
+    rig.validate().map_err(|e| format!("invalid rig: {e}"))?;
+    let space = Space {
+        params: Vec::new(),
+        base: cfg,
+    };
+    let objective = Objective {
+        opts,
+        space: &space,
+        rig,
+        evals: Arc::new(AtomicUsize::new(0)),
+    };
+    let runs = objective.runs(&cfg);
+    Ok((Objective::mean(&runs), runs))
+}
+
+/// Tune the gains (see the module documentation). Errors name a bad option.
+pub fn tune(opts: &TuneOptions) -> Result<TuneReport, String> {
+    if opts.scenarios.is_empty() {
+        return Err("no scenarios to tune on".into());
+    }
+    if opts.noise_seeds.is_empty() {
+        return Err("no noise seeds".into());
+    }
+    if opts.params.is_empty() {
+        return Err("no parameters to tune".into());
+    }
+    if !(opts.spread.is_finite() && opts.spread > 0.0) {
+        return Err(format!("spread must be > 0, got {}", opts.spread));
+    }
+    if !(opts.ts > 0.0 && opts.ts <= 0.01) {
+        return Err(format!("ts must be in (0, 0.01] s, got {}", opts.ts));
+    }
+    let start = opts.start.with_ts(opts.ts);
+    start
+        .validate()
+        .map_err(|e| format!("invalid start configuration: {e}"))?;
+    let rig = {
+        let mut r = opts.rig_config();
+        r.ts = opts.ts;
+        r
+    };
+    rig.validate().map_err(|e| format!("invalid rig: {e}"))?;
+    let started = std::time::Instant::now();
+    let space = Space {
+        params: opts.params.clone(),
+        base: start,
+    };
+    let evals = Arc::new(AtomicUsize::new(0));
+    let history = Arc::new(Mutex::new(Vec::new()));
+    let objective = Objective {
+        opts,
+        space: &space,
+        rig,
+        evals: evals.clone(),
+    };
+    let start_runs = objective.runs(&start);
+    let start_objective = Objective::mean(&start_runs);
+    if opts.progress {
+        eprintln!(
+            "tune: rig {}, {} scenario(s) x {} noise seed(s), {} parameters, seed {}; start objective {:.5}",
+            opts.rig.label(),
+            opts.scenarios.len(),
+            opts.noise_seeds.len(),
+            opts.params.len(),
+            opts.seed,
+            start_objective
+        );
+    }
+    let x0 = space.x0();
+    let solver = NelderMead::<Vec<f64>, f64>::new(simplex(&x0, opts.spread, opts.seed))
+        .with_sd_tolerance(1e-6)
+        .map_err(|e| e.to_string())?;
+    let progress = Progress {
+        enabled: opts.progress,
+        total: opts.iterations,
+        evals: evals.clone(),
+        history: history.clone(),
+        started,
+    };
+    let result = Executor::new(objective, solver)
+        .configure(|s| s.max_iters(opts.iterations))
+        .add_observer(progress, ObserverMode::Always)
+        .run()
+        .map_err(|e| format!("optimizer failed: {e}"))?;
+    let state = result.state();
+    let termination = state
+        .get_termination_reason()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|| "-".into());
+    let iterations = state.get_iter();
+    let best_x = state.get_best_param().cloned().unwrap_or(x0);
+    let (mut config, _) = space.config(&best_x);
+    // The start wins if the search found nothing better.
+    let objective = Objective {
+        opts,
+        space: &space,
+        rig,
+        evals: evals.clone(),
+    };
+    let mut runs = objective.runs(&config);
+    let mut best = Objective::mean(&runs);
+    if start_objective <= best {
+        config = start;
+        runs = start_runs;
+        best = start_objective;
+    }
+    config
+        .validate()
+        .map_err(|e| format!("tuned configuration invalid: {e}"))?;
+    let gains = opts.params.iter().map(|p| (*p, p.get(&config))).collect();
+    let history = history.lock().map(|h| h.clone()).unwrap_or_default();
+    Ok(TuneReport {
+        config,
+        gains,
+        objective: best,
+        start_objective,
+        runs,
+        evaluations: evals.load(Ordering::SeqCst),
+        iterations,
+        seed: opts.seed,
+        history,
+        termination,
+        wall_s: started.elapsed().as_secs_f64(),
+        options: opts.clone(),
+    })
+}
+
+impl TuneReport {
+    /// The tuned configuration as Rust code: the body of a
+    /// `DiarcConfig<T, N>` constructor built from `paper()` (every value
+    /// printed to round-trip exactly in f64).
+    pub fn rust_code(&self, fn_name: &str, doc: &str) -> String {
+        let c = &self.config;
+        let p = DiarcConfig::<f64, 2>::paper();
+        let mut out = String::new();
+        for line in doc.lines() {
+            let _ = writeln!(out, "    /// {line}");
+        }
+        let _ = writeln!(out, "    pub fn {fn_name}() -> Self {{");
+        let _ = writeln!(
+            out,
+            "        let v = |x: f64| SVector::<T, N>::repeat(c(x));"
+        );
+        let _ = writeln!(out, "        let mut cfg = Self::paper();");
+        let field = |out: &mut String, name: &str, a: &SVector<f64, 2>, b: &SVector<f64, 2>| {
+            if a == b {
+                return;
+            }
+            if a[0] == a[1] {
+                let _ = writeln!(out, "        cfg.{name} = v({:?});", a[0]);
+            } else {
+                let _ = writeln!(
+                    out,
+                    "        cfg.{name} = SVector::from_fn(|i, _| c(if i % 2 == 0 {{ {:?} }} else {{ {:?} }}));",
+                    a[0], a[1]
+                );
+            }
+        };
+        field(&mut out, "beta", &c.beta, &p.beta);
+        field(&mut out, "lambda", &c.lambda, &p.lambda);
+        field(&mut out, "k_sigma", &c.k_sigma, &p.k_sigma);
+        field(&mut out, "k_p", &c.k_p, &p.k_p);
+        field(&mut out, "k_q", &c.k_q, &p.k_q);
+        field(&mut out, "h1", &c.h1, &p.h1);
+        field(&mut out, "eta1", &c.eta1, &p.eta1);
+        field(&mut out, "h2", &c.h2, &p.h2);
+        field(&mut out, "eta2", &c.eta2, &p.eta2);
+        field(&mut out, "gamma_c1", &c.gamma_c1, &p.gamma_c1);
+        field(&mut out, "dc1_max", &c.dc1_max, &p.dc1_max);
+        field(&mut out, "gamma_c2", &c.gamma_c2, &p.gamma_c2);
+        field(&mut out, "dc2_max", &c.dc2_max, &p.dc2_max);
+        for (name, a, b) in [
+            ("theta_min", &c.theta1.theta_min, &p.theta1.theta_min),
+            ("theta_max", &c.theta1.theta_max, &p.theta1.theta_max),
+            ("theta0", &c.theta1.theta0, &p.theta1.theta0),
+        ] {
+            for i in 0..3 {
+                if a[i] != b[i] {
+                    let _ = writeln!(out, "        cfg.theta1.{name}[{i}] = c({:?});", a[i]);
+                }
+            }
+        }
+        let _ = writeln!(out, "        cfg");
+        let _ = writeln!(out, "    }}");
+        out
+    }
+
+    /// The `pneu tune` command that reproduces this report (for preset rigs
+    /// and the default start).
+    pub fn command(&self) -> String {
+        let o = &self.options;
+        let mut s = format!("pneu tune --rig {}", o.rig.label());
+        for sc in &o.scenarios {
+            let _ = write!(s, " --scenario {}", sc.name);
+        }
+        for n in &o.noise_seeds {
+            let _ = write!(s, " --noise-seed {n}");
+        }
+        let _ = write!(
+            s,
+            " --seed {} --iterations {} --weights {} --params {} --spread {}",
+            o.seed,
+            o.iterations,
+            o.weights.to_arg(),
+            o.params
+                .iter()
+                .map(|p| p.name())
+                .collect::<Vec<_>>()
+                .join(","),
+            o.spread
+        );
+        if o.ts != 1e-3 {
+            let _ = write!(s, " --ts {}", o.ts);
+        }
+        if o.settle != crate::metrics::SETTLE {
+            let _ = write!(s, " --settle {}", o.settle);
+        }
+        s
+    }
+
+    /// A text report: the objective, the gains, the runs.
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "best objective {:.6} (start {:.6}); {} evaluations, {} iterations ({}), seed {}, {:.1} s",
+            self.objective,
+            self.start_objective,
+            self.evaluations,
+            self.iterations,
+            self.termination,
+            self.seed,
+            self.wall_s
+        );
+        let _ = writeln!(out, "gains:");
+        for (p, v) in &self.gains {
+            let _ = writeln!(out, "  {:<9} {:.6}", p.name(), v);
+        }
+        let _ = writeln!(
+            out,
+            "{:<12} {:>4} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7} {:>8}",
+            "scenario",
+            "seed",
+            "L2[e1/e2]",
+            "max|e1/e2|",
+            "L2[sig]",
+            "max|sig|",
+            "limit%",
+            "|du|V",
+            "air g/s",
+            "score"
+        );
+        for r in &self.runs {
+            match &r.metrics {
+                Some(m) => {
+                    let _ = writeln!(
+                        out,
+                        "{:<12} {:>4} {:>11} {:>11} {:>8.2} {:>8.2} {:>7.1} {:>7.3} {:>7.3} {:>8.4}",
+                        r.scenario,
+                        r.noise_seed,
+                        format!("{:.2}/{:.2}", m.l2_e[0], m.l2_e[1]),
+                        format!("{:.2}/{:.2}", m.max_e[0], m.max_e[1]),
+                        m.l2_sigma,
+                        m.max_sigma,
+                        m.valve.at_limit_fraction * 100.0,
+                        m.valve.mean_abs_du,
+                        m.valve.air_g_per_s,
+                        r.score
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        out,
+                        "{:<12} {:>4} {}",
+                        r.scenario,
+                        r.noise_seed,
+                        r.outcome.describe()
+                    );
+                }
+            }
+        }
+        out
+    }
+
+    /// The report as JSON (schema `pneu.tune/1`).
+    pub fn json(&self) -> serde_json::Value {
+        let gains: serde_json::Map<String, serde_json::Value> = self
+            .gains
+            .iter()
+            .map(|(p, v)| (p.name().to_string(), serde_json::json!(v)))
+            .collect();
+        serde_json::json!({
+            "schema": "pneu.tune/1",
+            "rig": self.options.rig,
+            "seed": self.seed,
+            "iterations": self.iterations,
+            "evaluations": self.evaluations,
+            "objective": self.objective,
+            "start_objective": self.start_objective,
+            "termination": self.termination,
+            "wall_s": self.wall_s,
+            "weights": self.options.weights,
+            "gains": gains,
+            "history": self.history,
+            "runs": self.runs,
+            "command": self.command(),
+        })
+    }
+}

@@ -242,6 +242,7 @@ pub mod law;
 pub mod pid;
 pub mod supervisor;
 pub mod trajectory;
+pub mod tuned;
 
 pub use antiwindup::{AntiWindup, WindupReport};
 pub use config::DiarcConfig;

@@ -1,0 +1,130 @@
+//! Gains tuned for the simulated rigs by `pneu tune` (the root package's
+//! Nelder-Mead tuner, `pneu::tune`), as an alternative to the paper's
+//! [`DiarcConfig::paper`], which is kept faithful.
+//!
+//! The paper's pressure-loop gain K_q + h2^2/(4 eta2) = 4400 1/s is far above
+//! the valve's bandwidth, so with `paper()` the valve command sits at a limit
+//! in ~96 % of the periods (SPEC 7). The tuned configurations differ from
+//! `paper()` in the gains below and nothing else (the estimators' other
+//! settings, the filter, the model, the safeguards are `paper()`'s):
+//!
+//! | | paper() | tuned() (150 Hz) | tuned_harsh() (100 Hz) |
+//! |---|---|---|---|
+//! | K_q + h2^2/(4 eta2), 1/s | 4400 | 206 | 235 |
+//! | K_r = K_p + h1^2/(4 eta1), N s/m (axis 1 / 2) | 655 / 665 | 445 / 587 | 280 / 377 |
+//! | Lambda, 1/s | 100 | 241 | 136 |
+//! | K_sigma, N/m | 45 | 78 | 88 |
+//! | beta | 0.3 | 0.43 | 0.34 |
+//! | gamma_c1 | 150 | 44134 | 51309 |
+//! | dc1M, N | 10 | 385 | 187 |
+//! | A_f bound (`theta1.theta_max[1]`), N | 250 | 1.9 | 1.3 |
+//! | offset bound (`theta1` index 2), N | +-100 | +-2.5 | +-2.3 |
+//!
+//! What the tuner found: a pressure loop at about a quarter of the valve's
+//! bandwidth, the Coulomb friction left to the fast compensation dc1 (a
+//! large, fast, bounded integral of r) instead of the estimate A_f S_f(xd)
+//! of the noisy measured velocity (which relays at every reversal), and the
+//! estimator's offset held near zero (else it absorbs the friction the capped
+//! A_f leaves). On the paper-like rig the valve is then at a limit in 3-4 %
+//! of the periods instead of 96 %, air use drops from ~24 to ~4 g/s, and the
+//! errors drop too (README of the root package).
+
+use crate::config::DiarcConfig;
+use nalgebra::{RealField, SVector};
+use pneu_model::convert as c;
+
+impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
+    /// Gains tuned on the paper-like rig (`Rig::paper_like()`, 150 Hz
+    /// valve) on sine-0.25, sine-0.5 and multisine (noise seed 1), objective
+    /// weights acc 1, sync 1, valve 5, air 0.01, peak 1 (see `pneu::tune`).
+    /// Axes 3, 5, ... take axis 1's K_p and eta1, axes 4, 6, ... axis 2's.
+    ///
+    /// Reproduce (80 Nelder-Mead iterations, 130 evaluations, ~24 s on two
+    /// cores):
+    ///
+    /// ```text
+    /// pneu tune --rig paper-like --scenario sine-0.25 --scenario sine-0.5
+    ///     --scenario multisine --noise-seed 1 --seed 1 --iterations 80
+    ///     --weights 1,1,5,0.01,1,0
+    ///     --params k_r,k_r_ratio,k_pl,lambda,k_sigma,beta,gamma_c1,dc1_max,af_max,fl_max
+    ///     --spread 0.5
+    /// ```
+    ///
+    /// (every option there is the default: `pneu tune --rig paper-like
+    /// --seed 1` is the same command).
+    pub fn tuned() -> Self {
+        let v = |x: f64| SVector::<T, N>::repeat(c(x));
+        let mut cfg = Self::paper();
+        cfg.beta = v(0.42846867800565763);
+        cfg.lambda = v(241.09313019229273);
+        cfg.k_sigma = v(78.30154079016091);
+        cfg.k_p = SVector::from_fn(|i, _| {
+            c(if i % 2 == 0 {
+                20.359719256184214
+            } else {
+                35.32179794029514
+            })
+        });
+        cfg.k_q = v(18.738206609086852);
+        cfg.eta1 = SVector::from_fn(|i, _| {
+            c(if i % 2 == 0 {
+                5.893990898894654
+            } else {
+                4.529780739656853
+            })
+        });
+        cfg.eta2 = v(213.46760036578164);
+        cfg.gamma_c1 = v(44134.27614564246);
+        cfg.dc1_max = v(385.28704903113737);
+        cfg.theta1.theta_min[2] = c(-2.5474376236674976);
+        cfg.theta1.theta_max[1] = c(1.9101756336290883);
+        cfg.theta1.theta_max[2] = c(2.5474376236674976);
+        cfg.theta1.theta0[1] = c(1.9101756336290883);
+        cfg
+    }
+
+    /// Gains tuned on the harsh rig (`Rig::harsh()`: `paper_like()` with a
+    /// 100 Hz valve), same scenarios and objective as [`DiarcConfig::tuned`].
+    ///
+    /// Reproduce (80 Nelder-Mead iterations, ~25 s on two cores):
+    ///
+    /// ```text
+    /// pneu tune --rig harsh --scenario sine-0.25 --scenario sine-0.5
+    ///     --scenario multisine --noise-seed 1 --seed 1 --iterations 80
+    ///     --weights 1,1,5,0.01,1,0
+    ///     --params k_r,k_r_ratio,k_pl,lambda,k_sigma,beta,gamma_c1,dc1_max,af_max,fl_max
+    ///     --spread 0.5
+    /// ```
+    ///
+    /// (`pneu tune --rig harsh --seed 1` is the same command).
+    pub fn tuned_harsh() -> Self {
+        let v = |x: f64| SVector::<T, N>::repeat(c(x));
+        let mut cfg = Self::paper();
+        cfg.beta = v(0.33577198014397763);
+        cfg.lambda = v(135.61787153221474);
+        cfg.k_sigma = v(87.88559576456865);
+        cfg.k_p = SVector::from_fn(|i, _| {
+            c(if i % 2 == 0 {
+                12.830993845994923
+            } else {
+                22.694115879683395
+            })
+        });
+        cfg.k_q = v(21.391776677680532);
+        cfg.eta1 = SVector::from_fn(|i, _| {
+            c(if i % 2 == 0 {
+                9.35235426345847
+            } else {
+                7.050285670887837
+            })
+        });
+        cfg.eta2 = v(186.9877411432341);
+        cfg.gamma_c1 = v(51308.804064146934);
+        cfg.dc1_max = v(186.89613214474124);
+        cfg.theta1.theta_min[2] = c(-2.2991820915607084);
+        cfg.theta1.theta_max[1] = c(1.3452406005618587);
+        cfg.theta1.theta_max[2] = c(2.2991820915607084);
+        cfg.theta1.theta0[1] = c(1.3452406005618587);
+        cfg
+    }
+}

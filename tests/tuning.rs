@@ -1,0 +1,267 @@
+//! The gain tuner, the shipped tuned configurations and the robustness
+//! maps, on the simulated rigs.
+
+use diarc::DiarcConfig;
+use pneu::maps::{robustness_map, MapConfig, MapOptions};
+use pneu::metrics::Metrics;
+use pneu::runner::{run_all, ControllerKind, RigPreset, RunOptions};
+use pneu::scenario::Scenario;
+use pneu::tune::{evaluate, tune, TuneOptions, Weights};
+use std::process::Command;
+
+/// Metrics of `cfg` on a rig for scenarios x noise seeds, in that order.
+fn metrics(
+    rig: RigPreset,
+    cfg: DiarcConfig<f64, 2>,
+    names: &[&str],
+    seeds: &[u64],
+) -> Vec<(&'static str, u64, Metrics)> {
+    let mut jobs = Vec::new();
+    for n in names {
+        for &seed in seeds {
+            let mut o = RunOptions::new(Scenario::preset(n).unwrap(), ControllerKind::Diarc);
+            o.rig = rig;
+            o.seed = seed;
+            o.diarc_config = Some(cfg);
+            jobs.push(o);
+        }
+    }
+    run_all(&jobs, |_, _, _| {})
+        .into_iter()
+        .map(|r| {
+            let name = r.options.scenario.name;
+            let seed = r.options.seed;
+            let m = r
+                .metrics
+                .unwrap_or_else(|| panic!("{name} seed {seed}: {}", r.outcome.describe()));
+            (name, seed, m)
+        })
+        .collect()
+}
+
+const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
+
+#[test]
+fn tuned_meets_every_paper_figure_on_the_paper_like_rig_with_a_calm_valve() {
+    let seeds = [1, 2, 3, 4];
+    let tuned = metrics(RigPreset::PaperLike, DiarcConfig::tuned(), &SINES, &seeds);
+    let paper = metrics(RigPreset::PaperLike, DiarcConfig::paper(), &SINES, &seeds);
+    for ((name, seed, m), (_, _, p)) in tuned.iter().zip(&paper) {
+        let fig = Scenario::preset(name).unwrap().paper;
+        println!(
+            "{name:<10} seed {seed}: L2[e] {:.2}/{:.2} max|e| {:.2}/{:.2} L2[sig] {:.2} max|sig| {:.2} limit {:.1}% air {:.2} g/s (paper() {:.2} g/s)",
+            m.l2_e[0], m.l2_e[1], m.max_e[0], m.max_e[1], m.l2_sigma, m.max_sigma,
+            m.valve.at_limit_fraction * 100.0, m.valve.air_g_per_s, p.valve.air_g_per_s
+        );
+        let (l2, mx) = (fig.l2_e.unwrap(), fig.max_e.unwrap());
+        for i in 0..2 {
+            assert!(m.l2_e[i] <= l2[i], "{name} seed {seed}: L2[e{}]", i + 1);
+            assert!(m.max_e[i] <= mx[i], "{name} seed {seed}: max|e{}|", i + 1);
+        }
+        assert!(m.l2_sigma <= fig.l2_sigma.unwrap(), "{name} seed {seed}");
+        assert!(m.max_sigma <= fig.max_sigma.unwrap(), "{name} seed {seed}");
+        assert!(m.valve.at_limit_fraction < 0.10, "{name} seed {seed}");
+        assert!(
+            m.valve.air_g_per_s < p.valve.air_g_per_s,
+            "{name} seed {seed}"
+        );
+    }
+}
+
+#[test]
+fn tuned_harsh_halves_the_paper_errors_on_the_harsh_rig() {
+    let names = ["sine-0.25", "sine-0.5"];
+    let seeds = [1, 2, 3, 4];
+    let tuned = metrics(RigPreset::Harsh, DiarcConfig::tuned_harsh(), &names, &seeds);
+    let paper = metrics(RigPreset::Harsh, DiarcConfig::paper(), &names, &seeds);
+    for ((name, seed, m), (_, _, p)) in tuned.iter().zip(&paper) {
+        println!(
+            "{name:<10} seed {seed}: L2[e] {:.2}/{:.2} vs paper() {:.2}/{:.2}; L2[sig] {:.2} vs {:.2}; limit {:.1}% vs {:.1}%",
+            m.l2_e[0], m.l2_e[1], p.l2_e[0], p.l2_e[1], m.l2_sigma, p.l2_sigma,
+            m.valve.at_limit_fraction * 100.0, p.valve.at_limit_fraction * 100.0
+        );
+        for i in 0..2 {
+            assert!(
+                m.l2_e[i] <= 0.5 * p.l2_e[i],
+                "{name} seed {seed}: L2[e{}]",
+                i + 1
+            );
+        }
+        assert!(
+            m.l2_sigma <= 0.5 * p.l2_sigma,
+            "{name} seed {seed}: L2[sigma]"
+        );
+    }
+}
+
+/// The doc comments of `tuned()` / `tuned_harsh()` give the command; its
+/// options are `TuneOptions::new(rig)` with seed 1 and 80 iterations.
+fn shipped_options(rig: RigPreset) -> TuneOptions {
+    let mut o = TuneOptions::new(rig);
+    o.seed = 1;
+    o.iterations = 80;
+    o.weights = Weights::parse("1,1,5,0.01,1,0").unwrap();
+    o
+}
+
+fn rerun_reproduces(rig: RigPreset, shipped: DiarcConfig<f64, 2>) {
+    let opts = shipped_options(rig);
+    let (shipped_objective, _) = evaluate(&opts, &shipped).unwrap();
+    let started = std::time::Instant::now();
+    let report = tune(&opts).unwrap();
+    println!(
+        "{}: rerun objective {:.6} vs shipped {:.6}; {} evaluations in {:.1} s\n{}",
+        rig.label(),
+        report.objective,
+        shipped_objective,
+        report.evaluations,
+        started.elapsed().as_secs_f64(),
+        report.render()
+    );
+    assert!(
+        (report.objective - shipped_objective).abs() <= 0.01 * shipped_objective,
+        "rerun {} vs shipped {}",
+        report.objective,
+        shipped_objective
+    );
+    assert!(report.objective < report.start_objective);
+    assert!(report.config.validate().is_ok());
+    assert_eq!(report.seed, 1);
+    assert_eq!(report.runs.len(), 3);
+}
+
+#[test]
+fn rerunning_the_tuner_reproduces_tuned() {
+    rerun_reproduces(RigPreset::PaperLike, DiarcConfig::tuned());
+}
+
+#[test]
+fn rerunning_the_tuner_reproduces_tuned_harsh() {
+    rerun_reproduces(RigPreset::Harsh, DiarcConfig::tuned_harsh());
+}
+
+#[test]
+fn the_tuner_validates_its_options_and_penalises_divergence() {
+    let mut o = TuneOptions::new(RigPreset::PaperLike);
+    o.scenarios.clear();
+    assert!(tune(&o).is_err());
+    assert!(Weights::parse("1,1").is_err());
+    assert!(Weights::parse("1,1,-1,0").is_err());
+    let w = Weights::parse("1,2,3,4").unwrap();
+    assert_eq!((w.accuracy, w.sync, w.valve, w.air), (1.0, 2.0, 3.0, 4.0));
+    assert_eq!(w.score(None), pneu::tune::DIVERGED_PENALTY);
+    assert!(w.score(None).is_finite());
+}
+
+#[test]
+fn the_robustness_map_runs_and_the_harsh_tuning_beats_the_paper_at_slow_valves() {
+    let o = MapOptions::new();
+    let map = robustness_map(&o).unwrap();
+    assert_eq!(map.cells.len(), 3 * 5 * 4);
+    for c in &map.cells {
+        let m = c
+            .metrics
+            .as_ref()
+            .unwrap_or_else(|| panic!("{c:?} diverged"));
+        assert!(m.l2_sigma.is_finite() && m.valve.at_limit_fraction.is_finite());
+    }
+    print!("{}", map.render());
+    let sigma = |c: MapConfig| map.grid(c, |m| m.l2_sigma);
+    let (faithful, tuned, harsh) = (
+        sigma(MapConfig::Faithful),
+        sigma(MapConfig::Tuned),
+        sigma(MapConfig::TunedHarsh),
+    );
+    // Measured: tuned_harsh() beats paper() on L2[sigma] at 60 and 100 Hz
+    // for every friction scale; tuned() (tuned for 150 Hz) does not there
+    // (its pressure loop is too fast for a slower valve) but beats it at its
+    // own 150 Hz with nominal friction.
+    for (s, row) in faithful.iter().enumerate() {
+        for f in 0..2 {
+            assert!(
+                harsh[s][f].unwrap() < row[f].unwrap(),
+                "tuned-harsh vs faithful at {} Hz x{}",
+                o.valve_hz[f],
+                o.friction_scales[s]
+            );
+        }
+    }
+    assert!(tuned[1][2].unwrap() < faithful[1][2].unwrap());
+    let json = map.json();
+    assert_eq!(json["schema"], "pneu.map/1");
+    assert_eq!(
+        json["maps"]["tuned-harsh"]["l2_sigma_mm"][1][1],
+        harsh[1][1].unwrap()
+    );
+}
+
+#[test]
+fn the_suite_has_a_tuned_row_that_uses_the_harsh_tuning_on_the_harsh_rig() {
+    assert!(ControllerKind::suite().contains(&ControllerKind::DiarcTuned));
+    assert_eq!(ControllerKind::DiarcTuned.label(), "diarc-tuned");
+    assert_eq!(
+        pneu::controllers::diarc_config_for(ControllerKind::DiarcTuned, RigPreset::Harsh, 1e-3),
+        Some(DiarcConfig::tuned_harsh())
+    );
+    assert_eq!(
+        pneu::controllers::diarc_config_for(ControllerKind::DiarcTuned, RigPreset::PaperLike, 1e-3),
+        Some(DiarcConfig::tuned())
+    );
+}
+
+fn pneu(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pneu"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn tune_and_map_subcommands() {
+    let out = pneu(&[
+        "tune",
+        "--scenario",
+        "sine-0.25",
+        "--iterations",
+        "2",
+        "--params",
+        "k_pl,lambda",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    for s in [
+        "pub fn tuned() -> Self",
+        "let mut cfg = Self::paper();",
+        "best objective",
+        "k_pl",
+    ] {
+        assert!(text.contains(s), "missing {s}:\n{text}");
+    }
+    assert!(String::from_utf8_lossy(&out.stderr).contains("iteration"));
+    let out = pneu(&["tune", "--params", "nonsense"]);
+    assert!(!out.status.success());
+    let out = pneu(&[
+        "map",
+        "--valve-hz",
+        "100,150",
+        "--friction",
+        "1",
+        "--config",
+        "faithful",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["schema"], "pneu.map/1");
+    assert_eq!(doc["valve_hz"][1], 150.0);
+    assert!(doc["maps"]["faithful"]["at_limit_fraction"][0][0].is_number());
+}
