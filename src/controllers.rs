@@ -16,6 +16,11 @@ pub enum AnyController {
     ),
     /// The PID baseline.
     Pid(Box<diarc::pid::Pid<f64, 2>>),
+    /// The extended DIARC controller (`diarc::extended`).
+    Extended(
+        Box<diarc::extended::Extended<f64, 2>>,
+        Box<Option<diarc::Diagnostics<f64, 2>>>,
+    ),
 }
 
 impl AnyController {
@@ -28,13 +33,18 @@ impl AnyController {
                 out.u
             }
             AnyController::Pid(c) => c.step(m, r),
+            AnyController::Extended(c, last) => {
+                let out = c.update(m, r);
+                **last = Some(out.inner.diagnostics);
+                out.u
+            }
         }
     }
 
     /// Append this period's estimates and fault code to the record.
     pub fn record(&self, rec: &mut Record) {
         match self {
-            AnyController::Diarc(_, last) if last.is_some() => {
+            AnyController::Diarc(_, last) | AnyController::Extended(_, last) if last.is_some() => {
                 let Some(d) = last.as_ref() else { return };
                 for i in 0..2 {
                     for j in 0..3 {
@@ -68,6 +78,7 @@ pub fn diarc_config(kind: ControllerKind, ts: f64) -> Option<DiarcConfig<f64, 2>
         ControllerKind::DiarcUncoupled => Some(DiarcConfig::paper().uncoupled().with_ts(ts)),
         ControllerKind::Pid => None,
         ControllerKind::DiarcTuned => Some(DiarcConfig::tuned().with_ts(ts)),
+        ControllerKind::DiarcExtended => Some(DiarcConfig::paper().with_ts(ts)),
     }
 }
 
@@ -94,6 +105,17 @@ pub fn build(
     custom: Option<DiarcConfig<f64, 2>>,
     ts: f64,
 ) -> Result<AnyController, String> {
+    if kind == ControllerKind::DiarcExtended {
+        // The extension around the paper-faithful law (or a custom inner law).
+        let inner = custom.unwrap_or_else(DiarcConfig::paper).with_ts(ts);
+        let cfg = diarc::extended::ExtendedConfig {
+            inner,
+            ..diarc::extended::ExtendedConfig::paper_like()
+        };
+        return diarc::extended::Extended::new(cfg)
+            .map(|c| AnyController::Extended(Box::new(c), Box::new(None)))
+            .map_err(|e| format!("invalid controller configuration: {e}"));
+    }
     let cfg = match (kind, custom) {
         (ControllerKind::Pid, _) => None,
         (_, Some(c)) => Some(c.with_ts(ts)),

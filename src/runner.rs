@@ -27,6 +27,9 @@ pub enum ControllerKind {
     DiarcUncoupled,
     /// Per-axis PID with feed-forward plus a cross-coupled PI on sigma.
     Pid,
+    /// The paper's DIARC plus stick-consistent velocity, rest-aware friction
+    /// compensation and integral action (`diarc::extended`).
+    DiarcExtended,
 }
 
 impl ControllerKind {
@@ -37,6 +40,7 @@ impl ControllerKind {
             ControllerKind::DiarcUncoupled,
             ControllerKind::Pid,
             ControllerKind::DiarcTuned,
+            ControllerKind::DiarcExtended,
         ]
     }
 
@@ -47,6 +51,7 @@ impl ControllerKind {
             ControllerKind::DiarcUncoupled => "diarc-uncoupled",
             ControllerKind::Pid => "pid",
             ControllerKind::DiarcTuned => "diarc-tuned",
+            ControllerKind::DiarcExtended => "diarc-extended",
         }
     }
 }

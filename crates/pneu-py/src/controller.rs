@@ -18,7 +18,13 @@ changing it would not change the controller; edit cfg = controller.config.copy()
 pneu.Controller(cfg)";
 
 /// The controller kind names.
-pub const KINDS: [&str; 3] = ["diarc", "diarc-uncoupled", "pid"];
+pub const KINDS: [&str; 5] = [
+    "diarc",
+    "diarc-uncoupled",
+    "pid",
+    "diarc-tuned",
+    "diarc-extended",
+];
 
 /// A controller kind by name.
 pub fn controller_kind(name: &str) -> PyResult<ControllerKind> {
@@ -108,6 +114,7 @@ impl ControllerSpec {
                 (Some(p), _) => (*p).into(),
                 (None, AnyController::Diarc(..)) => "diarc (custom)".into(),
                 (None, AnyController::Pid(_)) => "pid (custom)".into(),
+                (None, AnyController::Extended(..)) => "diarc-extended (custom)".into(),
             },
         }
     }
@@ -147,6 +154,7 @@ fn any_ts(c: &AnyController) -> f64 {
     match c {
         AnyController::Diarc(d, _) => d.diarc().config().ts,
         AnyController::Pid(p) => p.config().ts,
+        AnyController::Extended(e, _) => e.inner().diarc().config().ts,
     }
 }
 
@@ -158,6 +166,10 @@ pub fn reset_any(c: &mut AnyController) {
             **last = None;
         }
         AnyController::Pid(p) => SyncController::reset(p.as_mut()),
+        AnyController::Extended(e, last) => {
+            SyncController::reset(e.as_mut());
+            **last = None;
+        }
     }
 }
 
@@ -367,6 +379,7 @@ impl PyController {
         let supply = match &ctrl {
             AnyController::Diarc(c, _) => c.diarc().config().model.supply_pressure,
             AnyController::Pid(_) => pneu_model::PlantModel::<f64>::paper().supply_pressure,
+            AnyController::Extended(e, _) => e.inner().diarc().config().model.supply_pressure,
         };
         Ok(Self {
             ctrl,
@@ -424,7 +437,8 @@ impl PyController {
     #[getter]
     fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         match &self.ctrl {
-            AnyController::Diarc(_, last) => match last.as_ref() {
+            AnyController::Diarc(_, last) | AnyController::Extended(_, last) => match last.as_ref()
+            {
                 Some(d) => diarc_diagnostics(py, d).map(Some),
                 None => Ok(None),
             },
@@ -457,8 +471,10 @@ impl PyController {
     /// of sigma), theta1_rate, last_command; None for the PID.
     #[getter]
     fn estimates<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let AnyController::Diarc(c, _) = &self.ctrl else {
-            return Ok(None);
+        let c = match &self.ctrl {
+            AnyController::Diarc(c, _) => c.as_ref(),
+            AnyController::Extended(e, _) => e.inner(),
+            AnyController::Pid(_) => return Ok(None),
         };
         let s = c.state();
         let out = PyDict::new(py);
@@ -478,6 +494,7 @@ impl PyController {
         match self.ctrl {
             AnyController::Diarc(..) => "diarc",
             AnyController::Pid(_) => "pid",
+            AnyController::Extended(..) => "diarc-extended",
         }
     }
 
@@ -500,6 +517,11 @@ impl PyController {
             AnyController::Pid(p) => {
                 Py::new(py, PyPidConfig::read_only(*p.config(), CONFIG_COPY))?.into_any()
             }
+            AnyController::Extended(e, _) => Py::new(
+                py,
+                PyDiarcConfig::read_only(*e.inner().diarc().config(), CONFIG_COPY),
+            )?
+            .into_any(),
         })
     }
 
@@ -521,6 +543,7 @@ impl PyController {
         let v = match &self.ctrl {
             AnyController::Diarc(c, _) => c.diarc().config().model.valve,
             AnyController::Pid(p) => p.config().valve,
+            AnyController::Extended(e, _) => e.inner().diarc().config().model.valve,
         };
         ro_array(py, &[v.command_min, v.command_max])
     }

@@ -121,7 +121,7 @@ def test_csv(tmp_path):
 
 def test_run_suite_and_scenarios():
     assert pneu.scenarios() == ["sine-0.25", "sine-0.5", "smooth-step", "multisine", "disturbance"]
-    assert pneu.CONTROLLERS == ["diarc", "diarc-uncoupled", "pid"]
+    assert pneu.CONTROLLERS == ["diarc", "diarc-uncoupled", "pid", "diarc-tuned", "diarc-extended"]
     sc = pneu.scenario("disturbance")
     assert sc.duration == 20.0 and sc.load == {"axis": 0, "force": 100.0, "start": 7.5, "end": 12.5}
     assert sc.load_at(8.0).tolist() == [100.0, 0.0]
@@ -155,3 +155,13 @@ def test_simulate_releases_the_gil():
     # it; released, it keeps looping (generous margin for noisy machines).
     assert len(gaps) > 100
     assert max(gaps) < 0.5 * elapsed, (max(gaps), elapsed)
+
+
+def test_tuned_and_extended_controllers_run_from_python():
+    for kind in ["diarc-tuned", "diarc-extended"]:
+        r = pneu.simulate("sine-0.25", controller=kind, duration=4.0)
+        m = r.metrics()
+        assert r.completed and m["l2_sigma"] < 0.5, (kind, m["l2_sigma"])
+        ctrl = pneu.Controller(kind)
+        assert ctrl.kind in ("diarc", "diarc-extended")
+        assert ctrl.estimates is not None
