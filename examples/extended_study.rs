@@ -4,67 +4,11 @@
 //! values, static/Coulomb ratio 1.0..1.6).
 //!
 //! `cargo run --release --example extended_study`
-use diarc::extended::{Extended, ExtendedConfig};
-use diarc::trajectory::Trajectory;
-use diarc::{Controller, DiarcConfig, SyncController};
-use nalgebra::Vector2;
-use pneu::metrics::{self, Metrics};
-use pneu::record::Record;
+use pneu::metrics::Metrics;
+use pneu::runner::{ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
-use pneu_model::{Rig, RigConfig};
+use pneu_model::RigConfig;
 use rayon::prelude::*;
-
-/// The closed loop in the order of `pneu::runner::run_loop`: load,
-/// reference, measurement, controller, record the truth, rig step.
-fn run(
-    ctrl: &mut dyn SyncController<f64, 2>,
-    sc: &Scenario,
-    rig_cfg: RigConfig<f64, 2>,
-    seed: u64,
-) -> Option<Metrics> {
-    let mut rig = Rig::new(rig_cfg, seed).ok()?;
-    let ts = rig.config().ts;
-    let n = (sc.duration / ts).round() as usize;
-    let half = rig.config().model.cylinder.half_stroke();
-    let mut rec = Record::with_capacity(n);
-    for k in 0..n {
-        let t = k as f64 * ts;
-        let l = sc.load_at(t);
-        rig.set_load_force(Vector2::new(l[0], l[1]));
-        let r = sc.reference.at(t);
-        let m = rig.measure();
-        let u = ctrl.step(&m, &r);
-        let truth = rig.truth();
-        rec.t.push(t);
-        rec.x_d.push(r.x);
-        rec.xdot_d.push(r.xdot);
-        for i in 0..2 {
-            rec.x[i].push(truth.x[i]);
-            rec.xdot[i].push(truth.xdot[i]);
-            rec.pa[i].push(truth.pa[i]);
-            rec.pb[i].push(truth.pb[i]);
-            rec.u[i].push(u[i]);
-            rec.e[i].push(truth.x[i] - r.x);
-            rec.load[i].push(l[i]);
-        }
-        rec.sigma.push((truth.x[0] - r.x) - (truth.x[1] - r.x));
-        rec.air.push(rig.air_consumed());
-        let ok = truth
-            .x
-            .iter()
-            .all(|v| v.is_finite() && v.abs() < half - 1e-4)
-            && u.iter().all(|v| v.is_finite());
-        if !ok {
-            return None;
-        }
-        rig.step(&u);
-    }
-    Some(metrics::compute(
-        &rec,
-        metrics::SETTLE,
-        sc.load.map(|l| (l.start, l.end)),
-    ))
-}
 
 #[derive(Copy, Clone, PartialEq)]
 enum Kind {
@@ -80,17 +24,16 @@ impl Kind {
         }
     }
 
+    /// One run through the suite's runner on a given rig.
     fn run(self, sc: &Scenario, rig: RigConfig<f64, 2>, seed: u64) -> Option<Metrics> {
-        match self {
-            Kind::Paper => {
-                let mut c = Controller::new(DiarcConfig::paper()).ok()?;
-                run(&mut c, sc, rig, seed)
-            }
-            Kind::Extended => {
-                let mut c = Extended::new(ExtendedConfig::paper_like()).ok()?;
-                run(&mut c, sc, rig, seed)
-            }
-        }
+        let kind = match self {
+            Kind::Paper => ControllerKind::Diarc,
+            Kind::Extended => ControllerKind::DiarcExtended,
+        };
+        let mut o = RunOptions::new(*sc, kind);
+        o.rig_config = Some(rig);
+        o.seed = seed;
+        pneu::runner::run(&o).metrics
     }
 }
 

@@ -3,54 +3,30 @@
 //! what the extension measurably achieves (see `examples/extended_study.rs`);
 //! the SPEC's smooth-step (< 0.05 mm, max|sigma| 0.92 mm) and load-step
 //! figures are not all reached, and are not asserted.
-use diarc::extended::{Extended, ExtendedConfig};
-use diarc::trajectory::Trajectory;
-use diarc::{Controller, DiarcConfig, SyncController};
-use nalgebra::Vector2;
-use pneu::metrics::{self, Metrics};
-use pneu::record::Record;
+use pneu::metrics::Metrics;
+use pneu::runner::{run, ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
-use pneu_model::{Rig, RigConfig};
 
-/// The loop in the order of `pneu::runner::run_loop`.
-fn run(ctrl: &mut dyn SyncController<f64, 2>, name: &str, seed: u64) -> Metrics {
-    let sc = Scenario::preset(name).unwrap();
-    let mut rig = Rig::new(RigConfig::paper_like(), seed).unwrap();
-    let ts = 1e-3;
-    let n = (sc.duration / ts).round() as usize;
-    let mut rec = Record::with_capacity(n);
-    for k in 0..n {
-        let t = k as f64 * ts;
-        let l = sc.load_at(t);
-        rig.set_load_force(Vector2::new(l[0], l[1]));
-        let r = sc.reference.at(t);
-        let m = rig.measure();
-        let u = ctrl.step(&m, &r);
-        assert!(u.iter().all(|v| v.is_finite() && (0.0..=10.0).contains(v)));
-        let truth = rig.truth();
-        rec.t.push(t);
-        rec.x_d.push(r.x);
-        rec.xdot_d.push(r.xdot);
-        for i in 0..2 {
-            rec.x[i].push(truth.x[i]);
-            rec.xdot[i].push(truth.xdot[i]);
-            rec.pa[i].push(truth.pa[i]);
-            rec.pb[i].push(truth.pb[i]);
-            rec.u[i].push(u[i]);
-            rec.e[i].push(truth.x[i] - r.x);
-            rec.load[i].push(l[i]);
-        }
-        rec.sigma.push((truth.x[0] - r.x) - (truth.x[1] - r.x));
-        rec.air.push(rig.air_consumed());
-        rig.step(&u);
-    }
-    metrics::compute(&rec, metrics::SETTLE, sc.load.map(|l| (l.start, l.end)))
+/// One run through the suite's runner (`pneu::runner::run`): the same loop,
+/// rig and metrics as the `pneu` command.
+fn metrics(kind: ControllerKind, name: &str, seed: u64) -> Metrics {
+    let mut o = RunOptions::new(Scenario::preset(name).unwrap(), kind);
+    o.seed = seed;
+    let r = run(&o);
+    assert!(r
+        .record
+        .u
+        .iter()
+        .flatten()
+        .all(|v| v.is_finite() && (0.0..=10.0).contains(v)));
+    r.metrics.expect("completed")
 }
 
 fn pair(name: &str, seed: u64) -> (Metrics, Metrics) {
-    let mut p = Controller::new(DiarcConfig::paper()).unwrap();
-    let mut x = Extended::new(ExtendedConfig::paper_like()).unwrap();
-    (run(&mut p, name, seed), run(&mut x, name, seed))
+    (
+        metrics(ControllerKind::Diarc, name, seed),
+        metrics(ControllerKind::DiarcExtended, name, seed),
+    )
 }
 
 #[test]
