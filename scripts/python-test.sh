@@ -7,7 +7,8 @@
 # 1. Creates a fresh virtual environment (default target/py-venv; set
 #    PNEU_PY_VENV to put it elsewhere) with `python3 -m venv` (PYTHON picks
 #    the interpreter, default python3).
-# 2. pip installs maturin, pytest, matplotlib and numpy from PyPI.
+# 2. pip installs maturin, pytest, matplotlib, numpy and dask[distributed]
+#    (for the pneu.cluster test) from PyPI.
 # 3. `pip install ./crates/pneu-py`: pip runs maturin (PEP 517), which builds
 #    the extension in release mode with cargo (crates from crates.io; the
 #    workspace's target/ directory is reused, so a second run is quick).
@@ -50,9 +51,9 @@ fi
 PY="$VENV/bin/python"
 [ -x "$PY" ] || PY="$VENV/Scripts/python.exe"   # Windows layout
 "$PY" -m pip install --quiet --upgrade pip
-"$PY" -m pip install --quiet "maturin>=1.9.4,<2" pytest matplotlib numpy
+"$PY" -m pip install --quiet "maturin>=1.9.4,<2" pytest matplotlib numpy "dask[distributed]"
 "$PY" -m pip --version
-"$PY" -c 'import maturin, numpy, matplotlib, pytest; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__)'
+"$PY" -c 'import maturin, numpy, matplotlib, pytest, distributed; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__)'
 "$PY" -m maturin --version 2>/dev/null || true
 t1=$(now)
 

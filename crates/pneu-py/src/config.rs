@@ -940,16 +940,21 @@ fn diarc_preset(name: &str) -> PyResult<DiarcCfg> {
     match name {
         "paper" | "diarc" => Ok(DiarcCfg::paper()),
         "uncoupled" | "diarc-uncoupled" => Ok(DiarcCfg::paper().uncoupled()),
+        "faithful" => Ok(DiarcCfg::paper()),
+        "tuned" => Ok(DiarcCfg::tuned()),
+        "tuned-harsh" | "tuned_harsh" => Ok(DiarcCfg::tuned_harsh()),
         _ => Err(value_error(format!(
-            "unknown DiarcConfig preset `{name}` (one of: paper, uncoupled)"
+            "unknown DiarcConfig preset `{name}` (one of: paper, uncoupled, tuned, tuned-harsh)"
         ))),
     }
 }
 
 config_class!(PyDiarcConfig, "DiarcConfig", DiarcCfg, {
     /// `DiarcConfig(preset="paper", **fields)`: the paper's gains
-    /// (`"paper"`) or the no-cross-coupling baseline (`"uncoupled"`:
-    /// beta = 0 and K_sigma = 0), with any fields changed.
+    /// (`"paper"`, alias `"faithful"`), the no-cross-coupling baseline
+    /// (`"uncoupled"`: beta = 0 and K_sigma = 0), or the gains tuned by
+    /// `pneu tune` on the 150 Hz paper-like rig (`"tuned"`) or the 100 Hz
+    /// harsh rig (`"tuned-harsh"`), with any fields changed.
     #[new]
     #[pyo3(signature = (preset = "paper", **kwargs))]
     fn py_new(preset: &str, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {

@@ -11,10 +11,14 @@
 //!   readable and writable, validated by the Rust `validate()`);
 //! * [`trajectory`]: `Trajectory` and `Scenario`;
 //! * [`sim`]: `simulate`, `run_suite` and `RunResult` (the closed loop in
-//!   Rust without the GIL; presets through `pneu::runner::run`).
+//!   Rust without the GIL; presets through `pneu::runner::run`);
+//! * [`analysis`]: `tune` (the gain tuner) and `robustness_map` (valve
+//!   frequency x friction maps), without the GIL.
 
 use pyo3::prelude::*;
+use pyo3::types::PyList;
 
+pub mod analysis;
 pub mod config;
 pub mod controller;
 pub mod convert;
@@ -40,6 +44,9 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(sim::paper_figures, m)?)?;
     m.add_function(wrap_pyfunction!(controller::bench_step, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::robustness_map, m)?)?;
+    m.add("MAP_CONFIGS", PyList::new(m.py(), analysis::MAP_CONFIGS)?)?;
     let (kinds, rigs) = sim::names(m.py())?;
     m.add("CONTROLLERS", kinds)?;
     m.add("RIG_PRESETS", rigs)?;

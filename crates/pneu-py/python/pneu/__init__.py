@@ -23,14 +23,25 @@ Whole closed-loop runs in Rust (GIL released)::
     res.metrics()          # identical to `pneu --scenario sine-0.25 --format json`
     res.t, res.e, res.sigma, res.theta1
 
+Gain tuning and robustness maps (Rust, all cores, GIL released)::
+
+    rep = pneu.tune(rig="harsh", scenarios=["sine-0.25"], iterations=20)
+    rep["objective"], rep["gains"], rep["config"]   # a validated DiarcConfig
+    maps = pneu.robustness_map()   # valve Hz x friction scale, per config
+    maps["maps"]["tuned"]["l2_sigma"]              # 2-D array [friction, Hz]
+
+The same maps on a Dask cluster: ``pneu.cluster.map_sweep(client, ...)``.
+
 Figures of the paper: ``pneu.plot`` (needs matplotlib) and
-``python -m pneu reproduce --plots DIR``.
+``python -m pneu reproduce --plots DIR``; the maps as colour maps:
+``pneu.plot.robustness_maps`` and ``python -m pneu maps --plots DIR``.
 """
 
 from __future__ import annotations
 
 from ._pneu import (
     CONTROLLERS,
+    MAP_CONFIGS,
     RIG_PRESETS,
     ConfigSection,
     Controller,
@@ -43,9 +54,11 @@ from ._pneu import (
     Scenario,
     Trajectory,
     paper_figures,
+    robustness_map,
     run_suite,
     scenarios,
     simulate,
+    tune,
 )
 
 try:  # the installed distribution's version
@@ -65,16 +78,18 @@ def scenario(name: str) -> Scenario:
 
 
 def __getattr__(name: str):
-    # `pneu.plot` is imported lazily: matplotlib is optional.
-    if name == "plot":
+    # `pneu.plot` and `pneu.cluster` are imported lazily: matplotlib and
+    # dask are optional.
+    if name in ("plot", "cluster"):
         import importlib
 
-        return importlib.import_module(".plot", __name__)
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'pneu' has no attribute {name!r}")
 
 
 __all__ = [
     "CONTROLLERS",
+    "MAP_CONFIGS",
     "RIG_PRESETS",
     "ConfigSection",
     "Controller",
@@ -88,8 +103,10 @@ __all__ = [
     "Trajectory",
     "__version__",
     "paper_figures",
+    "robustness_map",
     "run_suite",
     "scenario",
     "scenarios",
     "simulate",
+    "tune",
 ]

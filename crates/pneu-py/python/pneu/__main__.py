@@ -6,6 +6,11 @@
     python -m pneu simulate --scenario sine-0.25 [--controller diarc] [--format json]
         One run; --format json prints the entry the Rust CLI prints in
         ``runs[0]``.
+    python -m pneu maps [--plots DIR] [--format json] [--config C ...] [--hz F ...] [--friction S ...]
+        Robustness maps (every DIARC configuration over valve natural
+        frequency x friction scale, default 5 x 4 grid); print the tables
+        and, with --plots, write the colour maps of L2[sigma] and of the
+        valve at-limit fraction as PNG.
     python -m pneu scenarios
         The scenario presets.
 """
@@ -98,6 +103,57 @@ def _simulate(args) -> int:
     return 0 if r.completed else 1
 
 
+def _maps_table(result) -> str:
+    freqs = [float(f) for f in result["frequencies"]]
+    lines = []
+    for key, title, scale in (("l2_sigma", "L2[sigma], mm", 1.0),
+                              ("at_limit", "valve at a limit, % of periods", 100.0)):
+        lines.append(f"{result['scenario']}: {title} "
+                     "(rows: F_c, F_s scale; columns: valve natural frequency)")
+        for c in result["configs"]:
+            lines.append(f"{c:<12} {'Hz:':>6}" + "".join(f" {f:>8g}" for f in freqs))
+            grid = result["maps"][c][key]
+            for i, s in enumerate(result["friction_scales"]):
+                cells = "".join(
+                    f" {v * scale:>8.2f}" if v == v else f" {'DIVERGED':>8}"
+                    for v in grid[i])
+                lines.append(f"{'':<12} {'x%g' % s:>6}" + cells)
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _maps(args) -> int:
+    import numpy as np
+
+    import pneu
+
+    result = pneu.robustness_map(args.hz, args.friction, args.config, args.scenario, args.seed)
+    if args.format == "json":
+        doc = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+               for k, v in result.items() if k != "maps"}
+        doc["maps"] = {c: {k: [[None if x != x else x for x in row] for row in g.tolist()]
+                           if g.dtype != bool else g.tolist()
+                           for k, g in m.items()}
+                       for c, m in result["maps"].items()}
+        print(json.dumps(doc, indent=2, sort_keys=True))
+    else:
+        print(_maps_table(result))
+    if args.plots:
+        try:
+            import matplotlib
+
+            matplotlib.use("Agg")
+        except ImportError:
+            print("python -m pneu maps --plots needs matplotlib: "
+                  "pip install 'pneu[plot]'", file=sys.stderr)
+            return 2
+        from . import plot
+
+        for name, path in plot.robustness_maps(result, args.plots, dpi=args.dpi).items():
+            print(f"wrote {path}", file=sys.stderr if args.format == "json" else sys.stdout)
+    return 0 if all(m["completed"].all() for m in result["maps"].values()) else 1
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     import pneu
 
@@ -126,6 +182,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sp.add_argument("--format", choices=["table", "json"], default="table")
     sp.add_argument("--csv", metavar="FILE", help="write every signal as CSV")
     sp.set_defaults(func=_simulate)
+
+    mp = sub.add_parser("maps", help="robustness maps: valve Hz x friction scale")
+    mp.add_argument("--plots", metavar="DIR",
+                    help="write the colour maps (l2_sigma_<config>.png, at_limit_<config>.png) into DIR")
+    mp.add_argument("--config", action="append", choices=list(pneu.MAP_CONFIGS), default=None,
+                    help="a configuration (repeatable; default all)")
+    mp.add_argument("--hz", action="append", type=float, default=None,
+                    help="a valve natural frequency, Hz (repeatable; default 60 100 150 200 250)")
+    mp.add_argument("--friction", action="append", type=float, default=None,
+                    help="a friction scale (repeatable; default 0.5 1 1.5 2)")
+    mp.add_argument("--scenario", default="sine-0.25", choices=pneu.scenarios())
+    mp.add_argument("--seed", type=int, default=1)
+    mp.add_argument("--format", choices=["table", "json"], default="table")
+    mp.add_argument("--dpi", type=int, default=110)
+    mp.set_defaults(func=_maps)
 
     sc = sub.add_parser("scenarios", help="list the scenario presets")
     sc.set_defaults(func=lambda a: (print("\n".join(

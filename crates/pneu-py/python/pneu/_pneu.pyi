@@ -30,6 +30,8 @@ ReferenceSpec = Union[
 ]
 
 CONTROLLERS: List[str]
+#: The robustness-map configurations: "faithful", "tuned", "tuned-harsh".
+MAP_CONFIGS: List[str]
 RIG_PRESETS: List[str]
 RUST_VERSION: str
 
@@ -408,3 +410,35 @@ def run_suite(
 ) -> List[RunResult]: ...
 def scenarios() -> List[str]: ...
 def paper_figures(name: str) -> Dict[str, Any]: ...
+def tune(
+    rig: str = "paper-like",
+    scenarios: Optional[Sequence[str]] = None,
+    seed: int = 1,
+    iterations: int = 80,
+    weights: Union[None, str, Sequence[float], Mapping[str, float]] = None,
+    *,
+    noise_seeds: Optional[Sequence[int]] = None,
+    params: Optional[Sequence[str]] = None,
+) -> Dict[str, Any]:
+    """Tune the DIARC gains (pneu::tune::tune, GIL released). Keys:
+    objective, start_objective, gains, config (DiarcConfig), rust_code,
+    command, evaluations, iterations, seed, history, termination, wall_s,
+    weights, runs, rig."""
+    ...
+
+def robustness_map(
+    frequencies: Optional[Sequence[float]] = None,
+    friction_scales: Optional[Sequence[float]] = None,
+    configs: Optional[Sequence[str]] = None,
+    scenario: str = "sine-0.25",
+    seed: int = 1,
+    *,
+    ts: float = 1e-3,
+    settle: float = 2.0,
+) -> Dict[str, Any]:
+    """Robustness maps (pneu::maps::robustness_map, GIL released): keys
+    scenario, seed, ts, settle, frequencies, friction_scales, configs, maps
+    (config -> {l2_sigma, max_sigma, l2_e, at_limit, mean_abs_du,
+    air_g_per_s: 2-D float arrays [friction, frequency], NaN where
+    diverged; completed: 2-D bool array})."""
+    ...

@@ -19,6 +19,11 @@ Fig. 11   synchronization error with a load disturbance   :func:`synchronization
 
 :func:`paper_figure` draws figure N (running its scenario if needed),
 :func:`reproduce` writes all of them as PNG files.
+
+:func:`robustness_map_figure` draws one colour map of a
+:func:`pneu.robustness_map` result (valve Hz x friction scale),
+:func:`robustness_maps` writes L2[sigma] and the valve at-limit fraction of
+every configuration as PNG files.
 """
 
 from __future__ import annotations
@@ -293,12 +298,113 @@ def reproduce(
     return written
 
 
+#: The colour maps :func:`robustness_maps` writes: result key -> (file
+#: prefix, colour-bar label, scale to apply, colour map).
+MAP_METRICS: Dict[str, Tuple[str, str, float, str]] = {
+    "l2_sigma": ("l2_sigma", "L2[sigma], mm", 1.0, "viridis"),
+    "at_limit": ("at_limit", "valve command at a limit, % of periods", 100.0, "magma"),
+}
+
+
+def robustness_map_figure(
+    result: Dict, config: str, metric: str = "l2_sigma", *, norm=None,
+    title: Optional[str] = None,
+) -> "Figure":
+    """A colour map of one metric of one configuration of
+    :func:`pneu.robustness_map` (or :func:`pneu.cluster.map_sweep`): valve
+    natural frequency (Hz, columns) x friction scale (rows), every cell
+    annotated with its value ("DIV" where the run diverged)."""
+    from matplotlib.figure import Figure
+
+    prefix, label, scale, cmap_name = MAP_METRICS[metric]
+    grid = np.asarray(result["maps"][config][metric], dtype=float) * scale
+    freqs = np.asarray(result["frequencies"], dtype=float)
+    scales = np.asarray(result["friction_scales"], dtype=float)
+    fig = Figure(figsize=(1.1 * len(freqs) + 3.0, 0.8 * len(scales) + 2.0),
+                 layout="constrained")
+    ax = fig.add_subplot(1, 1, 1)
+    masked = np.ma.masked_invalid(grid)
+    import matplotlib
+
+    cmap = matplotlib.colormaps[cmap_name].with_extremes(bad="lightgrey")
+    im = ax.imshow(masked, origin="lower", aspect="auto", cmap=cmap, norm=norm,
+                   interpolation="nearest")
+    ax.set_xticks(range(len(freqs)), [f"{f:g}" for f in freqs])
+    ax.set_yticks(range(len(scales)), [f"x{s:g}" for s in scales])
+    ax.set_xlabel("valve natural frequency, Hz")
+    ax.set_ylabel("friction scale (F_c, F_s)")
+    for i in range(grid.shape[0]):
+        for j in range(grid.shape[1]):
+            v = grid[i, j]
+            if not np.isfinite(v):
+                ax.text(j, i, "DIV", ha="center", va="center", fontsize=8, color="black")
+                continue
+            frac = im.norm(v)
+            colour = "white" if (np.ma.is_masked(frac) or frac < 0.6) else "black"
+            ax.text(j, i, f"{v:.2f}" if abs(v) < 100 else f"{v:.0f}", ha="center",
+                    va="center", fontsize=8, color=colour)
+    cb = fig.colorbar(im, ax=ax)
+    cb.set_label(label)
+    ax.set_title(title or f"{config}: {label}\n{result.get('scenario', '')}, seed "
+                 f"{result.get('seed', '')}", fontsize=9)
+    return fig
+
+
+def _shared_norm(result: Dict, metric: str):
+    """One colour scale for every configuration (logarithmic when the values
+    span more than a factor of 20)."""
+    from matplotlib.colors import LogNorm, Normalize
+
+    scale = MAP_METRICS[metric][2]
+    vals = np.concatenate([
+        np.asarray(result["maps"][c][metric], dtype=float).ravel() * scale
+        for c in result["configs"]
+    ])
+    vals = vals[np.isfinite(vals)]
+    if vals.size == 0:
+        return None
+    lo, hi = float(vals.min()), float(vals.max())
+    if metric == "at_limit":
+        return Normalize(vmin=0.0, vmax=100.0)
+    if lo > 0 and hi / lo > 20:
+        return LogNorm(vmin=lo, vmax=hi)
+    return Normalize(vmin=min(lo, 0.0), vmax=hi if hi > lo else lo + 1.0)
+
+
+def robustness_maps(
+    result: Dict, directory: "os.PathLike[str] | str", *, dpi: int = 110,
+    shared_scale: bool = True,
+) -> Dict[str, str]:
+    """Write the colour maps of a :func:`pneu.robustness_map` (or
+    :func:`pneu.cluster.map_sweep`) result as PNG files into ``directory``:
+    ``l2_sigma_<config>.png`` (L2[sigma], mm) and ``at_limit_<config>.png``
+    (valve at-limit fraction, %) per configuration (``-`` in names becomes
+    ``_``: ``l2_sigma_tuned_harsh.png``). With ``shared_scale`` every
+    configuration of a metric uses one colour scale (logarithmic for
+    L2[sigma] when it spans more than a factor of 20), so the maps compare.
+    Returns {file name: path}."""
+    os.makedirs(directory, exist_ok=True)
+    written: Dict[str, str] = {}
+    for metric, (prefix, _, _, _) in MAP_METRICS.items():
+        norm = _shared_norm(result, metric) if shared_scale else None
+        for config in result["configs"]:
+            fig = robustness_map_figure(result, config, metric, norm=norm)
+            name = f"{prefix}_{config.replace('-', '_')}.png"
+            path = os.path.join(os.fspath(directory), name)
+            fig.savefig(path, dpi=dpi)
+            written[name] = path
+    return written
+
+
 __all__ = [
     "FIGURES",
+    "MAP_METRICS",
     "compare",
     "paper_figure",
     "parameter_estimates",
     "reproduce",
+    "robustness_map_figure",
+    "robustness_maps",
     "step_response",
     "synchronization_error",
     "tracking_errors",

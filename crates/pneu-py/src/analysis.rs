@@ -1,0 +1,273 @@
+//! `tune` and `robustness_map`: the gain tuner (`pneu::tune::tune`) and the
+//! robustness maps (`pneu::maps::robustness_map`), both run in Rust without
+//! the GIL (their runs go in parallel on all cores, rayon).
+
+use crate::config::{rig_preset, PyDiarcConfig};
+use crate::convert::{float, to_py, type_error, type_name, value_error};
+use crate::trajectory::scenario_by_name;
+use numpy::{PyArray1, PyArrayMethods};
+use pneu::maps::{MapConfig, MapOptions, MapResult};
+use pneu::metrics::Metrics;
+use pneu::tune::{Param, TuneOptions, Weights};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+/// The names of the robustness-map configurations.
+pub const MAP_CONFIGS: [&str; 3] = ["faithful", "tuned", "tuned-harsh"];
+
+fn map_config(name: &str) -> PyResult<MapConfig> {
+    let n = name.replace('_', "-").to_lowercase();
+    MapConfig::ALL
+        .into_iter()
+        .find(|c| c.label() == n)
+        .ok_or_else(|| {
+            value_error(format!(
+                "unknown map configuration `{name}` (one of: {})",
+                MAP_CONFIGS.join(", ")
+            ))
+        })
+}
+
+/// Weights from None, a dict (accuracy, sync, valve, air, peak, du), a
+/// string "acc,sync,valve,air[,peak[,du]]" or a sequence of 4 to 6 numbers.
+fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(Weights::default());
+    };
+    if let Ok(s) = obj.extract::<String>() {
+        return Weights::parse(&s).map_err(value_error);
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut w = Weights::default();
+        for (k, v) in d.iter() {
+            let k: String = k
+                .extract()
+                .map_err(|_| type_error("weights: keys must be str"))?;
+            let x = float(&v, &format!("weights[{k:?}]"))?;
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(value_error(format!(
+                    "weights[{k:?}] must be finite and >= 0, got {x}"
+                )));
+            }
+            match k.as_str() {
+                "accuracy" | "acc" => w.accuracy = x,
+                "sync" => w.sync = x,
+                "valve" => w.valve = x,
+                "air" => w.air = x,
+                "peak" => w.peak = x,
+                "du" => w.du = x,
+                _ => {
+                    return Err(value_error(format!(
+                        "weights: unknown key `{k}` (accuracy, sync, valve, air, peak, du)"
+                    )))
+                }
+            }
+        }
+        return Ok(w);
+    }
+    if let Ok(v) = obj.extract::<Vec<f64>>() {
+        let s = v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        return Weights::parse(&s).map_err(value_error);
+    }
+    Err(type_error(format!(
+        "weights: expected None, a dict, a str or a sequence of numbers, got {}",
+        type_name(obj)
+    )))
+}
+
+/// Tune the DIARC gains by simulation (`pneu::tune::tune`, the engine of
+/// `pneu tune`; Nelder-Mead over the gains in log-space, every evaluation's
+/// runs in parallel, GIL released). Deterministic for given arguments.
+///
+/// * `rig`: "paper-like" or "harsh" (or "ideal");
+/// * `scenarios`: scenario names (default sine-0.25, sine-0.5, multisine);
+/// * `seed`: seed of the initial simplex; `iterations`: Nelder-Mead
+///   iterations (each costs 1-2 evaluations);
+/// * `weights`: the objective's weights: a dict with keys accuracy, sync,
+///   valve, air, peak, du (missing keys keep their defaults 1, 1, 5, 0.01,
+///   1, 0), a string "acc,sync,valve,air[,peak[,du]]" or 4-6 numbers;
+/// * `noise_seeds`: the sensor-noise seeds of every evaluation (default [1]);
+/// * `params`: the gains searched (default all: k_r, k_r_ratio, k_pl,
+///   lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max).
+///
+/// Returns a dict: objective, start_objective, gains (name -> value),
+/// config (the tuned, validated `DiarcConfig`), rust_code, command,
+/// evaluations, iterations, seed, history (best objective per iteration,
+/// NumPy array), termination, wall_s, weights, runs (the best
+/// configuration's runs with their metrics and scores), rig.
+#[pyfunction]
+#[pyo3(signature = (rig = "paper-like", scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn tune<'py>(
+    py: Python<'py>,
+    rig: &str,
+    scenarios: Option<Vec<String>>,
+    seed: u64,
+    iterations: u64,
+    weights: Option<&Bound<'py, PyAny>>,
+    noise_seeds: Option<Vec<u64>>,
+    params: Option<Vec<String>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let preset = rig_preset(rig)?;
+    let mut opts = TuneOptions::new(preset);
+    if let Some(names) = scenarios {
+        opts.scenarios = names
+            .iter()
+            .map(|n| scenario_by_name(n))
+            .collect::<PyResult<_>>()?;
+    }
+    if let Some(s) = noise_seeds {
+        opts.noise_seeds = s;
+    }
+    if let Some(p) = params {
+        opts.params = p
+            .iter()
+            .map(|n| {
+                Param::parse(n).ok_or_else(|| {
+                    value_error(format!(
+                        "unknown parameter `{n}` (one of: {})",
+                        Param::ALL.map(|p| p.name()).join(", ")
+                    ))
+                })
+            })
+            .collect::<PyResult<_>>()?;
+    }
+    opts.weights = extract_weights(weights)?;
+    opts.seed = seed;
+    opts.iterations = iterations;
+    let report = py
+        .detach(|| pneu::tune::tune(&opts))
+        .map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("rig", preset.label())?;
+    d.set_item("objective", report.objective)?;
+    d.set_item("start_objective", report.start_objective)?;
+    let gains = PyDict::new(py);
+    for (p, v) in &report.gains {
+        gains.set_item(p.name(), *v)?;
+    }
+    d.set_item("gains", gains)?;
+    d.set_item("config", PyDiarcConfig::new(report.config))?;
+    d.set_item(
+        "rust_code",
+        report.rust_code(
+            "tuned_custom",
+            &format!("Gains tuned by `{}`.", report.command()),
+        ),
+    )?;
+    d.set_item("command", report.command())?;
+    d.set_item("evaluations", report.evaluations)?;
+    d.set_item("iterations", report.iterations)?;
+    d.set_item("seed", report.seed)?;
+    d.set_item("history", PyArray1::from_slice(py, &report.history))?;
+    d.set_item("termination", &report.termination)?;
+    d.set_item("wall_s", report.wall_s)?;
+    d.set_item("weights", to_py(py, &report.options.weights)?)?;
+    d.set_item("runs", to_py(py, &report.runs)?)?;
+    Ok(d)
+}
+
+/// A metric grid `[friction][frequency]` as a 2-D float array (NaN where
+/// the run diverged).
+fn grid<'py, F>(
+    py: Python<'py>,
+    r: &MapResult,
+    c: MapConfig,
+    metric: F,
+) -> PyResult<Bound<'py, PyAny>>
+where
+    F: Fn(&Metrics) -> f64,
+{
+    let g = r.grid(c, metric);
+    let flat: Vec<f64> = g
+        .iter()
+        .flat_map(|row| row.iter().map(|v| v.unwrap_or(f64::NAN)))
+        .collect();
+    Ok(PyArray1::from_vec(py, flat)
+        .reshape([r.friction_scales.len(), r.valve_hz.len()])?
+        .into_any())
+}
+
+/// Robustness maps (`pneu::maps::robustness_map`, the engine of `pneu
+/// maps`): one closed-loop DIARC run per configuration x friction scale x
+/// valve frequency on `paper_like()` with every axis' spool natural
+/// frequency set to the cell's and F_c, F_s multiplied by the cell's scale;
+/// in parallel on all cores, GIL released.
+///
+/// Defaults: frequencies 60, 100, 150, 200, 250 Hz; friction scales 0.5,
+/// 1, 1.5, 2; configs "faithful" (`DiarcConfig.paper()`), "tuned",
+/// "tuned-harsh"; scenario sine-0.25; seed 1 (sensor noise); Ts 1 ms;
+/// metrics over t >= settle.
+///
+/// Returns a dict: scenario, seed, ts, settle, frequencies (Hz, NumPy),
+/// friction_scales (NumPy), configs (names), and maps: config name -> dict
+/// of 2-D arrays indexed [friction, frequency] (NaN: diverged):
+/// l2_sigma (mm), max_sigma (mm), l2_e (mean of the axes, mm), at_limit
+/// (fraction of periods with a valve command at a limit), mean_abs_du (V),
+/// air_g_per_s, and completed (bool).
+#[pyfunction]
+#[pyo3(signature = (frequencies = None, friction_scales = None, configs = None, scenario = "sine-0.25", seed = 1, *, ts = 1e-3, settle = 2.0))]
+#[allow(clippy::too_many_arguments)]
+pub fn robustness_map<'py>(
+    py: Python<'py>,
+    frequencies: Option<Vec<f64>>,
+    friction_scales: Option<Vec<f64>>,
+    configs: Option<Vec<String>>,
+    scenario: &str,
+    seed: u64,
+    ts: f64,
+    settle: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut o = MapOptions::new();
+    o.scenario = scenario_by_name(scenario)?;
+    if let Some(f) = frequencies {
+        o.valve_hz = f;
+    }
+    if let Some(s) = friction_scales {
+        o.friction_scales = s;
+    }
+    if let Some(c) = configs {
+        o.configs = c
+            .iter()
+            .map(|n| map_config(n))
+            .collect::<PyResult<_>>()?;
+    }
+    o.seed = seed;
+    o.ts = crate::controller::check_ts(ts)?;
+    if !(settle >= 0.0 && settle.is_finite()) {
+        return Err(value_error(format!(
+            "settle must be >= 0 and finite, got {settle}"
+        )));
+    }
+    o.settle = settle;
+    let r = py
+        .detach(|| pneu::maps::robustness_map(&o))
+        .map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("scenario", r.scenario)?;
+    d.set_item("seed", seed)?;
+    d.set_item("ts", o.ts)?;
+    d.set_item("settle", o.settle)?;
+    d.set_item("frequencies", PyArray1::from_slice(py, &r.valve_hz))?;
+    d.set_item("friction_scales", PyArray1::from_slice(py, &r.friction_scales))?;
+    d.set_item(
+        "configs",
+        PyList::new(py, r.configs.iter().map(|c| c.label()))?,
+    )?;
+    let maps = PyDict::new(py);
+    for &c in &r.configs {
+        let m = PyDict::new(py);
+        m.set_item("l2_sigma", grid(py, &r, c, |m| m.l2_sigma)?)?;
+        m.set_item("max_sigma", grid(py, &r, c, |m| m.max_sigma)?)?;
+        m.set_item("l2_e", grid(py, &r, c, |m| 0.5 * (m.l2_e[0] + m.l2_e[1]))?)?;
+        m.set_item("at_limit", grid(py, &r, c, |m| m.valve.at_limit_fraction)?)?;
+        m.set_item("mean_abs_du", grid(py, &r, c, |m| m.valve.mean_abs_du)?)?;
+        m.set_item("air_g_per_s", grid(py, &r, c, |m| m.valve.air_g_per_s)?)?;
+        let completed = grid(py, &r, c, |_| 1.0)?;
+        let completed = completed.call_method1("__eq__", (1.0,))?;
+        m.set_item("completed", completed)?;
+        maps.set_item(c.label(), m)?;
+    }
+    d.set_item("maps", maps)?;
+    Ok(d)
+}
