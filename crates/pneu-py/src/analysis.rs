@@ -66,7 +66,11 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
         return Ok(w);
     }
     if let Ok(v) = obj.extract::<Vec<f64>>() {
-        let s = v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(",");
+        let s = v
+            .iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(",");
         return Weights::parse(&s).map_err(value_error);
     }
     Err(type_error(format!(
@@ -135,9 +139,7 @@ pub fn tune<'py>(
     opts.weights = extract_weights(weights)?;
     opts.seed = seed;
     opts.iterations = iterations;
-    let report = py
-        .detach(|| pneu::tune::tune(&opts))
-        .map_err(value_error)?;
+    let report = py.detach(|| pneu::tune::tune(&opts)).map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("rig", preset.label())?;
     d.set_item("objective", report.objective)?;
@@ -227,10 +229,7 @@ pub fn robustness_map<'py>(
         o.friction_scales = s;
     }
     if let Some(c) = configs {
-        o.configs = c
-            .iter()
-            .map(|n| map_config(n))
-            .collect::<PyResult<_>>()?;
+        o.configs = c.iter().map(|n| map_config(n)).collect::<PyResult<_>>()?;
     }
     o.seed = seed;
     o.ts = crate::controller::check_ts(ts)?;
@@ -249,7 +248,10 @@ pub fn robustness_map<'py>(
     d.set_item("ts", o.ts)?;
     d.set_item("settle", o.settle)?;
     d.set_item("frequencies", PyArray1::from_slice(py, &r.valve_hz))?;
-    d.set_item("friction_scales", PyArray1::from_slice(py, &r.friction_scales))?;
+    d.set_item(
+        "friction_scales",
+        PyArray1::from_slice(py, &r.friction_scales),
+    )?;
     d.set_item(
         "configs",
         PyList::new(py, r.configs.iter().map(|c| c.label()))?,
