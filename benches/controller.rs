@@ -17,18 +17,21 @@ use std::hint::black_box;
 use common::{Cursor, Recording};
 use criterion::{criterion_group, criterion_main, Criterion};
 use diarc::pid::{Pid, PidConfig};
-use diarc::{Controller, SyncController, ValveDirection};
+use diarc::{Controller, Reference, SyncController, ValveDirection};
 use nalgebra::RealField;
+use pneu_model::Measurement;
 
-/// Replay `rec` through a fresh `Controller::update`, one period per
-/// iteration (the full `Output`, diagnostics included, is returned to
-/// criterion, which black-boxes it).
-fn bench_diarc<T: RealField + Copy, const N: usize>(
+/// Replay `rec` through `period`, one recorded period per iteration, from a
+/// copy of `fresh`; when the recording wraps the controller restarts from
+/// `fresh`, so every timed period is a period of the recorded run. The
+/// result goes back to criterion, which black-boxes it.
+fn bench_replay<C: Copy, T: RealField + Copy, const N: usize, O>(
     c: &mut Criterion,
     id: &str,
     rec: &Recording<T, N>,
+    fresh: C,
+    mut period: impl FnMut(&mut C, &Measurement<T, N>, &Reference<T>) -> O,
 ) {
-    let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
     let mut ctrl = fresh;
     let mut cursor = Cursor::new(rec.len());
     c.bench_function(id, |b| {
@@ -37,12 +40,23 @@ fn bench_diarc<T: RealField + Copy, const N: usize>(
             if restart {
                 ctrl = fresh;
             }
-            ctrl.update(
+            period(
+                &mut ctrl,
                 black_box(&rec.measurements[k]),
                 black_box(&rec.references[k]),
             )
         })
     });
+}
+
+/// `Controller::update`: the full `Output`, diagnostics included.
+fn bench_diarc<T: RealField + Copy, const N: usize>(
+    c: &mut Criterion,
+    id: &str,
+    rec: &Recording<T, N>,
+) {
+    let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
+    bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.update(m, r));
 }
 
 /// The same through `SyncController::step` (commands only: the compiler may
@@ -53,20 +67,7 @@ fn bench_diarc_step<T: RealField + Copy, const N: usize>(
     rec: &Recording<T, N>,
 ) {
     let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
-    let mut ctrl = fresh;
-    let mut cursor = Cursor::new(rec.len());
-    c.bench_function(id, |b| {
-        b.iter(|| {
-            let (k, restart) = cursor.advance();
-            if restart {
-                ctrl = fresh;
-            }
-            ctrl.step(
-                black_box(&rec.measurements[k]),
-                black_box(&rec.references[k]),
-            )
-        })
-    });
+    bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.step(m, r));
 }
 
 fn bench_pid<T: RealField + Copy, const N: usize>(
@@ -75,20 +76,7 @@ fn bench_pid<T: RealField + Copy, const N: usize>(
     rec: &Recording<T, N>,
 ) {
     let fresh = Pid::<T, N>::new(PidConfig::tuned()).expect("tuned PID configuration is valid");
-    let mut pid = fresh;
-    let mut cursor = Cursor::new(rec.len());
-    c.bench_function(id, |b| {
-        b.iter(|| {
-            let (k, restart) = cursor.advance();
-            if restart {
-                pid = fresh;
-            }
-            pid.update(
-                black_box(&rec.measurements[k]),
-                black_box(&rec.references[k]),
-            )
-        })
-    });
+    bench_replay(c, id, rec, fresh, |pid, m, r| pid.update(m, r));
 }
 
 /// Replay `rec` once outside the timing and summarize which branches the
