@@ -78,7 +78,11 @@ pub fn diarc_config(kind: ControllerKind, ts: f64) -> Option<DiarcConfig<f64, 2>
         ControllerKind::DiarcUncoupled => Some(DiarcConfig::paper().uncoupled().with_ts(ts)),
         ControllerKind::Pid => None,
         ControllerKind::DiarcTuned => Some(DiarcConfig::tuned().with_ts(ts)),
-        ControllerKind::DiarcExtended => Some(DiarcConfig::paper().with_ts(ts)),
+        ControllerKind::DiarcExtended => Some(
+            diarc::extended::ExtendedConfig::paper_like()
+                .inner
+                .with_ts(ts),
+        ),
     }
 }
 
@@ -106,8 +110,10 @@ pub fn build(
     ts: f64,
 ) -> Result<AnyController, String> {
     if kind == ControllerKind::DiarcExtended {
-        // The extension around the paper-faithful law (or a custom inner law).
-        let inner = custom.unwrap_or_else(DiarcConfig::paper).with_ts(ts);
+        // The extension around its own inner law (or a custom inner law).
+        let inner = custom
+            .unwrap_or_else(|| diarc::extended::ExtendedConfig::paper_like().inner)
+            .with_ts(ts);
         let cfg = diarc::extended::ExtendedConfig {
             inner,
             ..diarc::extended::ExtendedConfig::paper_like()

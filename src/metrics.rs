@@ -28,7 +28,17 @@ pub struct LoadPhase {
     /// Seconds after each load change (on, off) until |sigma| stays below
     /// 0.3 mm until the next change or the end of the run (None: never).
     pub recovery_s: [Option<f64>; 2],
+    /// Seconds after each load change (on, off) until |sigma| is back below
+    /// 0.3 mm and stays there for 50 ms (None: not before the next change
+    /// or the end of the run). Unlike `recovery_s` this ignores later,
+    /// unrelated excursions (velocity reversals of the reference).
+    pub back_in_band_s: [Option<f64>; 2],
 }
+
+/// The band of the load-phase recovery metrics, m.
+pub const RECOVERY_BAND: f64 = 0.3e-3;
+/// How long |sigma| must stay inside the band for `back_in_band_s`, s.
+pub const BACK_IN_BAND_HOLD: f64 = 0.05;
 
 /// How hard the valve works and how much air it costs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -123,7 +133,7 @@ fn load_phase(r: &Record, start: f64, end: f64) -> LoadPhase {
     let recovery = |from: f64, until: f64| -> Option<f64> {
         let last_bad = (0..r.len())
             .rev()
-            .find(|&k| r.t[k] >= from && r.t[k] < until && r.sigma[k].abs() >= 0.3e-3)
+            .find(|&k| r.t[k] >= from && r.t[k] < until && r.sigma[k].abs() >= RECOVERY_BAND)
             .map(|k| r.t[k]);
         match last_bad {
             None => Some(0.0),
@@ -131,10 +141,29 @@ fn load_phase(r: &Record, start: f64, end: f64) -> LoadPhase {
             Some(_) => None,
         }
     };
+    // First k >= the change with |sigma| < band over [t_k, t_k + hold].
+    let back_in_band = |from: f64, until: f64| -> Option<f64> {
+        let mut run_start: Option<usize> = None;
+        for k in 0..r.len() {
+            if r.t[k] < from || r.t[k] >= until {
+                continue;
+            }
+            if r.sigma[k].abs() < RECOVERY_BAND {
+                let s = *run_start.get_or_insert(k);
+                if r.t[k] - r.t[s] >= BACK_IN_BAND_HOLD - 0.5 * dt {
+                    return Some(r.t[s] - from);
+                }
+            } else {
+                run_start = None;
+            }
+        }
+        None
+    };
     LoadPhase {
         l2_sigma_mm: l2 * 1e3,
         max_sigma_mm: mx * 1e3,
         recovery_s: [recovery(start, end), recovery(end, t_end + dt)],
+        back_in_band_s: [back_in_band(start, end), back_in_band(end, t_end + dt)],
     }
 }
 

@@ -87,9 +87,11 @@ pub fn render(results: &[RunResult]) -> String {
                                 .unwrap_or_else(|| "never".into())
                         };
                         format!(
-                            "load phase L2[sig] {:.2}, max {:.2}; back <0.3 mm after on {} / off {}",
+                            "load phase L2[sig] {:.2}, max {:.2}; |sig| <0.3 mm (50 ms) after on {} / off {}; for good after {} / {}",
                             l.l2_sigma_mm,
                             l.max_sigma_mm,
+                            rec(l.back_in_band_s[0]),
+                            rec(l.back_in_band_s[1]),
                             rec(l.recovery_s[0]),
                             rec(l.recovery_s[1])
                         )

@@ -581,7 +581,9 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let a = model.cylinder.area;
         let estimation: [EstimationReport<T>; N] =
             core::array::from_fn(|i| match (state.estimators.get_mut(i), inputs.get(i)) {
-                (Some(e), Some(inp)) => e.update(&self.filter, model.mass, a, inp),
+                (Some(e), Some(inp)) => {
+                    e.update_gated(&self.filter, model.mass, a, inp, cfg.estimation_min_speed)
+                }
                 _ => EstimationReport::held(),
             });
         state.u_prev = u;

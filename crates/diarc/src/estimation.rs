@@ -137,6 +137,22 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         area: T,
         input: &EstimatorInput<T>,
     ) -> EstimationReport<T> {
+        self.update_gated(filter, mass, area, input, T::zero())
+    }
+
+    /// [`AxisEstimator::update`], except that theta1 holds (the filters
+    /// still run) while the measured or the filtered velocity is below
+    /// `min_speed`: the friction regression `A_f S_f(xd)` does not describe
+    /// a sticking piston, whose friction is anything within the static
+    /// band. `min_speed = 0` is [`AxisEstimator::update`].
+    pub fn update_gated(
+        &mut self,
+        filter: &RegressorFilter<T>,
+        mass: T,
+        area: T,
+        input: &EstimatorInput<T>,
+        min_speed: T,
+    ) -> EstimationReport<T> {
         if !input.is_finite() {
             self.hold();
             return EstimationReport::held();
@@ -160,11 +176,16 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         let y1 = mass * self.x.d2() - area * self.p_load.value();
         let phi2 = Vector1::new(self.one.value());
         let y2 = self.p_load.d1() - self.flow.value();
-        let eps1 = self
-            .theta1
-            .update(&phi1, y1)
-            .ok()
-            .map(|s| s.prediction_error);
+        let moving = input.xdot.abs() >= min_speed && self.x.d1().abs() >= min_speed;
+        let eps1 = if moving {
+            self.theta1
+                .update(&phi1, y1)
+                .ok()
+                .map(|s| s.prediction_error)
+        } else {
+            self.theta1.hold();
+            None
+        };
         let eps2 = self
             .theta2
             .update(&phi2, y2)

@@ -86,7 +86,7 @@
 //! the inner controller's (clamped to the valve range) or, at rest, the same
 //! Step 3 with a finite demand; fault periods give the inner safe command.
 
-use crate::config::DiarcConfig;
+use crate::config::{CompensationVelocity, DiarcConfig};
 use crate::controller::{Controller, Output, SyncController};
 use crate::error::Error;
 use crate::trajectory::Reference;
@@ -112,6 +112,14 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     pub s_max: T,
     /// Remove the Coulomb compensation while the reference rests.
     pub rest_friction: bool,
+    /// In-position band while the reference rests, m (`>= 0`; 0 disables):
+    /// an axis within it stops integrating and its shift relaxes.
+    pub hold_band: T,
+    /// Rate at which the shift of an in-position axis relaxes to 0, 1/s
+    /// (`>= 0`).
+    pub hold_release: T,
+    /// Clear the reference shift when the reference starts to move.
+    pub release_on_start: bool,
 }
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
@@ -126,19 +134,32 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             v_stick: T::zero(),
             s_max: c(0.97),
             rest_friction: false,
+            hold_band: T::zero(),
+            hold_release: T::zero(),
+            release_on_start: false,
         }
     }
 
-    /// The extension tuned on `Rig::paper_like()`: the paper's inner gains,
-    /// `k_i` 10 /s, `k_i_rest` 20 /s, `shift_max` 5 mm, `v_stick` 3 mm/s
-    /// (three times the velocity noise), `s_max` 0.97, rest-aware friction
-    /// compensation on.
+    /// The extension tuned on `Rig::paper_like()` (module docs): the
+    /// paper's inner gains with desired compensation
+    /// ([`CompensationVelocity::Desired`]) and the theta1 estimator held
+    /// below 10 mm/s (the Stribeck region, where `A_f S_f(xd)` does not
+    /// describe the friction); `k_i` 10 /s, `k_i_rest` 40 /s, `shift_max`
+    /// 5 mm, in-position band 20 um with the shift relaxing at 20 /s, the
+    /// shift cleared when the reference starts to move, rest-aware friction
+    /// compensation on, stick-consistent velocity off.
     pub fn paper_like() -> Self {
+        let mut inner = DiarcConfig::paper();
+        inner.compensation_velocity = CompensationVelocity::Desired;
+        inner.estimation_min_speed = c(0.01);
         Self {
+            inner,
             k_i: SVector::repeat(c(10.0)),
-            k_i_rest: SVector::repeat(c(20.0)),
-            v_stick: c(3e-3),
+            k_i_rest: SVector::repeat(c(40.0)),
             rest_friction: true,
+            hold_band: c(2e-5),
+            hold_release: c(20.0),
+            release_on_start: true,
             ..Self::paper()
         }
     }
@@ -167,6 +188,17 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
         }
         if !(self.s_max > T::zero() && self.s_max < T::one()) {
             return Err(Error::OutOfRange("s_max"));
+        }
+        for (v, name) in [
+            (self.hold_band, "hold_band"),
+            (self.hold_release, "hold_release"),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::NonFinite(name));
+            }
+            if v < T::zero() {
+                return Err(Error::Negative(name));
+            }
         }
         Ok(())
     }
@@ -220,6 +252,7 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     cfg: ExtendedConfig<T, N>,
     inner: Controller<T, N>,
     z: SVector<T, N>,
+    was_rest: bool,
 }
 
 impl<T: RealField + Copy, const N: usize> Extended<T, N> {
@@ -230,6 +263,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             cfg,
             inner: Controller::new(cfg.inner)?,
             z: SVector::zeros(),
+            was_rest: false,
         })
     }
 
@@ -259,6 +293,10 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         let zero = T::zero();
         let rest = r.xdot == zero && r.xddot == zero && r.xdddot == zero;
         let e = m.x.add_scalar(-r.x);
+        if cfg.release_on_start && self.was_rest && !rest {
+            self.z = SVector::zeros();
+        }
+        self.was_rest = rest;
         let theta1 = self.inner.state().theta1();
         let area = cfg.inner.model.cylinder.area;
         let mut shifted = *m;
@@ -291,7 +329,10 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         if normal {
             for i in 0..N {
                 let k = if rest { cfg.k_i_rest[i] } else { cfg.k_i[i] };
-                let ri = k * e[i];
+                let mut ri = k * e[i];
+                if rest && e[i].abs() < cfg.hold_band {
+                    ri = -cfg.hold_release * self.z[i];
+                }
                 let next = self.z[i] + cfg.inner.ts * ri;
                 if next.is_finite() {
                     rate[i] = ri;

@@ -4,6 +4,7 @@
 //!
 //! Products of diagonal gains with vectors are written `k∘v` (per axis).
 
+use crate::config::CompensationVelocity;
 use crate::controller::Diarc;
 use crate::trajectory::Reference;
 use nalgebra::{RealField, SVector, Vector3};
@@ -172,6 +173,19 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         })
     }
 
+    /// The velocity of Step 1's model compensation: the measured `xdot`
+    /// (paper) or the reference velocity ([`CompensationVelocity`]).
+    pub fn compensation_velocity(
+        &self,
+        xdot: &SVector<T, N>,
+        reference: &Reference<T>,
+    ) -> SVector<T, N> {
+        match self.cfg.compensation_velocity {
+            CompensationVelocity::Measured => *xdot,
+            CompensationVelocity::Desired => SVector::repeat(reference.xdot),
+        }
+    }
+
     /// Step 1 (Eqs. 19, 23, 24, 28; E2, E7): the desired load pressure as a
     /// pure function of the measured `x`, `xdot`, the estimates `theta1`
     /// (one per axis), `dc1` = dc1_hat, the integral `z` = Z and the
@@ -200,7 +214,8 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let accel = (-c.beta.component_mul(&g_ed) - c.lambda.component_mul(&errors.e_c_dot))
             .add_scalar(reference.xddot)
             * m;
-        let model = (-Self::model_force(xdot, theta1) + accel
+        let v_comp = self.compensation_velocity(xdot, reference);
+        let model = (-Self::model_force(&v_comp, theta1) + accel
             - c.k_sigma.component_mul(&c.coupling.back(&errors.sigma)))
             * inv_a;
         let terms = LoadPressureTerms {
@@ -251,12 +266,21 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
                 .component_mul(&(c.coupling.back(&c.coupling.sync_error(&e))));
         let xddot_hat = (p_load * a + Self::model_force(xdot, theta1)) * self.inv_mass;
         let e_ddot = xddot_hat.add_scalar(-reference.xddot);
-        // d/dt (phi1^T theta1_hat) through xd, and phi1^T thetadot1_hat.
+        // d/dt (phi1^T theta1_hat) through the compensation velocity (xd
+        // with the model acceleration xdd_hat, or xd_d with the known
+        // xdd_d), and phi1^T thetadot1_hat.
+        let v_comp = self.compensation_velocity(xdot, reference);
+        let measured = self.cfg.compensation_velocity == CompensationVelocity::Measured;
         let phi_dot_theta = SVector::<T, N>::from_fn(|i, _| {
             let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
-            (-th.x - th.y * smooth_sign_derivative(xdot[i])) * xddot_hat[i]
+            let accel = if measured {
+                xddot_hat[i]
+            } else {
+                reference.xddot
+            };
+            (-th.x - th.y * smooth_sign_derivative(v_comp[i])) * accel
         });
-        let phi_theta_dot = Self::model_force(xdot, theta1_rate);
+        let phi_theta_dot = Self::model_force(&v_comp, theta1_rate);
         let beta_g_ed = c.beta.component_mul(&g_ed);
         let accel = (-c.beta.component_mul(&(g * e_ddot))
             - c.lambda.component_mul(&(e_ddot + beta_g_ed)))

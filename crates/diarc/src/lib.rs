@@ -245,7 +245,7 @@ pub mod trajectory;
 pub mod tuned;
 
 pub use antiwindup::{AntiWindup, WindupReport};
-pub use config::DiarcConfig;
+pub use config::{CompensationVelocity, DiarcConfig};
 pub use controller::{
     Controller, Diagnostics, Diarc, DiarcState, Fault, Output, SyncController, Tracking,
 };

@@ -69,7 +69,7 @@ def test_point_to_point_and_load_metrics_present(cli_suite):
     assert_same(m, by[("smooth-step", "diarc")]["metrics"])
     m = pneu.simulate("disturbance", seed=7).metrics()
     assert m["load_phase"] is not None
-    assert set(m["load_phase"]) == {"l2_sigma_mm", "max_sigma_mm", "recovery_s"}
+    assert set(m["load_phase"]) == {"l2_sigma_mm", "max_sigma_mm", "recovery_s", "back_in_band_s"}
 
 
 def test_custom_loop_equals_runner():
