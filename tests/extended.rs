@@ -1,8 +1,8 @@
 //! Closed-loop claims of the extended controller (`diarc::extended`) on
-//! `Rig::paper_like()`, against the paper-faithful law. The thresholds are
-//! what the extension measurably achieves (see `examples/extended_study.rs`);
-//! the SPEC's smooth-step (< 0.05 mm, max|sigma| 0.92 mm) and load-step
-//! figures are not all reached, and are not asserted.
+//! `Rig::paper_like()`, against the paper-faithful law (see
+//! `examples/extended_study.rs`). The load-step figures of the issue are
+//! asserted; the smooth step's (every dwell < 0.05 mm, max|sigma| 0.92 mm)
+//! are not all reached and the measured values are asserted instead.
 use pneu::metrics::Metrics;
 use pneu::runner::{run, ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
@@ -29,32 +29,64 @@ fn pair(name: &str, seed: u64) -> (Metrics, Metrics) {
     )
 }
 
+/// Sine and multisine: every metric (L2 and max of e1, e2, sigma) within
+/// 10 % of the paper-faithful law's, noise seeds 1-3.
 #[test]
 fn tracking_scenarios_no_worse_than_the_paper_law() {
     for name in ["sine-0.25", "sine-0.5", "multisine"] {
-        let (p, x) = pair(name, 1);
-        let pv = [
-            p.l2_e[0],
-            p.l2_e[1],
-            p.max_e[0],
-            p.max_e[1],
-            p.l2_sigma,
-            p.max_sigma,
-        ];
-        let xv = [
-            x.l2_e[0],
-            x.l2_e[1],
-            x.max_e[0],
-            x.max_e[1],
-            x.l2_sigma,
-            x.max_sigma,
-        ];
-        for (a, b) in pv.iter().zip(xv.iter()) {
-            assert!(*b <= 1.1 * a, "{name}: extended {xv:?} vs paper {pv:?}");
+        for seed in 1..=3 {
+            let (p, x) = pair(name, seed);
+            let pv = [
+                p.l2_e[0],
+                p.l2_e[1],
+                p.max_e[0],
+                p.max_e[1],
+                p.l2_sigma,
+                p.max_sigma,
+            ];
+            let xv = [
+                x.l2_e[0],
+                x.l2_e[1],
+                x.max_e[0],
+                x.max_e[1],
+                x.l2_sigma,
+                x.max_sigma,
+            ];
+            for (a, b) in pv.iter().zip(xv.iter()) {
+                assert!(
+                    *b <= 1.1 * a,
+                    "{name} seed {seed}: extended {xv:?} vs paper {pv:?}"
+                );
+            }
         }
     }
 }
 
+/// Disturbance (100 N on cylinder 1, 7.5-12.5 s): the issue's load-phase
+/// figures, noise seeds 1-3. Measured: L2[sigma] 0.229 / 0.232 / 0.228 mm
+/// (paper law 1.72 / 1.11 / 1.00), back below 0.3 mm (for 50 ms) 0.13-0.17 s
+/// after each change.
+#[test]
+fn disturbance_load_phase_seeds_1_to_3() {
+    for seed in 1..=3 {
+        let (p, x) = pair("disturbance", seed);
+        let pl = p.load_phase.unwrap();
+        let xl = x.load_phase.unwrap();
+        assert!(xl.l2_sigma_mm <= 0.3, "seed {seed}: {}", xl.l2_sigma_mm);
+        assert!(xl.l2_sigma_mm <= 0.3 * pl.l2_sigma_mm, "seed {seed}");
+        for (i, t) in xl.back_in_band_s.iter().enumerate() {
+            let t = t.unwrap_or(f64::INFINITY);
+            assert!(t < 0.5, "seed {seed}, change {i}: back in band after {t} s");
+        }
+    }
+}
+
+/// Smooth step, noise seeds 1-3: what the extension measurably achieves.
+/// The issue's figures (every dwell below 0.05 mm, max|sigma| <= 0.92 mm)
+/// are NOT all reached and not asserted: measured end-of-dwell worst
+/// 0.109 / 0.051 / 0.112 mm with 4-6 of 7 dwells below 0.05 mm (paper law
+/// 1.31 / 1.04 / 1.56 mm, none), max|sigma| 1.09 / 0.94 / 0.65 mm (paper law
+/// 3.42 / 3.80 / 3.01 mm).
 #[test]
 fn smooth_step_end_of_dwell_seeds_1_to_3() {
     for seed in 1..=3 {
@@ -62,27 +94,11 @@ fn smooth_step_end_of_dwell_seeds_1_to_3() {
         let pe = p.end_of_dwell.unwrap();
         let xe = x.end_of_dwell.unwrap();
         assert_eq!(pe.per_dwell_mm.len(), xe.per_dwell_mm.len());
-        // Measured: 0.136 / 0.065 / 0.131 mm (paper law 1.31 / 1.04 / 1.56).
-        assert!(xe.max_mm <= 0.2, "seed {seed}: {:?}", xe.per_dwell_mm);
-        assert!(xe.max_mm <= 0.2 * pe.max_mm, "seed {seed}");
-        // Peak synchronization error lower than the paper law's (not 0.92).
-        assert!(
-            x.max_sigma < p.max_sigma,
-            "seed {seed}: {} vs {}",
-            x.max_sigma,
-            p.max_sigma
-        );
-    }
-}
-
-#[test]
-fn disturbance_load_phase_seeds_1_to_3() {
-    for seed in 1..=3 {
-        let (p, x) = pair("disturbance", seed);
-        let pl = p.load_phase.unwrap();
-        let xl = x.load_phase.unwrap();
-        // Measured: 0.383 / 0.568 / 0.480 mm (paper law 1.72 / 1.11 / 1.00).
-        assert!(xl.l2_sigma_mm <= 0.6, "seed {seed}: {}", xl.l2_sigma_mm);
-        assert!(xl.l2_sigma_mm <= 0.6 * pl.l2_sigma_mm, "seed {seed}");
+        assert!(xe.max_mm <= 0.15, "seed {seed}: {:?}", xe.per_dwell_mm);
+        assert!(xe.max_mm <= 0.15 * pe.max_mm, "seed {seed}");
+        let good = xe.per_dwell_mm.iter().filter(|v| **v < 0.05).count();
+        assert!(good >= 4, "seed {seed}: {:?}", xe.per_dwell_mm);
+        assert!(x.max_sigma <= 1.2, "seed {seed}: {}", x.max_sigma);
+        assert!(x.max_sigma <= 0.4 * p.max_sigma, "seed {seed}");
     }
 }

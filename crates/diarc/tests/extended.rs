@@ -25,6 +25,12 @@ fn validate_names_the_field() {
     c.v_stick = -1e-3;
     assert_eq!(c.validate(), Err(Error::Negative("v_stick")));
     let mut c = ok;
+    c.hold_band = -1e-6;
+    assert_eq!(c.validate(), Err(Error::Negative("hold_band")));
+    let mut c = ok;
+    c.hold_release = f64::INFINITY;
+    assert_eq!(c.validate(), Err(Error::NonFinite("hold_release")));
+    let mut c = ok;
     c.s_max = 1.0;
     assert_eq!(c.validate(), Err(Error::OutOfRange("s_max")));
     let mut c = ok;
@@ -131,4 +137,88 @@ proptest! {
         }
         prop_assert!(ctrl.shift().iter().all(|v| v.is_finite() && v.abs() <= 5e-3));
     }
+}
+
+/// Cylinder 2 blocked for 1 s during a 0.3 m/s move (the reliability
+/// scenario of `tests/reliability.rs`, without a supervisor: the extension
+/// runs [`diarc::Controller::update`]). The commands stay finite and in
+/// range, the shift stays within its bound, no piston reaches an end stop,
+/// and after the release the cylinders are back within 0.5 mm of each other
+/// (for 0.2 s) within 1 s (measured 305 / 217 / 510 ms for seeds 1-3).
+#[test]
+fn blocked_cylinder_2_the_extension_stays_bounded_and_resynchronizes() {
+    let traj = SmoothSteps::<f64>::spec();
+    for seed in 1..=3 {
+        let mut rig = Rig::<f64, 2>::paper_like().with_seed(seed);
+        let mut ctrl = Extended::<f64, 2>::paper_like().unwrap();
+        let (k_block, k_release) = (2900, 3900);
+        let mut gap = Vec::with_capacity(8000);
+        for k in 0..8000 {
+            let r = traj.at(k as f64 * 1e-3);
+            if k == k_block {
+                assert!((r.xdot + 0.3).abs() < 1e-9, "reference velocity {}", r.xdot);
+                rig.set_blocked(1, true);
+            }
+            if k == k_release {
+                rig.set_blocked(1, false);
+            }
+            let u = ctrl.step(&rig.measure(), &r);
+            assert!(
+                u.iter().all(|v| v.is_finite() && (0.0..=10.0).contains(v)),
+                "seed {seed}, period {k}: {u}"
+            );
+            assert!(ctrl.shift().iter().all(|z| z.abs() <= 5e-3));
+            let x = rig.truth().x;
+            assert!(x.amax() < 0.24, "seed {seed}, period {k}: {x}");
+            gap.push((x[0] - x[1]).abs());
+            rig.step(&u);
+        }
+        let sync = (k_release..k_release + 2000)
+            .find(|&k| (k..k + 200).all(|j| gap[j] < 0.5e-3))
+            .map(|k| k - k_release);
+        println!("seed {seed}: back within 0.5 mm {sync:?} ms after the release");
+        assert!(
+            sync.is_some_and(|k| k <= 1000),
+            "seed {seed}: resynchronized after {sync:?} ms"
+        );
+    }
+}
+
+/// The theta1 estimator holds below `estimation_min_speed` (a sticking
+/// piston: pressures change, the piston does not move) and adapts at 0
+/// (the paper). theta2 (the pressure dynamics) adapts in both.
+#[test]
+fn theta1_holds_while_the_piston_sticks() {
+    let run = |min_speed: f64| {
+        let mut cfg = diarc::DiarcConfig::<f64, 2>::paper();
+        cfg.estimation_min_speed = min_speed;
+        let mut ctrl = Controller::new(cfg).unwrap();
+        let r = diarc::Reference::hold(0.0);
+        for k in 0..500 {
+            let s = (k as f64 * 0.05).sin();
+            let m = Measurement {
+                x: Vector2::new(1e-4, -1e-4),
+                xdot: Vector2::new(2e-3 * s, -1e-3 * s),
+                pa: Vector2::new(5e5 + 1e5 * s, 4e5),
+                pb: Vector2::new(4e5, 5e5 - 1e5 * s),
+                p_supply: 7e5,
+            };
+            ctrl.step(&m, &r);
+        }
+        (ctrl.state().theta1(), ctrl.state().theta2())
+    };
+    let theta0 = diarc::DiarcConfig::<f64, 2>::paper().theta1.theta0;
+    let (held, held2) = run(0.01);
+    let (free, free2) = run(0.0);
+    for i in 0..2 {
+        assert_eq!(held[i], theta0, "axis {i}");
+        assert!((free[i] - theta0).amax() > 1e-3, "axis {i}: {}", free[i]);
+        assert!(
+            held2[i].abs() > 1e-3 && free2[i].abs() > 1e-3,
+            "{held2} {free2}"
+        );
+    }
+    let mut cfg = diarc::DiarcConfig::<f64, 2>::paper();
+    cfg.estimation_min_speed = -1.0;
+    assert_eq!(cfg.validate(), Err(Error::Negative("estimation_min_speed")));
 }

@@ -3,7 +3,9 @@
 //! configuration against single-axis controllers.
 
 use diarc::trajectory::Sine;
-use diarc::{Controller, Coupling, Diarc, DiarcConfig, SyncController, Trajectory};
+use diarc::{
+    CompensationVelocity, Controller, Coupling, Diarc, DiarcConfig, SyncController, Trajectory,
+};
 use nalgebra::{SVector, Vector2, Vector3};
 use pneu_model::{smooth_sign, ChamberConditions, Measurement, PathCoefficients, Rig};
 use proptest::prelude::*;
@@ -80,9 +82,23 @@ fn integrate(
     (z, dc)
 }
 
+/// Both compensation velocities: the measured one (paper; the derivative
+/// goes through xdd_hat) and the reference's (desired compensation; through
+/// the known xdd_d).
 #[test]
 fn pdot_ldc_matches_finite_difference_of_p_ld() {
-    let d = Diarc::new(DiarcConfig::<f64, 2>::paper()).unwrap();
+    for v in [
+        CompensationVelocity::Measured,
+        CompensationVelocity::Desired,
+    ] {
+        let mut cfg = DiarcConfig::<f64, 2>::paper();
+        cfg.compensation_velocity = v;
+        check_pdot_ldc(cfg);
+    }
+}
+
+fn check_pdot_ldc(cfg: DiarcConfig<f64, 2>) {
+    let d = Diarc::new(cfg).unwrap();
     let tr = Sine {
         amplitude: 0.05,
         frequency_hz: 0.6,
@@ -128,7 +144,8 @@ fn pdot_ldc_matches_finite_difference_of_p_ld() {
             let tol = 1e-5 * a.abs().max(1e6);
             assert!(
                 (a - b).abs() <= tol,
-                "t0={t0} axis {i}: pdot_Ldc {a:e} vs finite difference {b:e}"
+                "{:?} t0={t0} axis {i}: pdot_Ldc {a:e} vs finite difference {b:e}",
+                cfg.compensation_velocity
             );
             min_speed = min_speed.min(m[i].1.abs());
         }
