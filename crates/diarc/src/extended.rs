@@ -1,97 +1,99 @@
 //! An extension of the paper's law for stick-slip friction and load steps
-//! (beyond the paper; the paper-faithful law stays [`crate::Controller`]).
+//! (beyond the paper; the paper-faithful law stays [`DiarcConfig::paper`]
+//! and [`crate::Controller`]).
 //!
-//! [`Extended`] wraps a [`Controller`] (the DIARC law of SPEC 4 with its
-//! estimators, unchanged) and adds three things around it. None changes the
-//! rig, the scenarios or the inner law's equations.
+//! [`Extended`] wraps a [`Controller`] whose configuration switches on two
+//! options of the inner law, and adds integral action around it. Nothing
+//! changes the rig, the scenarios or the gains of SPEC 7.
 //!
-//! ## 1. Stick-consistent velocity (Karnopp), `v_stick`, `s_max`
+//! ## Cause found
 //!
-//! **Cause found**: on `Rig::paper_like()` the paper's law hunts whenever a
-//! piston sticks (dwells, velocity reversals): +-100 N force swings at
-//! ~12 Hz, +-0.5..1 mm position jumps. The calculable derivative (SPEC 4.3)
-//! contains `-(-theta1_1 - theta1_2 S_f'(xd)) xdd_hat / A`, and with
+//! On `Rig::paper_like()` the paper's law hunts whenever a piston sticks
+//! (dwells, velocity reversals): +-100 N force swings at ~12 Hz,
+//! +-0.5..1 mm position jumps. The calculable derivative (SPEC 4.3) contains
+//! `-(-theta1_1 - theta1_2 S_f'(xd)) xdd_hat / A`, and with
 //! `S_f'(0) = 637 s/m`, `A_f ~ 80 N` and a stuck piston (true acceleration
 //! 0, model acceleration `xdd_hat = (A pL + phi1^T theta1_hat)/M != 0`) it is
 //! a pressure feedback of about `+A_f S_f'(0)/M ~ +2e4 1/s`, more than the
-//! stabilizing `K_q + h2^2/(4 eta2) = 4400 1/s`: the pressure loop is unstable
-//! while the piston sticks and runs into the valve limits. (Check: bounding
-//! A_f at 5 N removes the hunting; it also removes the friction compensation.)
+//! stabilizing `K_q + h2^2/(4 eta2) = 4400 1/s`: below ~2 mm/s of measured
+//! velocity (twice the sensor noise) the pressure loop is unstable and runs
+//! into the valve limits.
 //!
-//! The fix is Karnopp's stick model applied to the law's input: while
-//! `|xd_measured| < v_stick` the piston is taken as stuck and the inner law
-//! is given the velocity `v'` at which its smooth Coulomb model explains the
-//! net force that friction is holding, `A_f S_f(v') = A pL + theta1_3`
-//! (clamped to `|S_f| <= s_max`). Then `xdd_hat = -b v'/M ~ 0`, which is
-//! what a stuck piston does, and the positive feedback disappears; the
-//! estimator too sees a regression that the stuck phase explains (it is not
-//! driven by velocity noise through `S_f` any more). Above `v_stick` the
-//! measured velocity is used unchanged.
+//! ## 1. Desired compensation ([`CompensationVelocity::Desired`])
 //!
-//! ## 2. Rest-aware friction compensation, `rest_friction`
+//! Step 1's model compensation `phi1^T theta1_hat` is evaluated at the
+//! reference velocity `xd_d` instead of the measured one (Yao's desired
+//! compensation ARC). Its derivative through the velocity is then
+//! `(-theta1_1 - theta1_2 S_f'(xd_d)) xdd_d`, known exactly: the positive
+//! feedback above is gone. The friction feed-forward follows the reference:
+//! zero while it rests, pointing the way it moves at a start, free of the
+//! velocity noise. While the reference rests the model acceleration
+//! `xdd_hat` leaves out the Coulomb term too (a piston held by static
+//! friction is not pushed by `S_f` of the noise); otherwise it keeps the
+//! measured velocity (it estimates the physical acceleration).
 //!
-//! While the reference rests (`xd_d = xdd_d = xddd_d = 0`) the Coulomb
-//! compensation `A_f S_f(xd)` is removed from Step 1 and, consistently, from
-//! its calculable derivative: the command is recomputed with the inner
-//! law's own pure functions (Steps 1-3, [`crate::Diarc::load_pressure_demand`]
-//! ...) from the same states, with `theta1_hat' = [b, 0, theta1_3]`. An
-//! over-compensated Coulomb term (A_f ~ 80 N against F_c = 60/75 N) makes the
-//! piston overshoot after each breakaway and hunt; without it the law is a
-//! stiff PD (+ integral) that creeps to the target in micro-slips of 10-40 um.
-//! The inner controller's state update (Z, dc1, dc2, estimators) is exactly
-//! that of [`Controller::update`]; only its Step-2 offset estimate theta2 and
-//! dc2 (both bounded to +-100 and +-10 Pa/s, negligible against the pressure
-//! feedback) see the q_L of the inner command instead of the applied one.
+//! *Stability (SPEC 4).* The difference to the paper's law is
+//! `Delta = phi1(xd)^T theta1 - phi1(xd_d)^T theta1`, bounded by
+//! `b |ed| + 2 A_f`: a Lipschitz term in the velocity error, dominated by the
+//! linear feedback `K_r r` as in Yao's proof, plus a bounded term of the
+//! size of the Coulomb friction that the robust term `h1^2/(4 eta1) r` and
+//! the fast compensation are there to dominate (h1 = 100 N against
+//! F_c = 60/75 N). The Lyapunov step keeps its structure and the tracking
+//! error its ultimate bound.
 //!
-//! ## 3. Integral action with anti-windup, `k_i`, `k_i_rest`, `shift_max`
+//! ## 2. Estimation gated by speed (`estimation_min_speed` = 10 mm/s)
 //!
-//! An outer loop shifts the per-axis reference fed to the inner law:
-//! `x_d,i' = x_d - z_i`, `z_i' = k_i e_i` (`k_i_rest` while the reference
-//! rests), with `|z_i| <= shift_max` (clamping anti-windup), frozen in fault
-//! periods. The inner law takes one common reference, so the per-axis shift
-//! is realized on the position fed to it (`x_i' = x_i + z_i`, so
-//! `e_i' = e_i + z_i`); the velocity is **not** shifted (shifting it would
-//! put `z_i'` into the friction regressor `S_f(xd)`), and the shift's higher
-//! derivatives are left at zero. So the inner law sees `d/dt e' = ed + z'`
-//! but computes with `ed`: a known, bounded mismatch of at most
-//! `M Lambda k_i |e|` in Step 1 (2.6 * 100 * 10 * 1 mm = 2.6 N for 1 mm of
-//! error), well inside the Step-1 uncertainty bound h1 = 100 N that the
-//! robust term `h1^2/(4 eta1) r` is designed to dominate (SPEC 4). The same
-//! holds for the estimator, which sees the shift's acceleration
-//! (`M z''`, of the order of `M k_i ed`, below 1 N).
+//! The theta1 estimator holds while the measured or the filtered velocity is
+//! below 10 mm/s (the Stribeck speed of SPEC 2.7). There the regression
+//! `M xdd - A pL = -b xd - A_f S_f(xd) + theta1_3` is wrong: a sticking
+//! piston's friction is anything within the static band, and `S_f` of the
+//! velocity noise is +-0.5. Holding an estimate is always inside the DIARC
+//! argument (the projection and the bounds are untouched).
 //!
-//! ## DIARC stability argument (SPEC 4)
+//! ## 3. Integral action with anti-windup (`k_i`, `k_i_rest`, `shift_max`,
+//! `hold_band`, `hold_release`, `release_on_start`)
 //!
-//! The Lyapunov step keeps its structure: every modification is either an
-//! input of the law (velocity, position) that is bounded and measured, or a
-//! choice of the estimate used in the model compensation at rest (A_f' = 0
-//! is inside the projection box [0, 250]). The robust terms still dominate
-//! what adaptation leaves: with A_f' = 0 at rest the unmodelled friction is
-//! at most F_s = 110 N, the paper's h1 = 100 N bound is of that size, and at
-//! rest the only motion is the creep that the integral produces. The
-//! estimator's theta1_3 rate limit (10 N/s) and the fast compensation
-//! (dc1M = 10 N) are kept at the paper's values: raising them alone did not
-//! help (`examples/extended_sweep.rs`); the integral takes the load.
+//! An outer loop shifts the position fed to the inner law per axis:
+//! `x_i' = x_i + z_i` (so `e_i' = e_i + z_i`), `z_i' = k_i e_i` (`k_i_rest`
+//! while the reference rests), `|z_i| <= shift_max` (clamping anti-windup),
+//! frozen in fault periods. While the reference rests an axis inside the
+//! in-position band (`|e_i| < hold_band`) stops integrating and its shift
+//! relaxes at `hold_release`, so a piston that static friction holds in
+//! position is not left pushing against it; when the reference starts to
+//! move the shift is cleared, so no axis starts a move with a force built up
+//! at rest (the two axes would then break away at different times). The
+//! velocity is not shifted and the shift's derivatives are left at zero: the
+//! inner law sees `d/dt e' = ed + z'` but computes with `ed`, a known,
+//! bounded mismatch of at most `M Lambda k_i |e|` in Step 1
+//! (2.6 * 100 * 10 * 1 mm = 2.6 N for 1 mm of error; 10 N at rest with
+//! k_i_rest = 40), inside the Step-1 bound h1 = 100 N that the robust term
+//! dominates.
 //!
-//! ## What it achieves on `Rig::paper_like()` (see the crate's tests and
+//! ## Measured on `Rig::paper_like()` (seeds 1-3; tests and
 //! `examples/extended_study.rs`)
 //!
-//! Better than the paper-faithful law everywhere measured; the SPEC's
-//! smooth-step end-of-dwell figure (< 0.05 mm) is reached in most dwells
-//! but not all, and the load phase is limited by the pressure slew at the
-//! load steps (the 100 N step arrives at a velocity reversal; the first
-//! 0.1 s alone gives L2 ~ 0.33 mm over the 5 s phase).
+//! Disturbance: load-phase L2[sigma] 0.229 / 0.232 / 0.228 mm (paper law
+//! 1.72 / 1.11 / 1.00), |sigma| back below 0.3 mm within 0.2 s of each load
+//! change. Smooth step: end-of-dwell worst 0.125 / 0.142 / 0.050 mm with 4-6
+//! of 7 dwells below 0.05 mm (paper law 1.31 / 1.04 / 1.56), max|sigma|
+//! 1.16 / 1.52 / 1.20 mm (paper law 3.42 / 3.80 / 3.01): the SPEC's
+//! smooth-step figures (every dwell < 0.05 mm, max|sigma| <= 0.92 mm) are
+//! not reached; the remaining peaks are stick-slip of both pistons while the
+//! reference accelerates through the Stribeck region (negative damping of
+//! ~(F_s - F_c)/v_s = 3000 N s/m against the law's ~900 N s/m; raising the
+//! gains makes the bang-bang pressure loop limit-cycle). Sine and multisine:
+//! within a few percent of the paper law or better (sine-0.5 max|e| 0.5 vs
+//! 1.3/3.2 mm).
 //!
-//! `no_std`, no allocation, generic over T and N, no panics; the command is
-//! the inner controller's (clamped to the valve range) or, at rest, the same
-//! Step 3 with a finite demand; fault periods give the inner safe command.
+//! `no_std`, no allocation, generic over T and N, no panics; fault periods
+//! give the inner safe command.
 
 use crate::config::{CompensationVelocity, DiarcConfig};
 use crate::controller::{Controller, Output, SyncController};
 use crate::error::Error;
 use crate::trajectory::Reference;
-use nalgebra::{RealField, SVector, Vector3};
-use pneu_model::{clamp, convert as c, Measurement, PathCoefficients};
+use nalgebra::{RealField, SVector};
+use pneu_model::{clamp, convert as c, Measurement};
 
 /// Configuration of [`Extended`] (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -105,13 +107,6 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     pub k_i_rest: SVector<T, N>,
     /// Bound of |z_i|, m (`> 0`): the clamping anti-windup.
     pub shift_max: SVector<T, N>,
-    /// Speed below which an axis counts as stuck, m/s (`>= 0`; 0 disables
-    /// the stick-consistent velocity).
-    pub v_stick: T,
-    /// Largest |S_f(v')| of the stick-consistent velocity (`0 < s_max < 1`).
-    pub s_max: T,
-    /// Remove the Coulomb compensation while the reference rests.
-    pub rest_friction: bool,
     /// In-position band while the reference rests, m (`>= 0`; 0 disables):
     /// an axis within it stops integrating and its shift relaxes.
     pub hold_band: T,
@@ -131,9 +126,6 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             k_i: SVector::zeros(),
             k_i_rest: SVector::zeros(),
             shift_max: SVector::repeat(c(5e-3)),
-            v_stick: T::zero(),
-            s_max: c(0.97),
-            rest_friction: false,
             hold_band: T::zero(),
             hold_release: T::zero(),
             release_on_start: false,
@@ -146,8 +138,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// below 10 mm/s (the Stribeck region, where `A_f S_f(xd)` does not
     /// describe the friction); `k_i` 10 /s, `k_i_rest` 40 /s, `shift_max`
     /// 5 mm, in-position band 20 um with the shift relaxing at 20 /s, the
-    /// shift cleared when the reference starts to move, rest-aware friction
-    /// compensation on, stick-consistent velocity off.
+    /// shift cleared when the reference starts to move.
     pub fn paper_like() -> Self {
         let mut inner = DiarcConfig::paper();
         inner.compensation_velocity = CompensationVelocity::Desired;
@@ -156,7 +147,6 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             inner,
             k_i: SVector::repeat(c(10.0)),
             k_i_rest: SVector::repeat(c(40.0)),
-            rest_friction: true,
             hold_band: c(2e-5),
             hold_release: c(20.0),
             release_on_start: true,
@@ -176,18 +166,6 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             if !(*v > T::zero()) {
                 return Err(Error::NonPositive("shift_max"));
             }
-        }
-        if !self.v_stick.is_finite() {
-            return Err(Error::NonFinite("v_stick"));
-        }
-        if self.v_stick < T::zero() {
-            return Err(Error::Negative("v_stick"));
-        }
-        if !self.s_max.is_finite() {
-            return Err(Error::NonFinite("s_max"));
-        }
-        if !(self.s_max > T::zero() && self.s_max < T::one()) {
-            return Err(Error::OutOfRange("s_max"));
         }
         for (v, name) in [
             (self.hold_band, "hold_band"),
@@ -230,19 +208,14 @@ fn non_negative_all<T: RealField + Copy, const N: usize>(
 pub struct ExtendedOutput<T: RealField + Copy, const N: usize> {
     /// The applied valve commands, V, inside the valve's range.
     pub u: SVector<T, N>,
-    /// The inner law's output for the shifted inputs (its `u` differs from
-    /// [`ExtendedOutput::u`] only in rest periods with `rest_friction`).
+    /// The inner law's output for the shifted position (its `u` is
+    /// [`ExtendedOutput::u`]).
     pub inner: Output<T, N>,
     /// Reference shift z used in this period, m (`e' = e + z`).
     pub shift: SVector<T, N>,
     /// Its rate `k_i e` (0 in fault periods), m/s.
     pub shift_rate: SVector<T, N>,
-    /// Velocity fed to the inner law, m/s.
-    pub velocity: SVector<T, N>,
-    /// Axes taken as stuck (stick-consistent velocity used).
-    pub stuck: [bool; N],
-    /// The reference rested (rest-aware friction compensation active if
-    /// configured).
+    /// The reference rested (`k_i_rest` and the in-position band apply).
     pub rest: bool,
 }
 
@@ -290,41 +263,18 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
     /// One sample period.
     pub fn update(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> ExtendedOutput<T, N> {
         let cfg = &self.cfg;
-        let zero = T::zero();
-        let rest = r.xdot == zero && r.xddot == zero && r.xdddot == zero;
+        let rest = r.is_rest();
         let e = m.x.add_scalar(-r.x);
         if cfg.release_on_start && self.was_rest && !rest {
             self.z = SVector::zeros();
         }
         self.was_rest = rest;
-        let theta1 = self.inner.state().theta1();
-        let area = cfg.inner.model.cylinder.area;
         let mut shifted = *m;
-        let mut stuck = [false; N];
-        for (i, stuck_i) in stuck.iter_mut().enumerate() {
+        for i in 0..N {
             shifted.x[i] = m.x[i] + self.z[i];
-            if m.xdot[i].abs() < cfg.v_stick {
-                let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
-                let force = area * (m.pa[i] - m.pb[i]) + th.z;
-                let s = if th.y > c(1e-6) {
-                    clamp(force / th.y, -cfg.s_max, cfg.s_max)
-                } else {
-                    zero
-                };
-                // S_f^-1(s) = tan(pi s / 2) / 1000.
-                let v = (T::frac_pi_2() * s).tan() / c(1000.0);
-                if v.is_finite() {
-                    shifted.xdot[i] = v;
-                    *stuck_i = true;
-                }
-            }
         }
         let out = self.inner.update(&shifted, r);
-        let mut u = out.u;
         let normal = out.diagnostics.fault.is_none();
-        if normal && rest && cfg.rest_friction {
-            self.rest_command(m, &shifted, r, &out, &mut u);
-        }
         let mut rate = SVector::<T, N>::zeros();
         if normal {
             for i in 0..N {
@@ -341,63 +291,11 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             }
         }
         ExtendedOutput {
-            u,
+            u: out.u,
             inner: out,
             shift: shifted.x - m.x,
             shift_rate: rate,
-            velocity: shifted.xdot,
-            stuck,
             rest,
-        }
-    }
-
-    /// Steps 1-3 of the inner law with the Coulomb compensation removed
-    /// (theta1_hat' = [b, 0, theta1_3]), from the states the inner law used.
-    fn rest_command(
-        &self,
-        m: &Measurement<T, N>,
-        shifted: &Measurement<T, N>,
-        r: &Reference<T>,
-        out: &Output<T, N>,
-        u: &mut SVector<T, N>,
-    ) {
-        let d = &out.diagnostics;
-        let diarc = self.inner.diarc();
-        let no_coulomb = |t: &[Vector3<T>; N]| -> [Vector3<T>; N] {
-            core::array::from_fn(|i| {
-                let mut v = t.get(i).copied().unwrap_or_else(Vector3::zeros);
-                v.y = T::zero();
-                v
-            })
-        };
-        let th1 = no_coulomb(&d.theta1);
-        let th1_rate = no_coulomb(&d.theta1_rate);
-        // Position shifted, velocity as measured (S_f no longer enters).
-        let x = shifted.x;
-        let xdot = m.xdot;
-        let p_load = m.pa - m.pb;
-        let demand = diarc.load_pressure_demand(&x, &xdot, &th1, &d.dc1, &d.z, r);
-        let rate = diarc.load_pressure_rate(&x, &xdot, &p_load, &th1, &th1_rate, &d.dc1_rate, r);
-        let flow = diarc.load_flow_demand(
-            &p_load,
-            &demand.p_ld,
-            &demand.errors.r,
-            &d.f_p,
-            &d.theta2,
-            &rate.pdot_ldc,
-            &d.dc2,
-        );
-        let model = &self.cfg.inner.model;
-        let cond = diarc.conditions(shifted);
-        let paths: [PathCoefficients<T>; N] =
-            core::array::from_fn(|i| PathCoefficients::new(model, &cond[i]));
-        let valve = diarc.valve_command(&flow.q_ld, &paths);
-        let (lo, hi) = (model.valve.command_min, model.valve.command_max);
-        for i in 0..N {
-            let v = valve.u[i];
-            if !valve.invalid[i] && v.is_finite() && v >= lo && v <= hi {
-                u[i] = v;
-            }
         }
     }
 }
@@ -410,5 +308,6 @@ impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N
     fn reset(&mut self) {
         self.inner.reset();
         self.z = SVector::zeros();
+        self.was_rest = false;
     }
 }

@@ -173,6 +173,26 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         })
     }
 
+    /// The model force in xdd_hat = (A pL + f) / M: `phi1^T theta1_hat` at
+    /// the measured velocity, except that with desired compensation and a
+    /// resting reference the Coulomb term is left out (the piston is then
+    /// held by static friction, not pushed by `S_f` of the velocity noise).
+    fn model_force_for_acceleration(
+        &self,
+        xdot: &SVector<T, N>,
+        theta1: &[Vector3<T>; N],
+        reference: &Reference<T>,
+    ) -> SVector<T, N> {
+        if self.cfg.compensation_velocity == CompensationVelocity::Desired && reference.is_rest() {
+            SVector::from_fn(|i, _| {
+                let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
+                -xdot[i] * th.x + th.z
+            })
+        } else {
+            Self::model_force(xdot, theta1)
+        }
+    }
+
     /// The velocity of Step 1's model compensation: the measured `xdot`
     /// (paper) or the reference velocity ([`CompensationVelocity`]).
     pub fn compensation_velocity(
@@ -264,7 +284,8 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let e_c_dot = e_dot
             + c.beta
                 .component_mul(&(c.coupling.back(&c.coupling.sync_error(&e))));
-        let xddot_hat = (p_load * a + Self::model_force(xdot, theta1)) * self.inv_mass;
+        let xddot_hat = (p_load * a + self.model_force_for_acceleration(xdot, theta1, reference))
+            * self.inv_mass;
         let e_ddot = xddot_hat.add_scalar(-reference.xddot);
         // d/dt (phi1^T theta1_hat) through the compensation velocity (xd
         // with the model acceleration xdd_hat, or xd_d with the known

@@ -46,6 +46,12 @@ impl<T: RealField + Copy> Reference<T> {
         }
     }
 
+    /// `true` if the reference rests: velocity, acceleration and jerk are 0.
+    pub fn is_rest(&self) -> bool {
+        let zero = T::zero();
+        self.xdot == zero && self.xddot == zero && self.xdddot == zero
+    }
+
     /// `true` if all four values are finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite()

@@ -22,17 +22,11 @@ fn validate_names_the_field() {
     c.shift_max[0] = 0.0;
     assert_eq!(c.validate(), Err(Error::NonPositive("shift_max")));
     let mut c = ok;
-    c.v_stick = -1e-3;
-    assert_eq!(c.validate(), Err(Error::Negative("v_stick")));
-    let mut c = ok;
     c.hold_band = -1e-6;
     assert_eq!(c.validate(), Err(Error::Negative("hold_band")));
     let mut c = ok;
     c.hold_release = f64::INFINITY;
     assert_eq!(c.validate(), Err(Error::NonFinite("hold_release")));
-    let mut c = ok;
-    c.s_max = 1.0;
-    assert_eq!(c.validate(), Err(Error::OutOfRange("s_max")));
     let mut c = ok;
     c.inner.k_p[0] = 0.0;
     assert_eq!(c.validate(), Err(Error::NonPositive("k_p")));
@@ -144,7 +138,7 @@ proptest! {
 /// runs [`diarc::Controller::update`]). The commands stay finite and in
 /// range, the shift stays within its bound, no piston reaches an end stop,
 /// and after the release the cylinders are back within 0.5 mm of each other
-/// (for 0.2 s) within 1 s (measured 305 / 217 / 510 ms for seeds 1-3).
+/// (for 0.2 s) within 1 s (measured 229 / 174 / 239 ms for seeds 1-3).
 #[test]
 fn blocked_cylinder_2_the_extension_stays_bounded_and_resynchronizes() {
     let traj = SmoothSteps::<f64>::spec();
