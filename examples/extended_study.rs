@@ -46,11 +46,11 @@ fn scenario_metric(m: &Metrics) -> String {
     if let Some(l) = &m.load_phase {
         let rec = |r: Option<f64>| r.map_or("never".to_string(), |v| format!("{v:.2}s"));
         s += &format!(
-            "load L2[sig] {:.3}, max {:.2}; stays <0.3 mm after on {} / off {}",
+            "load L2[sig] {:.3}, max {:.2}; <0.3 mm (50 ms) after on {} / off {}",
             l.l2_sigma_mm,
             l.max_sigma_mm,
-            rec(l.recovery_s[0]),
-            rec(l.recovery_s[1])
+            rec(l.back_in_band_s[0]),
+            rec(l.back_in_band_s[1])
         );
     }
     s

@@ -28,10 +28,12 @@ pub struct LoadPhase {
     /// Seconds after each load change (on, off) until |sigma| stays below
     /// 0.3 mm until the next change or the end of the run (None: never).
     pub recovery_s: [Option<f64>; 2],
-    /// Seconds after each load change (on, off) until |sigma| is back below
-    /// 0.3 mm and stays there for 50 ms (None: not before the next change
-    /// or the end of the run). Unlike `recovery_s` this ignores later,
-    /// unrelated excursions (velocity reversals of the reference).
+    /// Seconds after each load change (on, off) until |sigma|, after the
+    /// change's transient (its largest |sigma| within 1 s of the change),
+    /// is back below 0.3 mm for 50 ms (0: the transient stays below 0.3 mm;
+    /// None: not before the next change or the end of the run). Unlike
+    /// `recovery_s` this ignores later, unrelated excursions (velocity
+    /// reversals of the reference).
     pub back_in_band_s: [Option<f64>; 2],
 }
 
@@ -39,6 +41,8 @@ pub struct LoadPhase {
 pub const RECOVERY_BAND: f64 = 0.3e-3;
 /// How long |sigma| must stay inside the band for `back_in_band_s`, s.
 pub const BACK_IN_BAND_HOLD: f64 = 0.05;
+/// The window after a load change in which its transient peaks, s.
+pub const TRANSIENT_WINDOW: f64 = 1.0;
 
 /// How hard the valve works and how much air it costs.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -141,12 +145,20 @@ fn load_phase(r: &Record, start: f64, end: f64) -> LoadPhase {
             Some(_) => None,
         }
     };
-    // First k >= the change with |sigma| < band over [t_k, t_k + hold].
+    // The change's transient: the largest |sigma| within 1 s after it; from
+    // that peak on, the first window of `hold` with |sigma| < band.
     let back_in_band = |from: f64, until: f64| -> Option<f64> {
+        let window = |k: usize| r.t[k] >= from && r.t[k] < until;
+        let peak = (0..r.len())
+            .filter(|&k| window(k) && r.t[k] < from + TRANSIENT_WINDOW)
+            .max_by(|&a, &b| r.sigma[a].abs().total_cmp(&r.sigma[b].abs()))?;
+        if r.sigma[peak].abs() < RECOVERY_BAND {
+            return Some(0.0);
+        }
         let mut run_start: Option<usize> = None;
-        for k in 0..r.len() {
-            if r.t[k] < from || r.t[k] >= until {
-                continue;
+        for k in peak..r.len() {
+            if !window(k) {
+                break;
             }
             if r.sigma[k].abs() < RECOVERY_BAND {
                 let s = *run_start.get_or_insert(k);

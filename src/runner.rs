@@ -27,8 +27,8 @@ pub enum ControllerKind {
     DiarcUncoupled,
     /// Per-axis PID with feed-forward plus a cross-coupled PI on sigma.
     Pid,
-    /// The paper's DIARC plus stick-consistent velocity, rest-aware friction
-    /// compensation and integral action (`diarc::extended`).
+    /// The paper's DIARC gains with desired compensation, speed-gated
+    /// estimation and integral action (`diarc::extended`).
     DiarcExtended,
 }
 

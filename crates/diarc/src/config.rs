@@ -92,8 +92,11 @@ pub enum CompensationVelocity {
     /// Desired compensation (Yao's DCARC): the reference velocity `xd_d`,
     /// so the friction feed-forward follows the reference (it is zero while
     /// the reference rests and points the way the reference moves at a
-    /// start) and its derivative `theta1_2 S_f'(xd_d) xdd_d` is known exactly
-    /// (see [`crate::extended`] for why and for the stability argument).
+    /// start) and its derivative `theta1_2 S_f'(xd_d) xdd_d` is known exactly.
+    /// While the reference rests, the model acceleration `xdd_hat` of
+    /// SPEC 4.3 leaves the Coulomb term out as well (a piston held by static
+    /// friction). See [`crate::extended`] for why and for the stability
+    /// argument.
     Desired,
 }
 

@@ -216,3 +216,31 @@ fn theta1_holds_while_the_piston_sticks() {
     cfg.estimation_min_speed = -1.0;
     assert_eq!(cfg.validate(), Err(Error::Negative("estimation_min_speed")));
 }
+
+/// The extension is generic over the scalar: in f32 (firmware) the 0.5 Hz
+/// sine on the paper-like rig tracks like f64 (rms errors within 0.05 mm).
+#[test]
+fn f32_closed_loop_tracks_like_f64() {
+    fn rms_error<T: nalgebra::RealField + Copy + Into<f64>>() -> f64 {
+        let traj = Sine::<T>::new(pneu_model::convert(0.125), pneu_model::convert(0.5));
+        let mut rig = Rig::<T, 2>::paper_like();
+        let mut ctrl = Extended::<T, 2>::paper_like().unwrap();
+        let (mut sum, mut n) = (0.0, 0usize);
+        for k in 0..6000 {
+            let t: T = pneu_model::convert(k as f64 * 1e-3);
+            let r = traj.at(t);
+            let u = ctrl.step(&rig.measure(), &r);
+            if k >= 2000 {
+                let e: f64 = (rig.truth().x[0] - r.x).into();
+                sum += e * e;
+                n += 1;
+            }
+            rig.step(&u);
+        }
+        (sum / n as f64).sqrt()
+    }
+    let (a, b) = (rms_error::<f64>(), rms_error::<f32>());
+    println!("rms e1: f64 {:.3} mm, f32 {:.3} mm", a * 1e3, b * 1e3);
+    assert!(a < 0.3e-3 && b < 0.3e-3);
+    assert!((a - b).abs() < 0.05e-3);
+}

@@ -11,7 +11,7 @@
 
 use crate::convert::{axes, float, floats, ro_array, type_error, type_name, value_error};
 use diarc::pid::PidConfig;
-use diarc::DiarcConfig;
+use diarc::{CompensationVelocity, DiarcConfig};
 use nalgebra::SVector;
 use pneu_model::{FrictionModel, RigConfig, Thermodynamics, ValveMap};
 use pyo3::exceptions::{PyAttributeError, PyTypeError};
@@ -197,6 +197,25 @@ impl Config for DiarcCfg {
             scalar!("filter.natural_frequency", "regressor filter: natural frequency w_f, rad/s (> 0)", filter.natural_frequency),
             scalar!("filter.damping", "regressor filter: damping zeta (> 0)", filter.damping),
             scalar!("model.mass", "nominal moving mass M, kg (> 0)", model.mass),
+            Field {
+                name: "compensation_velocity",
+                doc: "velocity of Step 1's model compensation phi1^T theta1_hat: 'measured' (the paper) or 'desired' (the reference velocity; desired compensation, diarc::extended)",
+                kind: Kind::Choice(
+                    COMPENSATION,
+                    |c| match c.compensation_velocity {
+                        CompensationVelocity::Measured => 0,
+                        CompensationVelocity::Desired => 1,
+                    },
+                    |c, i| {
+                        c.compensation_velocity = if i == 1 {
+                            CompensationVelocity::Desired
+                        } else {
+                            CompensationVelocity::Measured
+                        }
+                    },
+                ),
+            },
+            scalar!("estimation_min_speed", "speed below which the theta1 estimator holds, m/s (>= 0; the paper: 0)", estimation_min_speed),
         ];
         let plant: Vec<Field<Self>> = plant_fields!();
         f.extend(plant);
@@ -272,6 +291,7 @@ impl Config for PidCfg {
 
 const FRICTION: &[&str] = &["stribeck", "smooth", "stribeck-tanh"];
 const THERMO: &[&str] = &["ideal-gas", "polytropic"];
+const COMPENSATION: &[&str] = &["measured", "desired"];
 
 fn friction_index(f: FrictionModel) -> usize {
     match f {
@@ -938,13 +958,14 @@ macro_rules! config_class {
 
 fn diarc_preset(name: &str) -> PyResult<DiarcCfg> {
     match name {
+        "extended" | "diarc-extended" => Ok(diarc::extended::ExtendedConfig::paper_like().inner),
         "paper" | "diarc" => Ok(DiarcCfg::paper()),
         "uncoupled" | "diarc-uncoupled" => Ok(DiarcCfg::paper().uncoupled()),
         "faithful" => Ok(DiarcCfg::paper()),
         "tuned" => Ok(DiarcCfg::tuned()),
         "tuned-harsh" | "tuned_harsh" => Ok(DiarcCfg::tuned_harsh()),
         _ => Err(value_error(format!(
-            "unknown DiarcConfig preset `{name}` (one of: paper, uncoupled, tuned, tuned-harsh)"
+            "unknown DiarcConfig preset `{name}` (one of: paper, uncoupled, tuned, tuned-harsh, extended)"
         ))),
     }
 }

@@ -170,3 +170,25 @@ def test_copies_from_rig_and_controller_are_read_only():
         ctrl.config.theta1.forgetting = 0.3
     c2 = ctrl.config.replace(k_p=[50, 60])
     assert c2.editable and pneu.Controller(c2).config.k_p.tolist() == [50, 60]
+
+
+def test_compensation_velocity_and_estimation_gate():
+    paper = pneu.DiarcConfig()
+    assert paper.compensation_velocity == "measured"
+    assert paper.estimation_min_speed == 0.0
+    ext = pneu.DiarcConfig("extended")
+    assert ext.compensation_velocity == "desired"
+    assert ext.estimation_min_speed == 0.01
+    for k, v in PAPER.items():
+        assert getattr(ext, k).tolist() == v, k
+    cfg = pneu.DiarcConfig(compensation_velocity="desired")
+    assert cfg.compensation_velocity == "desired"
+    with pytest.raises(ValueError):
+        cfg.compensation_velocity = "predicted"
+    with pytest.raises(ValueError, match="estimation_min_speed"):
+        cfg.estimation_min_speed = -1.0
+    # The desired compensation is a different law: same first command at
+    # rest (S_f(0) = 0 either way), different runs in motion.
+    a = pneu.simulate("sine-0.5", controller=paper, duration=2.0)
+    b = pneu.simulate("sine-0.5", controller=ext, duration=2.0)
+    assert not np.array_equal(a.u, b.u)

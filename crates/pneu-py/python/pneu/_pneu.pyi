@@ -114,6 +114,9 @@ class DiarcConfig(_Config):
     gamma_c2: FloatArray
     dc2_max: FloatArray
     ts: float
+    #: "measured" (the paper) or "desired" (desired compensation).
+    compensation_velocity: str
+    estimation_min_speed: float
     theta1: _EstimatorSection
     theta2: _EstimatorSection
     filter: _FilterSection
