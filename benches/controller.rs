@@ -1,6 +1,7 @@
 //! One controller period: DIARC (Steps 1-3, the fast compensation and both
 //! RLS estimators with their regressor filters, i.e. `Controller::update`)
-//! for f64 and f32, N = 2 and N = 4, and the PID baseline.
+//! for f64 and f32, N = 2 and N = 4, the extended controller
+//! (`diarc::extended`) and the PID baseline.
 //!
 //! Inputs are recorded closed-loop trajectories (2000 periods of sine-0.25
 //! on `Rig::paper_like()`), replayed in order from the controller's initial
@@ -16,6 +17,7 @@ use std::hint::black_box;
 
 use common::{Cursor, Recording};
 use criterion::{criterion_group, criterion_main, Criterion};
+use diarc::extended::Extended;
 use diarc::pid::{Pid, PidConfig};
 use diarc::{Controller, Reference, SyncController, ValveDirection};
 use nalgebra::RealField;
@@ -68,6 +70,18 @@ fn bench_diarc_step<T: RealField + Copy, const N: usize>(
 ) {
     let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
     bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.step(m, r));
+}
+
+/// `Extended::update` (`diarc::extended` with `ExtendedConfig::paper_like()`:
+/// desired compensation, gated estimation, integral action), on the DIARC
+/// recording (the inputs are a real closed loop's; the commands differ).
+fn bench_extended<T: RealField + Copy, const N: usize>(
+    c: &mut Criterion,
+    id: &str,
+    rec: &Recording<T, N>,
+) {
+    let fresh = Extended::<T, N>::paper_like().expect("paper-like extension is valid");
+    bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.update(m, r));
 }
 
 fn bench_pid<T: RealField + Copy, const N: usize>(
@@ -137,6 +151,8 @@ fn controller_period(c: &mut Criterion) {
     bench_diarc(c, "controller_period/diarc/f32/N4", &rec4_32);
     bench_diarc_step(c, "controller_period/diarc_step/f64/N2", &rec2);
     bench_diarc_step(c, "controller_period/diarc_step/f32/N2", &rec2_32);
+    bench_extended(c, "controller_period/extended/f64/N2", &rec2);
+    bench_extended(c, "controller_period/extended/f32/N2", &rec2_32);
 
     let pid2 = common::record_pid::<f64, 2>();
     let pid2_32 = common::to_f32(&pid2);
