@@ -260,6 +260,12 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         &self.z
     }
 
+    /// Clear a latched measurement fault of the inner controller
+    /// ([`Controller::rearm`]).
+    pub fn rearm(&mut self) {
+        self.inner.rearm();
+    }
+
     /// One sample period.
     pub fn update(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> ExtendedOutput<T, N> {
         let cfg = &self.cfg;

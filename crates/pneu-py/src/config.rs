@@ -11,7 +11,7 @@
 
 use crate::convert::{axes, float, floats, ro_array, type_error, type_name, value_error};
 use diarc::pid::PidConfig;
-use diarc::{CompensationVelocity, DiarcConfig};
+use diarc::{CompensationVelocity, DiarcConfig, Resume};
 use nalgebra::SVector;
 use pneu_model::{FrictionModel, RigConfig, Thermodynamics, ValveMap};
 use pyo3::exceptions::{PyAttributeError, PyTypeError};
@@ -216,6 +216,43 @@ impl Config for DiarcCfg {
                 ),
             },
             scalar!("estimation_min_speed", "speed below which the theta1 estimator holds, m/s (>= 0; the paper: 0)", estimation_min_speed),
+            Field {
+                name: "fault_policy.resume",
+                doc: "after a measurement fault: 'automatic' (the first valid period resumes, bumpless) or 'rearm' (the safe command latches until Controller.rearm())",
+                kind: Kind::Choice(
+                    RESUME,
+                    |c| match c.fault_policy.resume {
+                        Resume::Automatic => 0,
+                        Resume::Rearm => 1,
+                    },
+                    |c, i| {
+                        c.fault_policy.resume = if i == 1 { Resume::Rearm } else { Resume::Automatic }
+                    },
+                ),
+            },
+            per_axis!("fault_policy.safe_command", "valve command of a fault period, V (inside the valve range; default the centre)", fault_policy.safe_command),
+            Field {
+                name: "anti_windup.enabled",
+                doc: "conditional integration of Z, dc1, dc2 while an axis is saturated or stalled",
+                kind: Kind::Flag(|c| c.anti_windup.enabled, |c, v| c.anti_windup.enabled = v),
+            },
+            scalar!("anti_windup.stall_velocity", "largest |velocity| of a not-moving axis, m/s (>= 0; default 5 mm/s)", anti_windup.stall_velocity),
+            scalar!("anti_windup.stall_error", "smallest |E| at which a not-moving axis counts as stalled, m (> 0; default 1 mm)", anti_windup.stall_error),
+            scalar!("anti_windup.stall_force", "smallest net force beyond the estimated load at which a not-moving axis counts as stalled, N (>= 0; default 150 N)", anti_windup.stall_force),
+            per_axis!("anti_windup.z_max", "bound of |Z|, m s (> 0)", anti_windup.z_max),
+            Field {
+                name: "supervisor.enabled",
+                doc: "whether the synchronization supervisor of update_tracking holds at all",
+                kind: Kind::Flag(|c| c.supervisor.enabled, |c, v| c.supervisor.enabled = v),
+            },
+            scalar!("supervisor.hold_above", "hold the common reference when max |sigma| exceeds this, m (> 0)", supervisor.hold_above),
+            scalar!("supervisor.release_below", "release when max |sigma| falls below this, m (0 < release_below <= hold_above)", supervisor.release_below),
+            scalar!("supervisor.release_ramp", "duration of the time-rate ramp on release, s (>= 0)", supervisor.release_ramp),
+            scalar!("limits.position_margin", "a position more than this beyond the stroke is a fault, m (>= 0)", limits.position_margin),
+            scalar!("limits.velocity_max", "a speed above this is a fault, m/s (> 0)", limits.velocity_max),
+            scalar!("limits.pressure_min", "absolute pressures (chambers, supply) must exceed this, Pa (default 0; -inf disables)", limits.pressure_min),
+            scalar!("limits.pressure_max_ratio", "pressures must be at most this times the nominal supply pressure (> 0; default 1.5)", limits.pressure_max_ratio),
+            scalar!("limits.supply_min", "lowest supply pressure that can still move the pistons, Pa (>= 0; 0 disables)", limits.supply_min),
         ];
         let plant: Vec<Field<Self>> = plant_fields!();
         f.extend(plant);
@@ -292,6 +329,7 @@ impl Config for PidCfg {
 const FRICTION: &[&str] = &["stribeck", "smooth", "stribeck-tanh"];
 const THERMO: &[&str] = &["ideal-gas", "polytropic"];
 const COMPENSATION: &[&str] = &["measured", "desired"];
+const RESUME: &[&str] = &["automatic", "rearm"];
 
 fn friction_index(f: FrictionModel) -> usize {
     match f {

@@ -414,6 +414,18 @@ impl PyController {
         Ok(array(py, u.as_slice()))
     }
 
+    /// Clear a latched measurement fault (with
+    /// `DiarcConfig.fault_policy.resume = "rearm"`): the next period with a
+    /// valid measurement runs the law again. A no-op for the PID baseline
+    /// and when nothing latched.
+    fn rearm(&mut self) {
+        match &mut self.ctrl {
+            AnyController::Diarc(d, _) => d.rearm(),
+            AnyController::Extended(e, _) => e.rearm(),
+            AnyController::Pid(_) => {}
+        }
+    }
+
     /// Back to the initial state (estimates at their initial values,
     /// integrators and compensations at zero).
     fn reset(&mut self) {

@@ -107,3 +107,36 @@ def test_measurement_fault_names_axis_and_signal():
     assert d["fault"] is not None and d["fault_code"] != 0
     assert d["measurement_fault"] == {"axis": 1, "signal": "pressure-a", "kind": "non-finite"}
     assert list(u) == [5.0, 5.0]
+
+
+def test_rearm_policy_latches_the_safe_command_until_rearm():
+    import math
+
+    import pneu
+
+    cfg = pneu.DiarcConfig()
+    assert cfg.fault_policy.resume == "automatic"
+    assert cfg.supervisor.hold_above == 2e-3 and cfg.supervisor.enabled
+    assert cfg.anti_windup.enabled and cfg.limits.supply_min == 2e5
+    cfg.fault_policy.resume = "rearm"
+    cfg.fault_policy.safe_command = [4.0, 6.0]
+    with pytest.raises(ValueError, match="safe_command"):
+        cfg.fault_policy.safe_command = 11.0
+    with pytest.raises(ValueError):
+        cfg.fault_policy.resume = "never"
+    for kind in (cfg, "diarc-extended"):
+        ctrl = pneu.Controller(kind)
+        rig = pneu.Rig("paper-like", seed=1)
+        m = rig.measure()
+        ctrl.step(m, (0.0, 0.0, 0.0, 0.0))
+        bad = {"x": list(m.x), "xdot": list(m.xdot), "pa": [m.pa[0], math.nan], "pb": list(m.pb), "p_supply": m.p_supply}
+        ctrl.step(bad, (0.0, 0.0, 0.0, 0.0))
+        u = ctrl.step(m, (0.0, 0.0, 0.0, 0.0))
+        if kind is cfg:
+            # Latched: the safe command stays although the data are valid again.
+            assert list(u) == [4.0, 6.0]
+            assert ctrl.diagnostics["fault"] is not None
+            ctrl.rearm()
+            u = ctrl.step(m, (0.0, 0.0, 0.0, 0.0))
+        assert ctrl.diagnostics["fault"] is None
+        assert all(0.0 <= v <= 10.0 for v in u)

@@ -95,6 +95,30 @@ class _ModelSection(ConfigSection):
     valve_command_max: float
     valve_table: Tuple[FloatArray, FloatArray]
 
+class _FaultPolicySection(ConfigSection):
+    resume: str  # "automatic" or "rearm"
+    safe_command: FloatArray
+
+class _AntiWindupSection(ConfigSection):
+    enabled: bool
+    stall_velocity: float
+    stall_error: float
+    stall_force: float
+    z_max: FloatArray
+
+class _SupervisorSection(ConfigSection):
+    enabled: bool
+    hold_above: float
+    release_below: float
+    release_ramp: float
+
+class _LimitsSection(ConfigSection):
+    position_margin: float
+    velocity_max: float
+    pressure_min: float
+    pressure_max_ratio: float
+    supply_min: float
+
 class DiarcConfig(_Config):
     """The DIARC controller's gains and parameters (SPEC 7), paper defaults.
     Per-axis fields read as read-only arrays of 2 and accept one float or
@@ -117,6 +141,10 @@ class DiarcConfig(_Config):
     #: "measured" (the paper) or "desired" (desired compensation).
     compensation_velocity: str
     estimation_min_speed: float
+    fault_policy: _FaultPolicySection
+    anti_windup: _AntiWindupSection
+    supervisor: _SupervisorSection
+    limits: _LimitsSection
     theta1: _EstimatorSection
     theta2: _EstimatorSection
     filter: _FilterSection
@@ -257,6 +285,7 @@ class Controller:
         ts: Optional[float] = None,
     ) -> None: ...
     def step(self, measurement: MeasurementLike, reference: ReferenceLike) -> FloatArray: ...
+    def rearm(self) -> None: ...
     def reset(self) -> None: ...
     @property
     def diagnostics(self) -> Optional[Dict[str, Any]]: ...
