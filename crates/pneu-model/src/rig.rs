@@ -513,6 +513,20 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         self.load = load;
     }
 
+    /// Change the true parameters of the axes on the running rig (wear,
+    /// a heavier payload, a valve change): the state (positions,
+    /// velocities, chamber masses and pressures, spool, time, noise) is
+    /// kept; `initial_position` only matters at the next [`Rig::reset`].
+    /// An invalid set is refused with the field's name and changes nothing.
+    pub fn set_axis_truth(&mut self, axes: [AxisTruth<T>; N]) -> Result<(), Error> {
+        let mut cfg = self.config;
+        cfg.axes = axes;
+        cfg.validate()?;
+        self.config = cfg;
+        self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        Ok(())
+    }
+
     /// Hold axis `i` where it is (an obstacle) until released.
     pub fn set_blocked(&mut self, i: usize, blocked: bool) {
         if i < N {

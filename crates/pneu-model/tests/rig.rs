@@ -236,3 +236,34 @@ fn invalid_configuration_names_the_field() {
         Some(pneu_model::Error::NonFinite("valve_frequency"))
     );
 }
+
+/// Live truth changes keep the state, refuse invalid sets (naming the
+/// field, changing nothing), and change the physics (the continued
+/// open-loop run departs from the unchanged rig's).
+#[test]
+fn axis_truth_changes_live_and_keeps_the_state() {
+    let mut rig = run_open_loop(RigConfig::paper_like(), 0.5);
+    let before = rig.truth();
+    let mut axes = rig.config().axes;
+    axes[0].coulomb = 90.0;
+    axes[0].stiction = 120.0;
+    axes[1].mass = 4.0;
+    rig.set_axis_truth(axes).unwrap();
+    assert_eq!(rig.truth(), before);
+    assert_eq!(rig.config().axes, axes);
+    let mut bad = axes;
+    bad[1].stiction = 1.0; // below Coulomb friction
+    assert_eq!(
+        rig.set_axis_truth(bad).err(),
+        Some(pneu_model::Error::OutOfRange("stiction"))
+    );
+    assert_eq!(rig.config().axes, axes);
+    // The same run continued with and without the change differs.
+    let mut same = run_open_loop(RigConfig::paper_like(), 0.5);
+    for k in 0..500 {
+        let u = open_loop_command(0.5 + k as f64 * 1e-3);
+        rig.step(&u);
+        same.step(&u);
+    }
+    assert!((rig.truth().x - same.truth().x).amax() > 1e-4);
+}

@@ -289,6 +289,34 @@ impl PyRig {
         Ok(())
     }
 
+    /// Change the true per-axis parameters of the running rig without a
+    /// reset (`rig.set_truth(coulomb=[80, 90], mass=3.0)`): the same field
+    /// names as `RigConfig`, validated (ValueError naming the field); only
+    /// per-axis truth fields (mass, friction, valve gain and dynamics,
+    /// initial position) can change on a running rig.
+    #[pyo3(signature = (**kwargs))]
+    fn set_truth(&mut self, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        let Some(kw) = kwargs else {
+            return Ok(());
+        };
+        let old = *self.rig.config();
+        let new = crate::config::apply(
+            &old,
+            &crate::config::flatten::<crate::config::RigCfg>(kw)?,
+            pyo3::exceptions::PyTypeError::new_err,
+        )?;
+        let mut rest = new;
+        rest.axes = old.axes;
+        if rest != old {
+            return Err(value_error(
+                "set_truth changes per-axis truth fields only (mass, viscous, coulomb, stiction, stribeck_velocity, friction, valve_gain, spool_dynamics, valve_frequency, valve_damping, initial_position); build a new pneu.Rig for the others",
+            ));
+        }
+        self.rig
+            .set_axis_truth(new.axes)
+            .map_err(|e| value_error(format!("RigConfig: {e}")))
+    }
+
     /// Hold axis `axis` (0 or 1) where it is (an obstacle) until released.
     fn set_blocked(&mut self, axis: usize, blocked: bool) -> PyResult<()> {
         check_axis(axis)?;

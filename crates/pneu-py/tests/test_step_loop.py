@@ -110,3 +110,35 @@ def test_reset_reproduces():
     u2, th2 = run()
     np.testing.assert_array_equal(u1, u2)
     np.testing.assert_array_equal(th1, th2)
+
+
+def test_rig_truth_changes_live_without_a_reset():
+    import numpy as np
+    import pytest
+
+    import pneu
+
+    rig = pneu.Rig("paper-like", seed=3)
+    ctrl = pneu.Controller("diarc")
+    for _ in range(500):
+        rig.step(ctrl.step(rig.measure(), 0.0))
+    before = rig.truth()
+    t0 = rig.time
+    rig.set_truth(coulomb=[80.0, 90.0], stiction=[120.0, 130.0], mass=3.0)
+    after = rig.truth()
+    # The state is kept, only the physics changed.
+    assert rig.time == t0
+    assert list(after.x) == list(before.x) and list(after.pa) == list(before.pa)
+    assert rig.config.coulomb.tolist() == [80.0, 90.0]
+    assert rig.config.mass.tolist() == [3.0, 3.0]
+    with pytest.raises(ValueError, match="stiction"):
+        rig.set_truth(stiction=[10.0, 10.0])  # below Coulomb
+    assert rig.config.stiction.tolist() == [120.0, 130.0]
+    with pytest.raises(ValueError, match="per-axis truth"):
+        rig.set_truth(pressure_noise=0.0)
+    # Heavier friction: the loop keeps running, commands stay in range.
+    for _ in range(500):
+        u = ctrl.step(rig.measure(), 0.0)
+        assert np.all((u >= 0.0) & (u <= 10.0))
+        rig.step(u)
+    assert abs(rig.truth().x[0]) < 0.01
