@@ -11,11 +11,14 @@
 #    qemu-system-arm -machine mps2-an386 -icount shift=0 (the runner in
 #    firmware/.cargo/config.toml). The firmware runs DIARC (paper gains, f32)
 #    against the simulated rig for 10 s of the 0.25 Hz sine via
-#    pneu_sim::run_paper_sine, prints the metrics, the instruction counts
-#    (SysTick, 40 instructions per tick), the footprint, and exits 0/1.
+#    pneu_sim::run_paper_sine, then the extended controller (diarc::extended)
+#    in the same loop via pneu_sim::run_extended_sine, prints the metrics,
+#    the instruction counts (SysTick, 40 instructions per tick), the
+#    footprint, and exits 0/1.
 # 3. Runs the host example crates/pneu-sim/examples/host_f32.rs: the same
 #    function in f32 on the host, printing the same metrics line.
-# 4. Compares the two `metrics f32:` lines EXACTLY (every value and its IEEE
+# 4. Compares the `metrics f32:` and the `metrics f32 extended:` lines of
+#    the two sides EXACTLY (every value and its IEEE
 #    bit pattern). Tolerance: zero. Both sides run the same code with the same
 #    libm (nalgebra `libm-force`, one locked libm version), Rust never fuses
 #    a*b+c into an FMA (the firmware's vmla/vmls are the non-fused, twice-
@@ -24,8 +27,8 @@
 #    float on the M4 is correctly rounded), and libm's sqrtf is sqrtss on
 #    x86-64 but software on the M4, both correctly rounded. Any difference is
 #    therefore a bug (or a different libm version), not rounding noise.
-# 5. Checks the controller's instruction budget: average instructions per
-#    controller period <= PNEU_FW_BUDGET (default 10000). Instruction counts
+# 5. Checks the instruction budget of both controllers: average
+#    instructions per controller period <= PNEU_FW_BUDGET (default 10000). Instruction counts
 #    under -icount are deterministic for a given binary.
 #
 # Environment: PNEU_PERIODS (controller periods, default 10000 = 10 s; the
@@ -105,27 +108,32 @@ cargo run --release --quiet --manifest-path "$ROOT/crates/pneu-sim/Cargo.toml" \
 cat "$OUT/host.out"
 
 # ---- 4. compare -----------------------------------------------------------------
-fw_line="$(grep '^metrics f32:' "$OUT/firmware.out" || true)"
-host_line="$(grep '^metrics f32:' "$OUT/host.out" || true)"
-[ -n "$fw_line" ] || die "no metrics line from the firmware"
-[ -n "$host_line" ] || die "no metrics line from the host"
-if [ "$fw_line" != "$host_line" ]; then
-    echo "MISMATCH between firmware and host:" >&2
-    echo "  firmware: $fw_line" >&2
-    echo "  host:     $host_line" >&2
-    # Per field: the difference in units in the last place, for diagnosis.
-    paste -d' ' <(tr ' ' '\n' <<<"$fw_line") <(tr ' ' '\n' <<<"$host_line") | while read -r a b; do
-        [ "$a" = "$b" ] && continue
-        if [[ "$a" == */* && "$b" == */* ]]; then
-            ua=$((16#${a##*/})); ub=$((16#${b##*/}))
-            echo "  ${a%%=*}: ${a#*=} vs ${b#*=} ($((ua - ub)) ulp)" >&2
-        else
-            echo "  $a vs $b" >&2
-        fi
-    done
-    exit 1
-fi
-say "firmware and host metrics agree bit for bit"
+compare_lines() {   # $1: the line prefix (a grep pattern), $2: label
+    local fw_line host_line
+    fw_line="$(grep "^$1" "$OUT/firmware.out" || true)"
+    host_line="$(grep "^$1" "$OUT/host.out" || true)"
+    [ -n "$fw_line" ] || die "no $2 metrics line from the firmware"
+    [ -n "$host_line" ] || die "no $2 metrics line from the host"
+    if [ "$fw_line" != "$host_line" ]; then
+        echo "MISMATCH between firmware and host ($2):" >&2
+        echo "  firmware: $fw_line" >&2
+        echo "  host:     $host_line" >&2
+        # Per field: the difference in units in the last place, for diagnosis.
+        paste -d' ' <(tr ' ' '\n' <<<"$fw_line") <(tr ' ' '\n' <<<"$host_line") | while read -r a b; do
+            [ "$a" = "$b" ] && continue
+            if [[ "$a" == */* && "$b" == */* ]]; then
+                ua=$((16#${a##*/})); ub=$((16#${b##*/}))
+                echo "  ${a%%=*}: ${a#*=} vs ${b#*=} ($((ua - ub)) ulp)" >&2
+            else
+                echo "  $a vs $b" >&2
+            fi
+        done
+        exit 1
+    fi
+}
+compare_lines 'metrics f32:' "DIARC"
+compare_lines 'metrics f32 extended:' "extended controller"
+say "firmware and host metrics agree bit for bit (DIARC and the extended controller)"
 
 # ---- 5. instruction counts --------------------------------------------------------
 grep '^instructions\|^calibration\|^footprint\|^stack' "$OUT/firmware.out"
@@ -135,3 +143,9 @@ if [ "$ctrl_avg" -gt "$BUDGET" ]; then
     die "controller: $ctrl_avg instructions per period on average, budget $BUDGET"
 fi
 say "controller: $ctrl_avg instructions per period on average (budget $BUDGET)"
+ext_avg="$(sed -n 's/^instructions extended controller: avg=\([0-9]*\)\..*/\1/p' "$OUT/firmware.out")"
+[ -n "$ext_avg" ] || die "no extended controller instruction count"
+if [ "$ext_avg" -gt "$BUDGET" ]; then
+    die "extended controller: $ext_avg instructions per period on average, budget $BUDGET"
+fi
+say "extended controller: $ext_avg instructions per period on average (budget $BUDGET)"

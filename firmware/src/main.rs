@@ -1,6 +1,8 @@
 //! # pneu firmware: the closed loop on a Cortex-M4 (QEMU `mps2-an386`)
 //!
-//! Runs [`pneu_sim::run_paper_sine`] in f32 (DIARC with the paper's gains
+//! Runs [`pneu_sim::run_paper_sine`] (and then
+//! [`pneu_sim::run_extended_sine`], the extended controller, in the same
+//! loop) in f32 (DIARC with the paper's gains
 //! against the on-chip simulated rig `Rig::<f32, 2>::paper_like()`, 0.25 Hz
 //! sine, [`LoopSetup::FIRMWARE`]), prints the metrics line in the same format
 //! as the host example `crates/pneu-sim/examples/host_f32.rs`, and counts the
@@ -29,7 +31,10 @@ use core::hint::black_box;
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio};
-use pneu_sim::{run_paper_sine, write_footprint, write_metrics, LoopSetup, Probe, Section};
+use pneu_sim::{
+    run_extended_sine, run_paper_sine, write_footprint, write_metrics, write_metrics_tagged,
+    LoopSetup, Probe, Section,
+};
 
 /// One tick of the 25 MHz SysTick at 1 ns per instruction.
 const INSTRUCTIONS_PER_TICK: u64 = 40;
@@ -356,16 +361,42 @@ fn main() -> ! {
         (plant * INSTRUCTIONS_PER_TICK + n / 2) / n
     );
     line.flush();
+    // The extended controller (diarc::extended) in the same loop.
+    let mut ext_probe = SysTickProbe {
+        start: 0,
+        stats: [Stat::ZERO; 5],
+    };
+    let ext = match run_extended_sine::<f32, _>(&setup, &mut ext_probe) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(line, "configuration error (extended): {e}");
+            line.flush();
+            fail("configuration error")
+        }
+    };
+    let _ = write_metrics_tagged(&mut line, " extended", &setup, &ext);
+    let _ = line.write_str("\n");
+    line.flush();
+    let st = &ext_probe.stats[slot(Section::Controller)];
+    let avg = st.avg_tenths();
+    let _ = writeln!(
+        line,
+        "instructions extended controller: avg={}.{} max={} per period (n={}, 1 tick = {} instructions)",
+        avg / 10,
+        avg % 10,
+        st.max as u64 * INSTRUCTIONS_PER_TICK,
+        st.count,
+        INSTRUCTIONS_PER_TICK
+    );
+    line.flush();
     let _ = writeln!(line, "stack peak: {} bytes", stack_peak());
     line.flush();
     libm_costs(&mut line);
 
-    let ok = (100..=101).contains(&calibration)
-        && metrics.is_finite()
-        && metrics.samples > 0
-        && metrics.rms_e1 < 5e-3
-        && metrics.rms_e2 < 5e-3
-        && metrics.rms_sigma < 5e-3;
+    let sane = |m: &pneu_sim::LoopMetrics<f32>| {
+        m.is_finite() && m.samples > 0 && m.rms_e1 < 5e-3 && m.rms_e2 < 5e-3 && m.rms_sigma < 5e-3
+    };
+    let ok = (100..=101).contains(&calibration) && sane(&metrics) && sane(&ext);
     if ok {
         debug::exit(debug::EXIT_SUCCESS);
     } else {

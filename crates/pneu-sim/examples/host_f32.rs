@@ -1,7 +1,8 @@
 //! The host side of the firmware comparison: runs
-//! [`pneu_sim::run_paper_sine`] in f32 with [`LoopSetup::FIRMWARE`] and
-//! prints the metrics line exactly as `firmware/` prints it (plus the
-//! footprint line, which is target-dependent and not compared).
+//! [`pneu_sim::run_paper_sine`] and [`pneu_sim::run_extended_sine`] in f32
+//! with [`LoopSetup::FIRMWARE`] and prints the metrics lines exactly as
+//! `firmware/` prints them (plus the footprint line, which is
+//! target-dependent and not compared).
 //!
 //! ```text
 //! cargo run --release --manifest-path crates/pneu-sim/Cargo.toml --example host_f32
@@ -10,7 +11,10 @@
 //! `PNEU_PERIODS` (environment) overrides the number of periods, as it does
 //! for the firmware build.
 
-use pneu_sim::{run_paper_sine, write_footprint, write_metrics, LoopSetup, NoProbe};
+use pneu_sim::{
+    run_extended_sine, run_paper_sine, write_footprint, write_metrics, write_metrics_tagged,
+    LoopSetup, NoProbe,
+};
 
 fn main() {
     let mut setup = LoopSetup::FIRMWARE;
@@ -33,10 +37,20 @@ fn main() {
     let mut line = String::new();
     write_metrics(&mut line, &setup, &m).expect("format");
     println!("{line}");
+    let x = match run_extended_sine::<f32, _>(&setup, &mut NoProbe) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("configuration error: {e}");
+            std::process::exit(2);
+        }
+    };
+    line.clear();
+    write_metrics_tagged(&mut line, " extended", &setup, &x).expect("format");
+    println!("{line}");
     line.clear();
     write_footprint(&mut line).expect("format");
     println!("{line}");
-    if !m.is_finite() {
+    if !m.is_finite() || !x.is_finite() {
         eprintln!("run did not complete with finite metrics");
         std::process::exit(1);
     }

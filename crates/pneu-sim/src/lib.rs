@@ -39,6 +39,7 @@
 
 use core::fmt::{self, Write};
 use core::hint::black_box;
+use diarc::extended::Extended;
 use diarc::trajectory::Sine;
 use diarc::{Controller, DiarcConfig, SyncController, Trajectory};
 use nalgebra::{RealField, SVector};
@@ -180,6 +181,21 @@ pub fn run_paper_sine<T: RealField + Copy, P: Probe>(
     Ok(run_loop(controller, rig, &Sine::spec_025(), setup, probe))
 }
 
+/// Run the extended controller (`diarc::extended`,
+/// `ExtendedConfig::paper_like()`: the paper's gains with desired
+/// compensation, speed-gated estimation and integral action) in the same
+/// loop as [`run_paper_sine`].
+///
+/// Errors only if the configuration does not validate.
+pub fn run_extended_sine<T: RealField + Copy, P: Probe>(
+    setup: &LoopSetup,
+    probe: &mut P,
+) -> Result<LoopMetrics<T>, diarc::Error> {
+    let controller = Extended::<T, N>::paper_like()?;
+    let rig = Rig::<T, N>::paper_like().with_seed(setup.seed);
+    Ok(run_loop(controller, rig, &Sine::spec_025(), setup, probe))
+}
+
 /// The loop itself, for any synchronization controller and trajectory.
 pub fn run_loop<T, C, Tr, P>(
     mut controller: C,
@@ -310,9 +326,20 @@ pub fn write_metrics<W: Write, T: Bits>(
     setup: &LoopSetup,
     m: &LoopMetrics<T>,
 ) -> fmt::Result {
+    write_metrics_tagged(w, "", setup, m)
+}
+
+/// [`write_metrics`] with a tag after the scalar's name (`"metrics f32
+/// extended: ..."` for `tag = " extended"`), for the other controllers.
+pub fn write_metrics_tagged<W: Write, T: Bits>(
+    w: &mut W,
+    tag: &str,
+    setup: &LoopSetup,
+    m: &LoopMetrics<T>,
+) -> fmt::Result {
     write!(
         w,
-        "metrics {}: seed={} periods={} settle={} samples={} completed={} at_limit={}",
+        "metrics {}{tag}: seed={} periods={} settle={} samples={} completed={} at_limit={}",
         T::NAME,
         setup.seed,
         m.periods,

@@ -3,7 +3,10 @@
 //! deterministic, the probe sees every section of every period, and the
 //! metrics line has the format the firmware comparison relies on.
 
-use pneu_sim::{run_paper_sine, write_metrics, LoopMetrics, LoopSetup, NoProbe, Probe, Section};
+use pneu_sim::{
+    run_extended_sine, run_paper_sine, write_metrics, write_metrics_tagged, LoopMetrics, LoopSetup,
+    NoProbe, Probe, Section,
+};
 
 const MM: f64 = 1e-3;
 
@@ -126,4 +129,28 @@ fn metrics_line_format() {
         assert_eq!(bits.len(), 8);
         assert_eq!(u32::from_str_radix(bits, 16).unwrap(), v.to_bits(), "{f}");
     }
+}
+
+/// The extended controller in the same no_std loop: completes, tracks the
+/// slow sine, and its tagged metrics line parses like the paper law's.
+#[test]
+fn extended_controller_runs_in_the_same_loop() {
+    let setup = LoopSetup::FIRMWARE.with_periods(4000);
+    for m in [
+        run_extended_sine::<f64, _>(&setup, &mut NoProbe)
+            .unwrap()
+            .rms_e1,
+        run_extended_sine::<f32, _>(&setup, &mut NoProbe)
+            .unwrap()
+            .rms_e1 as f64,
+    ] {
+        assert!(m.is_finite() && m < 0.3e-3, "{m}");
+    }
+    let x = run_extended_sine::<f32, _>(&setup, &mut NoProbe).unwrap();
+    let mut s = String::new();
+    write_metrics_tagged(&mut s, " extended", &setup, &x).unwrap();
+    assert!(
+        s.starts_with("metrics f32 extended: seed=1 periods=4000 "),
+        "{s}"
+    );
 }
