@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Every test of the project, on a fresh machine: installs what is missing
 # (Rust components and the Cortex-M target, qemu-system-arm, a Python
-# virtual environment with maturin), then runs formatting, lints, the Rust
-# tests, the no_std build, the release-mode soak, the firmware under QEMU and
+# virtual environment with maturin), then runs formatting, lints, the API
+# docs (broken intra-doc links fail), the Rust tests, the no_std build, the release-mode soak, the firmware under QEMU and
 # the Python package's tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +22,9 @@ cargo fmt --all -- --check
 step "clippy"
 cargo clippy --workspace --all-targets -- -D warnings
 (cd firmware && cargo fmt -- --check && cargo clippy --release -- -D warnings)
+
+step "rustdoc (broken links are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 
 step "cargo test (workspace)"
 cargo test --workspace

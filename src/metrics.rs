@@ -21,7 +21,7 @@ pub struct EndOfDwell {
 /// The load phase of the disturbance scenario.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LoadPhase {
-    /// L2[sigma] while the load acts, mm.
+    /// `L2[sigma]` while the load acts, mm.
     pub l2_sigma_mm: f64,
     /// max|sigma| while the load acts, mm.
     pub max_sigma_mm: f64,
@@ -60,11 +60,11 @@ pub struct ValveActivity {
 pub struct Metrics {
     /// Settling window: the metrics use t >= settle_s.
     pub settle_s: f64,
-    /// L2[e_i] = rms of e_i, mm.
+    /// `L2[e_i]` = rms of e_i, mm.
     pub l2_e: [f64; 2],
     /// max|e_i|, mm.
     pub max_e: [f64; 2],
-    /// L2[sigma_1], mm.
+    /// `L2[sigma_1]`, mm.
     pub l2_sigma: f64,
     /// max|sigma_1|, mm.
     pub max_sigma: f64,

@@ -7,11 +7,11 @@ use serde::Serialize;
 /// What the paper published for a scenario (mm), where it did.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Serialize)]
 pub struct PaperFigures {
-    /// L2[e1], L2[e2], mm.
+    /// `L2[e1]`, `L2[e2]`, mm.
     pub l2_e: Option<[f64; 2]>,
     /// max|e1|, max|e2|, mm.
     pub max_e: Option<[f64; 2]>,
-    /// L2[sigma], mm.
+    /// `L2[sigma]`, mm.
     pub l2_sigma: Option<f64>,
     /// max|sigma|, mm (approximate where the paper says "about").
     pub max_sigma: Option<f64>,

@@ -80,13 +80,13 @@ pub enum Param {
     GammaC1,
     /// dc1M, N: bound of the fast compensation dc1.
     Dc1Max,
-    /// Upper bound of the Coulomb-friction estimate A_f (theta1[1]), N; the
+    /// Upper bound of the Coulomb-friction estimate A_f (`theta1[1]`), N; the
     /// initial estimate is lowered to it if above. A_f S_f(xd) with the
     /// measured velocity acts as a relay at velocity reversals (a piston
     /// that slips the wrong way gets pushed further); capping it stops that
     /// limit cycle and leaves the friction to dc1 and the feedback.
     AfMax,
-    /// Bound of the offset estimate theta1[2] = -F_L + f_n, N (symmetric,
+    /// Bound of the offset estimate `theta1[2]` = -F_L + f_n, N (symmetric,
     /// +-value). The estimator's plant model does not know dc1, so with the
     /// Coulomb estimate capped it reads the uncompensated friction as an
     /// offset and ramps it (rate-limited) after every reversal, dragging a
@@ -381,7 +381,7 @@ pub fn slowest_valve_hz(rig: &RigConfig<f64, 2>) -> f64 {
 /// * the friction goes to the fast compensation instead: dc1M 10 -> 120 N,
 ///   gamma_c1 150 -> 15000 (an integral of r that flips within ~0.1 s at a
 ///   reversal);
-/// * the offset estimate theta1[2] bounded to +-1 N ([`Param::FlMax`]):
+/// * the offset estimate `theta1[2]` bounded to +-1 N ([`Param::FlMax`]):
 ///   otherwise it takes the friction the capped A_f leaves as an offset;
 /// * K_r 655 -> 715 N s/m (axis 2 x1.17), Lambda 100 -> 166 1/s.
 pub fn start_for_valve(valve_hz: f64) -> DiarcConfig<f64, 2> {

@@ -72,7 +72,7 @@
 //! ## Measured on `Rig::paper_like()` (seeds 1-3; tests and
 //! `examples/extended_study.rs`)
 //!
-//! Disturbance: load-phase L2[sigma] 0.229 / 0.232 / 0.228 mm (paper law
+//! Disturbance: load-phase `L2[sigma]` 0.229 / 0.232 / 0.228 mm (paper law
 //! 1.72 / 1.11 / 1.00), |sigma| back below 0.3 mm within 0.2 s of each load
 //! change. Smooth step: end-of-dwell worst 0.125 / 0.142 / 0.050 mm with 4-6
 //! of 7 dwells below 0.05 mm (paper law 1.31 / 1.04 / 1.56), max|sigma|

@@ -89,8 +89,8 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 ///   iterations (each costs 1-2 evaluations);
 /// * `weights`: the objective's weights: a dict with keys accuracy, sync,
 ///   valve, air, peak, du (missing keys keep their defaults 1, 1, 5, 0.01,
-///   1, 0), a string "acc,sync,valve,air[,peak[,du]]" or 4-6 numbers;
-/// * `noise_seeds`: the sensor-noise seeds of every evaluation (default [1]);
+///   1, 0), a string `"acc,sync,valve,air[,peak[,du]]"` or 4-6 numbers;
+/// * `noise_seeds`: the sensor-noise seeds of every evaluation (default `[1]`);
 /// * `params`: the gains searched (default all: k_r, k_r_ratio, k_pl,
 ///   lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max).
 ///
