@@ -28,6 +28,8 @@
 //! | [`antiwindup`] | | [`AntiWindup`]: conditional integration of Z, dc1, dc2 for stalled axes, the Z bound |
 //! | [`supervisor`] | | [`SyncSupervisor`]: the reference waits for an axis that falls behind |
 //! | [`pid`] | Sec. 6 baseline | [`Pid`]: PID + feed-forward + cross-coupled PI |
+//! | [`tuned`] | | gains tuned for the simulated rigs ([`DiarcConfig::tuned`], `tuned_harsh`) |
+//! | [`extended`] | beyond the paper | [`extended::Extended`]: desired compensation ([`CompensationVelocity::Desired`]), speed-gated estimation (`DiarcConfig::estimation_min_speed`) and integral action with anti-windup, for stick-slip friction and load steps; `ExtendedConfig::paper()` is the paper-faithful law bit for bit |
 //! | [`trajectory`] | Sec. 6 | [`Reference`], [`Trajectory`], sines, smooth steps, combinators |
 //!
 //! Configuration is separate from state (the style of quartiq/idsp):
@@ -67,13 +69,18 @@
 //! 7. Forward Euler: `Z_{k+1} = Z_k + Ts sigma_k` (components frozen by the
 //!    anti-windup keep Z_k; then `|Z| <= z_max`),
 //!    `dc_{k+1} = clamp(dc_k + Ts dcdot_k, +-dcM)`.
+//!    (With [`CompensationVelocity::Desired`] Step 1's model compensation
+//!    and its derivative use the reference velocity instead; see
+//!    [`extended`].)
 //! 8. Estimators: the filters take x_k, pL_k, S_f(xd_k), 1 and
 //!    `q_L(u_{k-1}, m_k) + F_p(m_k)` - q_L from the command applied in the
 //!    *previous* period (it is what drove the pressures to their values at
 //!    t_k) and the current pressures, with the nominal open-path model
 //!    [`pneu_model::ValveMap::open_port_areas`] that Step 3 inverts; then
 //!    each RLS (forward Euler inside [`rlse::Rls`]) gives theta_{k+1} and
-//!    the rate used in step 4 of the next period.
+//!    the rate used in step 4 of the next period (theta1 holds while the
+//!    axis is slower than `DiarcConfig::estimation_min_speed`, 0 in the
+//!    paper).
 //! 9. Remember u_k as the applied command (and count the periods at a
 //!    command limit for the anti-windup).
 //!
