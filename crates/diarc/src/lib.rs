@@ -63,15 +63,15 @@
 //!    stalled axis up; pdot_Ldc with xdd_hat from the measured pL, the
 //!    estimator's last rate thetadot1 (computed in the previous period; 0
 //!    at start and after fault periods) and dc1dot_k.
+//!    (With [`CompensationVelocity::Desired`] Step 1's model compensation
+//!    and its derivative use the reference velocity instead; see
+//!    [`extended`].)
 //! 5. Step 2: e_p, q_Ld with theta2_k, dc2_k; dc2dot_k = Proj(gamma_c2 e_p)
 //!    (zeroed likewise).
 //! 6. Step 3: area demand, inverse valve map, clamp: the command u_k.
 //! 7. Forward Euler: `Z_{k+1} = Z_k + Ts sigma_k` (components frozen by the
 //!    anti-windup keep Z_k; then `|Z| <= z_max`),
 //!    `dc_{k+1} = clamp(dc_k + Ts dcdot_k, +-dcM)`.
-//!    (With [`CompensationVelocity::Desired`] Step 1's model compensation
-//!    and its derivative use the reference velocity instead; see
-//!    [`extended`].)
 //! 8. Estimators: the filters take x_k, pL_k, S_f(xd_k), 1 and
 //!    `q_L(u_{k-1}, m_k) + F_p(m_k)` - q_L from the command applied in the
 //!    *previous* period (it is what drove the pressures to their values at
