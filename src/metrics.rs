@@ -224,3 +224,61 @@ pub fn compute(r: &Record, settle: f64, load_window: Option<(f64, f64)>) -> Metr
         },
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic disturbance record (1 ms, 20 s, the reference moving):
+    /// sigma = 0 except a 2 mm spike at the load step (7.5 s) decaying
+    /// linearly to 0 in 0.1 s and a later, unrelated 0.5 mm blip
+    /// (8.20-8.21 s); nothing at the release (12.5 s).
+    fn record() -> Record {
+        let n = 20_000;
+        let mut r = Record::with_capacity(n);
+        for k in 0..n {
+            let t = k as f64 * 1e-3;
+            let tau = t - 7.5;
+            let s = if (0.0..0.1).contains(&tau) {
+                2e-3 * (1.0 - tau / 0.1)
+            } else if (8.2..8.21).contains(&t) {
+                0.5e-3
+            } else {
+                0.0
+            };
+            r.t.push(t);
+            r.x_d.push(0.0);
+            r.xdot_d.push(0.1);
+            r.sigma.push(s);
+            r.e[0].push(s);
+            r.e[1].push(0.0);
+        }
+        r
+    }
+
+    #[test]
+    fn back_in_band_is_measured_after_the_transient_and_ignores_later_blips() {
+        let m = compute(&record(), SETTLE, Some((7.5, 12.5)));
+        let l = m.load_phase.unwrap();
+        // |sigma| < 0.3 mm from tau = 0.0855 s on: the first sample 0.086 s.
+        let on = l.back_in_band_s[0].unwrap();
+        assert!((on - 0.086).abs() < 1.5e-3, "{on}");
+        // Nothing happens at the release.
+        assert_eq!(l.back_in_band_s[1], Some(0.0));
+        // "For good" waits for the blip at 8.21 s.
+        let good = l.recovery_s[0].unwrap();
+        assert!((good - 0.71).abs() < 1.5e-3, "{good}");
+        assert!((l.max_sigma_mm - 2.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn back_in_band_is_none_when_sigma_never_settles() {
+        let mut r = record();
+        for k in 7500..12_500 {
+            r.sigma[k] = if k % 20 < 10 { 1e-3 } else { 0.0 };
+        }
+        let l = compute(&r, SETTLE, Some((7.5, 12.5))).load_phase.unwrap();
+        assert_eq!(l.back_in_band_s[0], None);
+        assert_eq!(l.recovery_s[0], None);
+    }
+}
