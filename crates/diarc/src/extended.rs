@@ -69,31 +69,143 @@
 //! k_i_rest = 40), inside the Step-1 bound h1 = 100 N that the robust term
 //! dominates.
 //!
-//! ## Measured on `Rig::paper_like()` (seeds 1-3; tests and
+//! ## 4. Breakaway forces, learned per axis and direction (`breakaway`)
+//!
+//! The force at which a piston breaks away (its static friction, ~90 / 110 N
+//! on the paper-like rig) is measured by the controller itself: while an
+//! axis is pushed out of stiction, the largest pushing net force
+//! `F = A pL + theta1_3` (pressures measured, no model) is kept, and when
+//! the axis moves (`moving_speed` in the push direction) the estimate of that
+//! axis and direction moves towards it (`learn`). Every breakaway counts: at
+//! a move start and at rest.
+//!
+//! *At a move start* (the reference leaves rest) both axes are preloaded
+//! to `start_margin` below their estimated breakaway force in the direction
+//! of the move, from the net force they rested with (averaged over
+//! `force_time`): `Delta_i = d (F_s,i - start_margin) - F_rest,i`, fed as a
+//! shift of the position, `-Delta_i / (K_r Lambda)`, that is cleared the
+//! period the axis moves. Without it one piston rests with +30 N, the other
+//! with -40 N (whatever held them at the end of the dwell) and they break
+//! away 20-40 ms apart while the reference accelerates: 1-1.5 mm of sigma.
+//! With it both break away within a few milliseconds of each other.
+//!
+//! *At rest* an axis outside the in-position band that has not moved for
+//! `stuck_periods` gets the same preload towards its target, once per
+//! stick (`rest_margin` below breakaway, from its resting force); the
+//! integral then creeps the last newtons. Without it the integral must first
+//! unwind the holding force (up to 200 N at ~150 N/s: more than a second)
+//! and the piston often stays 50-100 um off at the end of a 2 s dwell.
+//!
+//! ## 5. A state per regime (`move_state`)
+//!
+//! A move from rest to rest runs on a second instance of the same law with
+//! its own state (compensation dc1/dc2, estimates, integral Z, filters); the
+//! first instance positions at rest and tracks continuous trajectories (a
+//! reference that never rests, such as the sine, never leaves it). Each
+//! instance adapts only on the data of its regime: the rest instance's
+//! fast compensation and pressure-offset estimate (dc1, dc2, theta2) are
+//! driven by stick-slip at rest and are wrong at the start of a move, the
+//! move instance's are right for moving pistons. The inactive instance is
+//! held (not stepped) and continues where it stopped. Measured (seeds 1-20,
+//! with 4 on): one shared state, max|sigma| <= 0.92 mm on 5 of 20 seeds;
+//! a state per regime, 20 of 20.
+//!
+//! *Stability (4, 5).* The preload is a bounded shift of the fed position
+//! (`|z| <= shift_max`), the same kind of known, bounded mismatch as the
+//! integral action of section 3, applied in steps at most once per stick
+//! and removed when the axis moves: between those events the law is the
+//! DIARC law of section 1 with its robust terms. Both instances are that
+//! same law (same gains, same Lyapunov function), and the switch between
+//! them happens only when the reference starts or stops, at least one move
+//! or one dwell apart: a switched system with a dwell time, each mode
+//! bounded by its own DIARC argument, the held state of the other mode
+//! bounded by the projections.
+//!
+//! ## Measured on `Rig::paper_like()` (seeds 1-3 in the tests; 60 seeds in
 //! `examples/extended_study.rs`)
 //!
+//! Smooth step: every dwell ends below 0.05 mm and max|sigma| <= 0.92 mm on
+//! seeds 1-3 (worst dwell 0.040 mm, max|sigma| 0.73 / 0.89 / 0.77 mm; paper
+//! law 1.31 / 1.04 / 1.56 and 3.42 / 3.80 / 3.01); seeds 1-60: max|sigma|
+//! <= 0.92 mm on all 60 (worst 0.89), 419 of 420 dwells below 0.05 mm.
 //! Disturbance: load-phase `L2[sigma]` 0.229 / 0.232 / 0.228 mm (paper law
 //! 1.72 / 1.11 / 1.00), |sigma| back below 0.3 mm within 0.2 s of each load
-//! change. Smooth step: end-of-dwell worst 0.125 / 0.142 / 0.050 mm with 4-6
-//! of 7 dwells below 0.05 mm (paper law 1.31 / 1.04 / 1.56), max|sigma|
-//! 1.16 / 1.52 / 1.20 mm (paper law 3.42 / 3.80 / 3.01): the SPEC's
-//! smooth-step figures (every dwell < 0.05 mm, max|sigma| <= 0.92 mm) are
-//! not reached; the remaining peaks are stick-slip of both pistons while the
-//! reference accelerates through the Stribeck region (negative damping of
-//! ~(F_s - F_c)/v_s = 3000 N s/m against the law's ~900 N s/m; raising the
-//! gains makes the bang-bang pressure loop limit-cycle). Sine and multisine:
-//! within a few percent of the paper law or better (sine-0.5 max|e| 0.5 vs
-//! 1.3/3.2 mm).
+//! change. Sine and multisine: within a few percent of the paper law or
+//! better (sine-0.5 max|e| 0.5 vs 1.3/3.2 mm); the sine never rests, so
+//! sections 4-5 never act there.
 //!
 //! `no_std`, no allocation, generic over T and N, no panics; fault periods
-//! give the inner safe command.
+//! give the inner safe command, and a fault latched in either instance
+//! (`Resume::Rearm`) holds both until [`Extended::rearm`].
 
 use crate::config::{CompensationVelocity, DiarcConfig};
 use crate::controller::{Controller, Output, SyncController};
-use crate::error::Error;
+use crate::error::{check, Error};
 use crate::trajectory::Reference;
 use nalgebra::{RealField, SVector};
 use pneu_model::{clamp, convert as c, Measurement};
+
+/// Breakaway preloads of [`Extended`] (module docs, section 4).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Breakaway<T> {
+    /// Net force every axis is preloaded to, in the direction of the move,
+    /// when the reference starts, N (`>= 0`; below the smallest breakaway
+    /// force).
+    pub start_preload: T,
+    /// Net force an axis stuck at rest outside the in-position band is
+    /// preloaded to, towards its target, N (`>= 0`).
+    pub rest_preload: T,
+    /// Velocity in the direction of the move at which an axis counts as
+    /// broken away and its start preload is removed, m/s (`> 0`; five times
+    /// the velocity sensor's noise).
+    pub moving_speed: T,
+    /// |velocity| below which an axis at rest counts as stuck, m/s (`> 0`).
+    pub stuck_speed: T,
+    /// Periods an axis must be stuck before a preload at rest (`>= 1`).
+    pub stuck_periods: u32,
+    /// Time constant of the resting net force average, s (`> 0`).
+    pub force_time: T,
+}
+
+impl<T: RealField + Copy> Breakaway<T> {
+    /// The values measured on `Rig::paper_like()` (module docs): 60 N at a
+    /// start and 45 N at rest (the breakaway forces are 90 / 110 N, the
+    /// Coulomb forces 60 / 75 N), broken away at 5 mm/s, stuck below
+    /// 2 mm/s for 20 periods, resting force averaged over 20 ms.
+    pub fn paper_like() -> Self {
+        Self {
+            start_preload: c(60.0),
+            rest_preload: c(45.0),
+            moving_speed: c(5e-3),
+            stuck_speed: c(2e-3),
+            stuck_periods: 20,
+            force_time: c(0.02),
+        }
+    }
+
+    /// Check every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), Error> {
+        for (v, name) in [
+            (self.start_preload, "start_preload"),
+            (self.rest_preload, "rest_preload"),
+        ] {
+            check::finite(v, name)?;
+            check::non_negative(v, name)?;
+        }
+        for (v, name) in [
+            (self.moving_speed, "moving_speed"),
+            (self.stuck_speed, "stuck_speed"),
+            (self.force_time, "force_time"),
+        ] {
+            check::finite(v, name)?;
+            check::positive(v, name)?;
+        }
+        if self.stuck_periods == 0 {
+            return Err(Error::NonPositive("stuck_periods"));
+        }
+        Ok(())
+    }
+}
 
 /// Configuration of [`Extended`] (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -115,6 +227,11 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     pub hold_release: T,
     /// Clear the reference shift when the reference starts to move.
     pub release_on_start: bool,
+    /// Breakaway learning and preloads (section 4; `None`: off).
+    pub breakaway: Option<Breakaway<T>>,
+    /// Moves from rest to rest run on a second instance of the inner law
+    /// with its own state (section 5).
+    pub move_state: bool,
 }
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
@@ -129,16 +246,19 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             hold_band: T::zero(),
             hold_release: T::zero(),
             release_on_start: false,
+            breakaway: None,
+            move_state: false,
         }
     }
 
-    /// The extension tuned on `Rig::paper_like()` (module docs): the
+    /// The extension measured on `Rig::paper_like()` (module docs): the
     /// paper's inner gains with desired compensation
     /// ([`CompensationVelocity::Desired`]) and the theta1 estimator held
     /// below 10 mm/s (the Stribeck region, where `A_f S_f(xd)` does not
     /// describe the friction); `k_i` 10 /s, `k_i_rest` 40 /s, `shift_max`
     /// 5 mm, in-position band 20 um with the shift relaxing at 20 /s, the
-    /// shift cleared when the reference starts to move.
+    /// shift cleared when the reference starts to move;
+    /// [`Breakaway::paper_like`]; a state per regime.
     pub fn paper_like() -> Self {
         let mut inner = DiarcConfig::paper();
         inner.compensation_velocity = CompensationVelocity::Desired;
@@ -150,6 +270,8 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             hold_band: c(2e-5),
             hold_release: c(20.0),
             release_on_start: true,
+            breakaway: Some(Breakaway::paper_like()),
+            move_state: true,
             ..Self::paper()
         }
     }
@@ -157,26 +279,18 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), Error> {
         self.inner.validate()?;
-        non_negative_all(&self.k_i, "k_i")?;
-        non_negative_all(&self.k_i_rest, "k_i_rest")?;
-        for v in self.shift_max.iter() {
-            if !v.is_finite() {
-                return Err(Error::NonFinite("shift_max"));
-            }
-            if !(*v > T::zero()) {
-                return Err(Error::NonPositive("shift_max"));
-            }
-        }
+        check::all_non_negative(&self.k_i, "k_i")?;
+        check::all_non_negative(&self.k_i_rest, "k_i_rest")?;
+        check::all_positive(&self.shift_max, "shift_max")?;
         for (v, name) in [
             (self.hold_band, "hold_band"),
             (self.hold_release, "hold_release"),
         ] {
-            if !v.is_finite() {
-                return Err(Error::NonFinite(name));
-            }
-            if v < T::zero() {
-                return Err(Error::Negative(name));
-            }
+            check::finite(v, name)?;
+            check::non_negative(v, name)?;
+        }
+        if let Some(b) = &self.breakaway {
+            b.validate()?;
         }
         Ok(())
     }
@@ -188,55 +302,82 @@ impl<T: RealField + Copy, const N: usize> Default for ExtendedConfig<T, N> {
     }
 }
 
-fn non_negative_all<T: RealField + Copy, const N: usize>(
-    v: &SVector<T, N>,
-    name: &'static str,
-) -> Result<(), Error> {
-    for x in v.iter() {
-        if !x.is_finite() {
-            return Err(Error::NonFinite(name));
-        }
-        if *x < T::zero() {
-            return Err(Error::Negative(name));
-        }
-    }
-    Ok(())
-}
-
 /// One period of [`Extended`].
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct ExtendedOutput<T: RealField + Copy, const N: usize> {
     /// The applied valve commands, V, inside the valve's range.
     pub u: SVector<T, N>,
-    /// The inner law's output for the shifted position (its `u` is
-    /// [`ExtendedOutput::u`]).
+    /// The output of the law instance that ran this period, for the shifted
+    /// position (its `u` is [`ExtendedOutput::u`]).
     pub inner: Output<T, N>,
-    /// Reference shift z used in this period, m (`e' = e + z`).
+    /// The total position shift fed to the law this period, m
+    /// (`e' = e + shift`: integral shift plus breakaway preload).
     pub shift: SVector<T, N>,
-    /// Its rate `k_i e` (0 in fault periods), m/s.
+    /// Rate of the integral shift, `k_i e` (0 in fault periods and moves on
+    /// the move instance), m/s.
     pub shift_rate: SVector<T, N>,
-    /// The reference rested (`k_i_rest` and the in-position band apply).
+    /// The reference rested (`k_i_rest`, the in-position band and the rest
+    /// preloads apply).
     pub rest: bool,
+    /// The move instance ran this period (section 5).
+    pub moving: bool,
+}
+
+/// Which way a resting reference starts: the sign of the first non-zero of
+/// velocity, acceleration and jerk.
+fn start_direction<T: RealField + Copy>(r: &Reference<T>) -> T {
+    [r.xdot, r.xddot, r.xdddot]
+        .into_iter()
+        .find(|v| *v != T::zero())
+        .map_or(T::zero(), |v| v.signum())
 }
 
 /// The extended controller: the DIARC law plus the module's extensions.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Extended<T: RealField + Copy, const N: usize> {
     cfg: ExtendedConfig<T, N>,
+    /// Positions at rest and tracks continuous references.
     inner: Controller<T, N>,
+    /// Runs moves from rest to rest when `move_state` is on.
+    mover: Controller<T, N>,
+    /// Integral shift z, m.
     z: SVector<T, N>,
+    /// Breakaway preload shift, m.
+    preload: SVector<T, N>,
     was_rest: bool,
+    /// A move from rest is running on `mover`.
+    in_move: bool,
+    /// Direction of the current move (+1 / -1).
+    direction: T,
+    /// Net force averaged while the reference rests, N.
+    resting_force: SVector<T, N>,
+    /// An axis still carries its start preload (not yet broken away).
+    breaking: [bool; N],
+    /// Periods an axis has been stuck at rest.
+    stuck: [u32; N],
+    /// A rest preload may be applied (re-armed when the axis moves).
+    armed: [bool; N],
 }
 
 impl<T: RealField + Copy, const N: usize> Extended<T, N> {
-    /// Validate `cfg` and start from rest (z = 0, the inner initial state).
+    /// Validate `cfg` and start from rest (no shift, the inner initial
+    /// state in both instances).
     pub fn new(cfg: ExtendedConfig<T, N>) -> Result<Self, Error> {
         cfg.validate()?;
+        let inner = Controller::new(cfg.inner)?;
         Ok(Self {
             cfg,
-            inner: Controller::new(cfg.inner)?,
+            inner,
+            mover: inner,
             z: SVector::zeros(),
+            preload: SVector::zeros(),
             was_rest: false,
+            in_move: false,
+            direction: T::zero(),
+            resting_force: SVector::zeros(),
+            breaking: [false; N],
+            stuck: [0; N],
+            armed: [true; N],
         })
     }
 
@@ -250,39 +391,171 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         &self.cfg
     }
 
-    /// The inner controller.
+    /// The inner controller (the instance that positions at rest and
+    /// tracks continuous references).
     pub fn inner(&self) -> &Controller<T, N> {
         &self.inner
     }
 
-    /// The reference shift z, m.
+    /// The instance that runs moves from rest to rest (section 5; the inner
+    /// configuration, its own state).
+    pub fn mover(&self) -> &Controller<T, N> {
+        &self.mover
+    }
+
+    /// The integral shift z, m.
     pub fn shift(&self) -> &SVector<T, N> {
         &self.z
     }
 
-    /// Clear a latched measurement fault of the inner controller
+    /// The breakaway preload shift, m (0 outside a breakaway).
+    pub fn preload(&self) -> &SVector<T, N> {
+        &self.preload
+    }
+
+    /// Clear a latched measurement fault of both instances
     /// ([`Controller::rearm`]).
     pub fn rearm(&mut self) {
         self.inner.rearm();
+        self.mover.rearm();
+    }
+
+    /// The position stiffness of the law, N/m: `K_r Lambda`, what one metre
+    /// of shift adds to the demanded force.
+    fn stiffness(&self, i: usize) -> T {
+        self.inner.diarc().k_r[i] * self.cfg.inner.lambda[i]
+    }
+
+    /// The shift that takes axis `i` from its resting net force to
+    /// `force` in direction `d` (bounded by `shift_max`).
+    fn preload_shift(&self, i: usize, d: T, force: T) -> T {
+        let delta = d * force - self.resting_force[i];
+        let dz = -delta / self.stiffness(i);
+        if dz.is_finite() {
+            clamp(dz, -self.cfg.shift_max[i], self.cfg.shift_max[i])
+        } else {
+            T::zero()
+        }
+    }
+
+    /// Breakaway bookkeeping before the law runs (section 4): the resting
+    /// force, the start preload and its removal when the axis moves.
+    fn breakaway_before(
+        &mut self,
+        b: &Breakaway<T>,
+        m: &Measurement<T, N>,
+        r: &Reference<T>,
+        rest: bool,
+        start: bool,
+        net: &SVector<T, N>,
+    ) {
+        let ts = self.cfg.inner.ts;
+        if rest {
+            let a = clamp(ts / b.force_time, T::zero(), T::one());
+            self.resting_force += (net - self.resting_force) * a;
+            self.preload = SVector::zeros();
+            self.breaking = [false; N];
+        }
+        if start {
+            let d = start_direction(r);
+            self.direction = d;
+            for i in 0..N {
+                self.preload[i] = self.preload_shift(i, d, b.start_preload);
+                self.breaking[i] = true;
+            }
+        }
+        if !rest {
+            for i in 0..N {
+                if self.breaking[i] && self.direction * m.xdot[i] > b.moving_speed {
+                    self.breaking[i] = false;
+                    self.preload[i] = T::zero();
+                }
+            }
+        }
+    }
+
+    /// The rest preload after the law ran (section 4): an axis stuck outside
+    /// the in-position band is preloaded towards its target, once per stick.
+    fn breakaway_at_rest(&mut self, b: &Breakaway<T>, m: &Measurement<T, N>, e: &SVector<T, N>) {
+        for i in 0..N {
+            if m.xdot[i].abs() < b.stuck_speed {
+                self.stuck[i] = self.stuck[i].saturating_add(1);
+            } else {
+                self.stuck[i] = 0;
+                self.armed[i] = true;
+            }
+            if self.armed[i] && self.stuck[i] >= b.stuck_periods && e[i].abs() > self.cfg.hold_band
+            {
+                let d = -e[i].signum();
+                let delta = d * b.rest_preload - self.resting_force[i];
+                // Only ever towards breakaway: an axis already pushed harder
+                // towards its target is left to the integral.
+                if d * delta > T::zero() {
+                    let next = self.z[i] - delta / self.stiffness(i);
+                    if next.is_finite() {
+                        self.z[i] = clamp(next, -self.cfg.shift_max[i], self.cfg.shift_max[i]);
+                    }
+                }
+                self.armed[i] = false;
+            }
+        }
     }
 
     /// One sample period.
     pub fn update(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> ExtendedOutput<T, N> {
-        let cfg = &self.cfg;
         let rest = r.is_rest();
-        let e = m.x.add_scalar(-r.x);
-        if cfg.release_on_start && self.was_rest && !rest {
-            self.z = SVector::zeros();
-        }
+        let start = self.was_rest && !rest;
         self.was_rest = rest;
-        let mut shifted = *m;
-        for i in 0..N {
-            shifted.x[i] = m.x[i] + self.z[i];
+        let e = m.x.add_scalar(-r.x);
+        if start {
+            if self.cfg.release_on_start {
+                self.z = SVector::zeros();
+            }
+            self.in_move = self.cfg.move_state;
         }
-        let out = self.inner.update(&shifted, r);
+        if rest {
+            self.in_move = false;
+        }
+        // Net pneumatic force on each piston (pressures measured) plus the
+        // estimated constant force theta1_3: what static friction holds.
+        let area = self.cfg.inner.model.cylinder.area;
+        let theta1 = self.inner.state().theta1();
+        let net = SVector::<T, N>::from_fn(|i, _| area * (m.pa[i] - m.pb[i]) + theta1[i].z);
+        let breakaway = self
+            .cfg
+            .breakaway
+            .filter(|_| net.iter().all(|f| f.is_finite()));
+        if let Some(b) = &breakaway {
+            self.breakaway_before(b, m, r, rest, start, &net);
+        }
+
+        // A fault latched in one instance holds both (until `rearm`).
+        let latched_mover = self.mover.state().awaiting_rearm();
+        let use_mover = (self.in_move || latched_mover) && !self.inner.state().awaiting_rearm();
+        let mut fed = *m;
+        let out = if use_mover {
+            for i in 0..N {
+                fed.x[i] = m.x[i] + self.preload[i];
+            }
+            self.mover.update(&fed, r)
+        } else {
+            for i in 0..N {
+                fed.x[i] = m.x[i] + self.z[i] + self.preload[i];
+            }
+            self.inner.update(&fed, r)
+        };
         let normal = out.diagnostics.fault.is_none();
+
+        if let (Some(b), true, true) = (&breakaway, rest, normal) {
+            self.breakaway_at_rest(b, m, &e);
+        } else {
+            self.stuck = [0; N];
+            self.armed = [true; N];
+        }
+
+        let cfg = &self.cfg;
         let mut rate = SVector::<T, N>::zeros();
-        if normal {
+        if normal && !use_mover {
             for i in 0..N {
                 let k = if rest { cfg.k_i_rest[i] } else { cfg.k_i[i] };
                 let mut ri = k * e[i];
@@ -299,9 +572,10 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         ExtendedOutput {
             u: out.u,
             inner: out,
-            shift: shifted.x - m.x,
+            shift: fed.x - m.x,
             shift_rate: rate,
             rest,
+            moving: use_mover,
         }
     }
 }
@@ -312,8 +586,17 @@ impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N
     }
 
     fn reset(&mut self) {
-        self.inner.reset();
-        self.z = SVector::zeros();
-        self.was_rest = false;
+        if let Ok(fresh) = Self::new(self.cfg) {
+            *self = fresh;
+        } else {
+            // The configuration was validated at construction; keep the
+            // documented behaviour anyway: both instances from rest.
+            self.inner.reset();
+            self.mover.reset();
+            self.z = SVector::zeros();
+            self.preload = SVector::zeros();
+            self.was_rest = false;
+            self.in_move = false;
+        }
     }
 }
