@@ -1,8 +1,7 @@
 //! Closed-loop claims of the extended controller (`diarc::extended`) on
 //! `Rig::paper_like()`, against the paper-faithful law (see
-//! `examples/extended_study.rs`). The load-step figures of the issue are
-//! asserted; the smooth step's (every dwell < 0.05 mm, max|sigma| 0.92 mm)
-//! are not all reached and the measured values are asserted instead.
+//! `examples/extended_study.rs`): the issue's figures for the load step and
+//! the smooth step, and no loss on the sine and multisine.
 use pneu::metrics::Metrics;
 use pneu::runner::{run, ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
@@ -81,24 +80,52 @@ fn disturbance_load_phase_seeds_1_to_3() {
     }
 }
 
-/// Smooth step, noise seeds 1-3: what the extension measurably achieves.
-/// The issue's figures (every dwell below 0.05 mm, max|sigma| <= 0.92 mm)
-/// are NOT all reached and not asserted: measured end-of-dwell worst
-/// 0.125 / 0.142 / 0.050 mm with 4 / 4 / 6 of 7 dwells below 0.05 mm (paper
-/// law 1.31 / 1.04 / 1.56 mm, none), max|sigma| 1.16 / 1.52 / 1.20 mm (paper
-/// law 3.42 / 3.80 / 3.01 mm).
+/// Smooth step on the paper-like rig (default noise seed 1): the issue's
+/// figures. Every dwell ends with |sigma| below 0.05 mm (measured worst
+/// 0.027 mm; paper law 1.31 mm) and max|sigma| is at most 0.92 mm, the
+/// paper's experiment (measured 0.77 mm; paper law 3.42 mm).
 #[test]
-fn smooth_step_end_of_dwell_seeds_1_to_3() {
-    for seed in 1..=3 {
-        let (p, x) = pair("smooth-step", seed);
-        let pe = p.end_of_dwell.unwrap();
-        let xe = x.end_of_dwell.unwrap();
-        assert_eq!(pe.per_dwell_mm.len(), xe.per_dwell_mm.len());
-        assert!(xe.max_mm <= 0.15, "seed {seed}: {:?}", xe.per_dwell_mm);
-        assert!(xe.max_mm <= 0.15 * pe.max_mm, "seed {seed}");
-        let good = xe.per_dwell_mm.iter().filter(|v| **v < 0.05).count();
-        assert!(good >= 4, "seed {seed}: {:?}", xe.per_dwell_mm);
-        assert!(x.max_sigma <= 1.6, "seed {seed}: {}", x.max_sigma);
-        assert!(x.max_sigma <= 0.5 * p.max_sigma, "seed {seed}");
+fn smooth_step_meets_the_issue_figures() {
+    let (p, x) = pair("smooth-step", 1);
+    let pe = p.end_of_dwell.unwrap();
+    let xe = x.end_of_dwell.unwrap();
+    assert_eq!(xe.per_dwell_mm.len(), 7);
+    assert!(
+        xe.per_dwell_mm.iter().all(|v| *v < 0.05),
+        "{:?}",
+        xe.per_dwell_mm
+    );
+    assert!(x.max_sigma <= 0.92, "{}", x.max_sigma);
+    assert!(xe.max_mm <= 0.05 * pe.max_mm);
+    assert!(x.max_sigma <= 0.3 * p.max_sigma);
+}
+
+/// The same over noise seeds 1-20 (the closed loop with stick-slip is
+/// chaotic: the seed decides which dwells a slip lands in). Measured:
+/// max|sigma| 0.67-0.88 mm, at most 0.92 mm on all 20 seeds; every dwell
+/// below 0.05 mm on 19 seeds, 139 of 140 dwells (the other 0.060 mm, seed
+/// 2). Seeds 1-120 (`examples/extended_study.rs`): 117 / 116 / 113 seeds
+/// meet max|sigma| / every dwell / both, 836 of 840 dwells.
+#[test]
+fn smooth_step_over_noise_seeds_1_to_20() {
+    let (mut peak_ok, mut seeds_ok, mut dwells_ok, mut dwells) = (0, 0, 0, 0);
+    for seed in 1..=20 {
+        let x = metrics(ControllerKind::DiarcExtended, "smooth-step", seed);
+        let d = x.end_of_dwell.unwrap().per_dwell_mm;
+        assert!(d.iter().all(|v| *v < 0.1), "seed {seed}: {d:?}");
+        assert!(x.max_sigma <= 1.0, "seed {seed}: {}", x.max_sigma);
+        peak_ok += usize::from(x.max_sigma <= 0.92);
+        seeds_ok += usize::from(d.iter().all(|v| *v < 0.05));
+        dwells_ok += d.iter().filter(|v| **v < 0.05).count();
+        dwells += d.len();
     }
+    assert!(
+        peak_ok >= 19,
+        "max|sigma| <= 0.92 mm on {peak_ok} of 20 seeds"
+    );
+    assert!(
+        seeds_ok >= 18,
+        "every dwell < 0.05 mm on {seeds_ok} of 20 seeds"
+    );
+    assert!(dwells_ok + 2 >= dwells, "{dwells_ok} of {dwells} dwells");
 }

@@ -3,8 +3,10 @@
 //! and [`crate::Controller`]).
 //!
 //! [`Extended`] wraps a [`Controller`] whose configuration switches on two
-//! options of the inner law, and adds integral action around it. Nothing
-//! changes the rig, the scenarios or the gains of SPEC 7.
+//! options of the inner law (sections 1, 2), adds integral action around it
+//! (3), breakaway preloads (4) and a second instance of the law for moves
+//! from rest (5). Nothing changes the rig, the scenarios or the gains of
+//! SPEC 7.
 //!
 //! ## Cause found
 //!
@@ -69,70 +71,71 @@
 //! k_i_rest = 40), inside the Step-1 bound h1 = 100 N that the robust term
 //! dominates.
 //!
-//! ## 4. Breakaway forces, learned per axis and direction (`breakaway`)
+//! ## 4. Breakaway preloads (`breakaway`)
 //!
-//! The force at which a piston breaks away (its static friction, ~90 / 110 N
-//! on the paper-like rig) is measured by the controller itself: while an
-//! axis is pushed out of stiction, the largest pushing net force
-//! `F = A pL + theta1_3` (pressures measured, no model) is kept, and when
-//! the axis moves (`moving_speed` in the push direction) the estimate of that
-//! axis and direction moves towards it (`learn`). Every breakaway counts: at
-//! a move start and at rest.
+//! Static friction holds a resting piston with whatever net force
+//! `F = A pL + theta1_3` it stopped with (pressures measured, no model): at
+//! the end of a dwell one piston of the paper-like rig rests with +30 N, the
+//! other with -40 N. When the reference starts, they then break away 20-40 ms
+//! apart while the reference accelerates: 1-1.5 mm of sigma, the largest
+//! sigma of the smooth step.
 //!
-//! *At a move start* (the reference leaves rest) both axes are preloaded
-//! to `start_margin` below their estimated breakaway force in the direction
-//! of the move, from the net force they rested with (averaged over
-//! `force_time`): `Delta_i = d (F_s,i - start_margin) - F_rest,i`, fed as a
-//! shift of the position, `-Delta_i / (K_r Lambda)`, that is cleared the
-//! period the axis moves. Without it one piston rests with +30 N, the other
-//! with -40 N (whatever held them at the end of the dwell) and they break
-//! away 20-40 ms apart while the reference accelerates: 1-1.5 mm of sigma.
-//! With it both break away within a few milliseconds of each other.
+//! *At a move start* every axis is preloaded to the same net force
+//! `start_preload` (60 N, below the breakaway forces 90 / 110 N) in the
+//! direction of the move, from the net force it rested with (averaged over
+//! `force_time`): `Delta_i = d F_start - F_rest,i`, fed as a shift of the
+//! position, `-Delta_i / (K_r Lambda)`, removed the period the axis moves
+//! (`moving_speed` in the direction of the move). Both then break away
+//! within a few milliseconds of each other.
 //!
 //! *At rest* an axis outside the in-position band that has not moved for
-//! `stuck_periods` gets the same preload towards its target, once per
-//! stick (`rest_margin` below breakaway, from its resting force); the
-//! integral then creeps the last newtons. Without it the integral must first
-//! unwind the holding force (up to 200 N at ~150 N/s: more than a second)
-//! and the piston often stays 50-100 um off at the end of a 2 s dwell.
+//! `stuck_periods` is preloaded the same way to `rest_preload` (45 N)
+//! towards its target, once per stick, if that pushes harder towards the
+//! target than it already does; the integral then creeps the last newtons.
+//! Without it the integral must first unwind the holding force (up to 200 N
+//! at ~150 N/s, more than a second) and the piston often stays 50-100 um off
+//! at the end of a 2 s dwell.
 //!
 //! ## 5. A state per regime (`move_state`)
 //!
 //! A move from rest to rest runs on a second instance of the same law with
 //! its own state (compensation dc1/dc2, estimates, integral Z, filters); the
-//! first instance positions at rest and tracks continuous trajectories (a
-//! reference that never rests, such as the sine, never leaves it). Each
-//! instance adapts only on the data of its regime: the rest instance's
-//! fast compensation and pressure-offset estimate (dc1, dc2, theta2) are
-//! driven by stick-slip at rest and are wrong at the start of a move, the
-//! move instance's are right for moving pistons. The inactive instance is
-//! held (not stepped) and continues where it stopped. Measured (seeds 1-20,
-//! with 4 on): one shared state, max|sigma| <= 0.92 mm on 5 of 20 seeds;
-//! a state per regime, 20 of 20.
+//! first instance positions at rest and tracks continuous references (one
+//! that never rests, such as the sine, never leaves it). The inactive
+//! instance is held (not stepped) and continues where it stopped. Each
+//! instance adapts only on the data of its regime: at the start of a move
+//! the rest instance's dc1 sits at its +-10 N bound and its pressure-offset
+//! estimate theta2 at -12..-25 (the pressure dynamics of a valve chattering
+//! around a stuck piston), the move instance's at +-1..2 N and +-1..3, what
+//! moving pistons need.
 //!
-//! *Stability (4, 5).* The preload is a bounded shift of the fed position
+//! *Stability (4, 5).* A preload is a bounded shift of the fed position
 //! (`|z| <= shift_max`), the same kind of known, bounded mismatch as the
-//! integral action of section 3, applied in steps at most once per stick
-//! and removed when the axis moves: between those events the law is the
+//! integral action of section 3, applied as a step at most once per stick
+//! and removed when the axis moves; between those events the law is the
 //! DIARC law of section 1 with its robust terms. Both instances are that
-//! same law (same gains, same Lyapunov function), and the switch between
-//! them happens only when the reference starts or stops, at least one move
-//! or one dwell apart: a switched system with a dwell time, each mode
-//! bounded by its own DIARC argument, the held state of the other mode
-//! bounded by the projections.
+//! same law (same gains, same Lyapunov function); the switch between them
+//! happens only when the reference starts or stops, at least a move or a
+//! dwell apart: a switched system with a dwell time, each mode bounded by
+//! its own DIARC argument, the held state of the other bounded by its
+//! projections.
 //!
-//! ## Measured on `Rig::paper_like()` (seeds 1-3 in the tests; 60 seeds in
+//! ## Measured on `Rig::paper_like()` (seeds 1-3 in the tests; more in
 //! `examples/extended_study.rs`)
 //!
-//! Smooth step: every dwell ends below 0.05 mm and max|sigma| <= 0.92 mm on
-//! seeds 1-3 (worst dwell 0.040 mm, max|sigma| 0.73 / 0.89 / 0.77 mm; paper
-//! law 1.31 / 1.04 / 1.56 and 3.42 / 3.80 / 3.01); seeds 1-60: max|sigma|
-//! <= 0.92 mm on all 60 (worst 0.89), 419 of 420 dwells below 0.05 mm.
+//! Smooth step, seeds 1-3: every dwell ends below 0.05 mm (worst 0.022 /
+//! 0.038 / 0.033 mm; paper law 1.31 / 1.04 / 1.56) and max|sigma| is 0.77 /
+//! 0.84 / 0.79 mm (paper law 3.42 / 3.80 / 3.01; the paper's experiment
+//! 0.92). Seeds 1-120: max|sigma| <= 0.92 mm on 119, every dwell below
+//! 0.05 mm on 113 (833 of 840 dwells). Each part is needed (seeds 1-60:
+//! max|sigma| <= 0.92 / every dwell < 0.05 mm): 12 / 19 seeds with neither
+//! (the extension of sections 1-3 alone), 9 / 53 with the preloads only,
+//! 48 / 14 with the state per regime only, 60 / 56 with both.
 //! Disturbance: load-phase `L2[sigma]` 0.229 / 0.232 / 0.228 mm (paper law
 //! 1.72 / 1.11 / 1.00), |sigma| back below 0.3 mm within 0.2 s of each load
 //! change. Sine and multisine: within a few percent of the paper law or
-//! better (sine-0.5 max|e| 0.5 vs 1.3/3.2 mm); the sine never rests, so
-//! sections 4-5 never act there.
+//! better (sine-0.5 max|e| 0.5 vs 1.3/3.2 mm); these references never rest,
+//! so sections 4-5 never act there.
 //!
 //! `no_std`, no allocation, generic over T and N, no panics; fault periods
 //! give the inner safe command, and a fault latched in either instance
@@ -323,6 +326,17 @@ pub struct ExtendedOutput<T: RealField + Copy, const N: usize> {
     pub moving: bool,
 }
 
+/// Where the reference is in a move-dwell cycle this period.
+#[derive(Copy, Clone)]
+struct Phase {
+    /// It rests.
+    rest: bool,
+    /// It left rest this period.
+    start: bool,
+    /// It came to rest this period.
+    entering_rest: bool,
+}
+
 /// Which way a resting reference starts: the sign of the first non-zero of
 /// velocity, acceleration and jerk.
 fn start_direction<T: RealField + Copy>(r: &Reference<T>) -> T {
@@ -445,14 +459,24 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         b: &Breakaway<T>,
         m: &Measurement<T, N>,
         r: &Reference<T>,
-        rest: bool,
-        start: bool,
+        phase: Phase,
         net: &SVector<T, N>,
     ) {
         let ts = self.cfg.inner.ts;
+        let Phase {
+            rest,
+            start,
+            entering_rest,
+        } = phase;
         if rest {
-            let a = clamp(ts / b.force_time, T::zero(), T::one());
-            self.resting_force += (net - self.resting_force) * a;
+            if entering_rest {
+                // A new rest: the average starts from the force the axis
+                // stopped with, not from the previous dwell's.
+                self.resting_force = *net;
+            } else {
+                let a = clamp(ts / b.force_time, T::zero(), T::one());
+                self.resting_force += (net - self.resting_force) * a;
+            }
             self.preload = SVector::zeros();
             self.breaking = [false; N];
         }
@@ -505,6 +529,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
     pub fn update(&mut self, m: &Measurement<T, N>, r: &Reference<T>) -> ExtendedOutput<T, N> {
         let rest = r.is_rest();
         let start = self.was_rest && !rest;
+        let entering_rest = rest && !self.was_rest;
         self.was_rest = rest;
         let e = m.x.add_scalar(-r.x);
         if start {
@@ -526,7 +551,12 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             .breakaway
             .filter(|_| net.iter().all(|f| f.is_finite()));
         if let Some(b) = &breakaway {
-            self.breakaway_before(b, m, r, rest, start, &net);
+            let phase = Phase {
+                rest,
+                start,
+                entering_rest,
+            };
+            self.breakaway_before(b, m, r, phase, &net);
         }
 
         // A fault latched in one instance holds both (until `rearm`).

@@ -244,3 +244,184 @@ fn f32_closed_loop_tracks_like_f64() {
     assert!(a < 0.3e-3 && b < 0.3e-3);
     assert!((a - b).abs() < 0.05e-3);
 }
+
+#[test]
+fn breakaway_validate_names_the_field() {
+    use diarc::extended::Breakaway;
+    let ok = Breakaway::<f64>::paper_like();
+    assert!(ok.validate().is_ok());
+    let mut b = ok;
+    b.start_preload = -1.0;
+    assert_eq!(b.validate(), Err(Error::Negative("start_preload")));
+    let mut b = ok;
+    b.rest_preload = f64::NAN;
+    assert_eq!(b.validate(), Err(Error::NonFinite("rest_preload")));
+    let mut b = ok;
+    b.moving_speed = 0.0;
+    assert_eq!(b.validate(), Err(Error::NonPositive("moving_speed")));
+    let mut b = ok;
+    b.force_time = f64::INFINITY;
+    assert_eq!(b.validate(), Err(Error::NonFinite("force_time")));
+    let mut b = ok;
+    b.stuck_periods = 0;
+    assert_eq!(b.validate(), Err(Error::NonPositive("stuck_periods")));
+    let mut c = ExtendedConfig::<f64, 2>::paper_like();
+    c.breakaway = Some(Breakaway {
+        stuck_speed: -1.0,
+        ..ok
+    });
+    assert_eq!(
+        Extended::new(c).err(),
+        Some(Error::NonPositive("stuck_speed"))
+    );
+}
+
+/// A resting measurement: both pistons at `x`, still, with net forces
+/// `force` (N) from the chamber pressures.
+fn resting(x: [f64; 2], force: [f64; 2]) -> Measurement<f64, 2> {
+    let area = diarc::DiarcConfig::<f64, 2>::paper().model.cylinder.area;
+    Measurement {
+        x: Vector2::new(x[0], x[1]),
+        xdot: Vector2::zeros(),
+        pa: Vector2::new(4e5 + force[0] / area, 4e5 + force[1] / area),
+        pb: Vector2::new(4e5, 4e5),
+        p_supply: 7e5,
+    }
+}
+
+/// The position stiffness K_r Lambda of the paper's law, N/m.
+fn stiffness(i: usize) -> f64 {
+    let c = diarc::DiarcConfig::<f64, 2>::paper();
+    (c.k_p[i] + c.h1[i] * c.h1[i] / (4.0 * c.eta1[i])) * c.lambda[i]
+}
+
+/// At a move start both axes are preloaded from the force they rested with
+/// (+30 N and -40 N) to the common start preload (60 N in the direction of
+/// the move); the preload of an axis goes when it moves; the move runs on
+/// the second instance.
+#[test]
+fn start_preload_equalizes_the_resting_forces() {
+    let mut ctrl = Extended::<f64, 2>::paper_like().unwrap();
+    let pre = ctrl.config().breakaway.unwrap().start_preload;
+    let m = resting([0.0, 0.0], [30.0, -40.0]);
+    for _ in 0..500 {
+        let out = ctrl.update(&m, &diarc::Reference::hold(0.0));
+        assert!(out.rest && !out.moving);
+    }
+    let moving = diarc::Reference {
+        x: 1e-7,
+        xdot: 1e-4,
+        xddot: 0.1,
+        xdddot: 1.0,
+    };
+    let out = ctrl.update(&m, &moving);
+    assert!(out.moving && !out.rest);
+    for (i, f_rest) in [30.0, -40.0].into_iter().enumerate() {
+        let want = -(pre - f_rest) / stiffness(i);
+        let got = ctrl.preload()[i];
+        assert!(
+            (got - want).abs() < 1e-3 * want.abs(),
+            "axis {i}: {got} vs {want}"
+        );
+        assert_eq!(out.shift[i], got, "axis {i}");
+    }
+    assert_eq!(*ctrl.shift(), Vector2::zeros());
+    // Axis 1 moves in the direction of the move: its preload goes, axis 2's
+    // stays.
+    let mut m2 = m;
+    m2.xdot[0] = 6e-3;
+    ctrl.update(&m2, &moving);
+    assert_eq!(ctrl.preload()[0], 0.0);
+    assert!(ctrl.preload()[1] < -1e-4);
+    // Back at rest: no preload, the first instance again.
+    let out = ctrl.update(&m, &diarc::Reference::hold(0.0));
+    assert_eq!(*ctrl.preload(), Vector2::zeros());
+    assert!(!out.moving);
+}
+
+/// At rest an axis stuck 0.2 mm beyond its target, resting with +10 N (away
+/// from the target), is preloaded once to the rest preload towards the
+/// target (a shift step of (45 + 10) N / (K_r Lambda)); it is not kicked
+/// again while it stays stuck. An axis in position is left alone.
+#[test]
+fn rest_preload_kicks_a_stuck_axis_once() {
+    let mut ctrl = Extended::<f64, 2>::paper_like().unwrap();
+    let b = ctrl.config().breakaway.unwrap();
+    let m = resting([2e-4, 5e-6], [10.0, 0.0]);
+    let r = diarc::Reference::hold(0.0);
+    let mut steps = Vec::new();
+    let mut before = *ctrl.shift();
+    for _ in 0..200 {
+        ctrl.update(&m, &r);
+        steps.push(ctrl.shift() - before);
+        before = *ctrl.shift();
+    }
+    let kick = (b.rest_preload + 10.0) / stiffness(0);
+    let big: Vec<usize> = (0..steps.len())
+        .filter(|&k| steps[k][0] > 0.5 * kick)
+        .collect();
+    assert_eq!(big.len(), 1, "{big:?}");
+    let k = big[0];
+    assert_eq!(k + 1, b.stuck_periods as usize);
+    let integral = ctrl.config().k_i_rest[0] * 2e-4 * 1e-3;
+    assert!(
+        (steps[k][0] - kick - integral).abs() < 0.05 * kick,
+        "{}",
+        steps[k][0]
+    );
+    assert!(
+        steps.iter().all(|s| s[1].abs() < 1e-6),
+        "axis 2 is in position"
+    );
+}
+
+/// A reference that never rests (the sine) never leaves the first
+/// instance: the move instance is never stepped.
+#[test]
+fn continuous_references_stay_on_the_first_instance() {
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let mut ctrl = Extended::<f64, 2>::paper_like().unwrap();
+    let traj = Sine::new(0.125, 0.5);
+    for k in 0..3000 {
+        let out = ctrl.update(&rig.measure(), &traj.at(k as f64 * 1e-3));
+        assert!(!out.moving && !out.rest);
+        rig.step(&out.u);
+    }
+    assert!(!ctrl.mover().state().started());
+    assert!(ctrl.inner().state().started());
+    assert_eq!(*ctrl.preload(), Vector2::zeros());
+}
+
+/// Under `Resume::Rearm` a fault latched during a move (on the move
+/// instance) keeps the safe command after the reference comes to rest,
+/// until `rearm`.
+#[test]
+fn a_fault_latched_in_a_move_holds_both_instances() {
+    let mut cfg = ExtendedConfig::<f64, 2>::paper_like();
+    cfg.inner.fault_policy.resume = diarc::Resume::Rearm;
+    let safe = cfg.inner.fault_policy.safe_command;
+    let mut ctrl = Extended::new(cfg).unwrap();
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let traj = SmoothSteps::<f64>::spec();
+    // 2.6 s: the second move (from rest at 2.533 s) is running.
+    for k in 0..2600 {
+        let out = ctrl.update(&rig.measure(), &traj.at(k as f64 * 1e-3));
+        rig.step(&out.u);
+    }
+    let mut m = rig.measure();
+    m.pa[1] = f64::NAN;
+    let out = ctrl.update(&m, &traj.at(2.6));
+    assert!(out.moving);
+    assert_eq!(out.u, safe);
+    assert!(ctrl.mover().state().awaiting_rearm());
+    // At rest (from 3.4 s) with valid measurements: still the safe command.
+    for k in 2601..3600 {
+        let out = ctrl.update(&rig.measure(), &traj.at(k as f64 * 1e-3));
+        assert_eq!(out.u, safe, "period {k}");
+        assert_eq!(out.inner.diagnostics.fault, Some(Fault::AwaitingRearm));
+        rig.step(&out.u);
+    }
+    ctrl.rearm();
+    let out = ctrl.update(&rig.measure(), &traj.at(3.6));
+    assert!(out.inner.diagnostics.fault.is_none());
+}
