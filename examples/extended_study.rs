@@ -1,14 +1,69 @@
 //! The extended controller (`diarc::extended`) against the paper-faithful
-//! DIARC law: the five scenarios on `Rig::paper_like()` for seeds 1..3, then
-//! a friction sensitivity table (Coulomb friction 0.5x..2x the paper-like
-//! values, static/Coulomb ratio 1.0..1.6).
+//! DIARC law: the five scenarios on `Rig::paper_like()` for seeds 1..3; the
+//! smooth step's figures counted over noise seeds 1..120 and the parts of
+//! the extension switched off in turn (seeds 1..60); then a friction
+//! sensitivity table (Coulomb friction 0.5x..2x the paper-like values,
+//! static/Coulomb ratio 1.0..1.6).
 //!
 //! `cargo run --release --example extended_study`
+use diarc::extended::{Extended, ExtendedConfig};
+use diarc::trajectory::Trajectory;
+use pneu::controllers::AnyController;
 use pneu::metrics::Metrics;
-use pneu::runner::{ControllerKind, RunOptions};
+use pneu::runner::{run_loop, ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
-use pneu_model::RigConfig;
+use pneu_model::{Rig, RigConfig};
 use rayon::prelude::*;
+
+/// The smooth step with an extended controller of configuration `cfg`
+/// (the suite's loop and metrics, paper-like rig, seed `seed`).
+fn smooth_step(cfg: ExtendedConfig<f64, 2>, seed: u64) -> Option<Metrics> {
+    let sc = Scenario::preset("smooth-step")?;
+    let rig = Rig::new(RigConfig::paper_like(), seed).ok()?;
+    let ctrl = AnyController::Extended(Box::new(Extended::new(cfg).ok()?), Box::new(None));
+    let ts = 1e-3;
+    let n = (sc.duration / ts).round() as usize;
+    let mut reference =
+        |_k: usize, t: f64| -> Result<_, std::convert::Infallible> { Ok(sc.reference.at(t)) };
+    let Ok((_, _, m)) = run_loop(
+        &mut reference,
+        sc.load,
+        ctrl,
+        rig,
+        n,
+        ts,
+        pneu::metrics::SETTLE,
+    );
+    m
+}
+
+/// Seeds meeting max|sigma| <= 0.92 mm, every dwell < 0.05 mm, both; dwells
+/// below 0.05 mm of all; the worst max|sigma| and dwell.
+fn count(cfg: ExtendedConfig<f64, 2>, seeds: std::ops::RangeInclusive<u64>) -> String {
+    let n = seeds.clone().count();
+    let runs: Vec<Option<Metrics>> = seeds.into_par_iter().map(|s| smooth_step(cfg, s)).collect();
+    let (mut peak, mut every, mut both, mut good, mut dwells) = (0, 0, 0, 0, 0);
+    let (mut worst_peak, mut worst_dwell) = (0.0f64, 0.0f64);
+    for m in runs.iter().flatten() {
+        let d = m
+            .end_of_dwell
+            .as_ref()
+            .map_or(&[][..], |d| &d.per_dwell_mm[..]);
+        let p = m.max_sigma <= 0.92;
+        let e = d.iter().all(|v| *v < 0.05);
+        peak += usize::from(p);
+        every += usize::from(e);
+        both += usize::from(p && e);
+        good += d.iter().filter(|v| **v < 0.05).count();
+        dwells += d.len();
+        worst_peak = worst_peak.max(m.max_sigma);
+        worst_dwell = d.iter().fold(worst_dwell, |a, v| a.max(*v));
+    }
+    let diverged = n - runs.iter().flatten().count();
+    format!(
+        "{peak} / {every} / {both} of {n} | {good} of {dwells} | {worst_peak:.2} | {worst_dwell:.3} | {diverged}"
+    )
+}
 
 #[derive(Copy, Clone, PartialEq)]
 enum Kind {
@@ -99,6 +154,41 @@ fn main() {
     println!("scenario     controller      seed  L2[e1/e2]   max|e1/e2|  L2[sig] max|sig|  scenario metric");
     for r in rows {
         println!("{r}");
+    }
+
+    // The smooth step's figures over noise seeds, and the parts of the
+    // extension switched off in turn.
+    let full = ExtendedConfig::<f64, 2>::paper_like();
+    let no_preload = ExtendedConfig {
+        breakaway: None,
+        ..full
+    };
+    let shared = ExtendedConfig {
+        move_state: false,
+        ..full
+    };
+    let neither = ExtendedConfig {
+        move_state: false,
+        ..no_preload
+    };
+    println!();
+    println!("smooth step, paper-like rig; seeds meeting max|sigma| <= 0.92 mm / every dwell < 0.05 mm / both");
+    println!("| extension | seeds | dwells < 0.05 mm | worst max|sigma| mm | worst dwell mm | diverged |");
+    println!("|---|---|---|---|---|---|");
+    println!("| paper_like(), seeds 1-120 | {} |", count(full, 1..=120));
+    for (label, cfg) in [
+        (
+            "sections 1-3 only (no preloads, one state), seeds 1-60",
+            neither,
+        ),
+        ("with the preloads, one state, seeds 1-60", shared),
+        (
+            "with a state per regime, no preloads, seeds 1-60",
+            no_preload,
+        ),
+        ("paper_like(), seeds 1-60", full),
+    ] {
+        println!("| {label} | {} |", count(cfg, 1..=60));
     }
 
     // Sensitivity: Coulomb friction scale x static/Coulomb ratio.

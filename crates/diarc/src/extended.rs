@@ -120,22 +120,25 @@
 //! its own DIARC argument, the held state of the other bounded by its
 //! projections.
 //!
-//! ## Measured on `Rig::paper_like()` (seeds 1-3 in the tests; more in
-//! `examples/extended_study.rs`)
+//! ## Measured on `Rig::paper_like()` (tests; `examples/extended_study.rs`)
 //!
-//! Smooth step, seeds 1-3: every dwell ends below 0.05 mm (worst 0.022 /
-//! 0.038 / 0.033 mm; paper law 1.31 / 1.04 / 1.56) and max|sigma| is 0.77 /
-//! 0.84 / 0.79 mm (paper law 3.42 / 3.80 / 3.01; the paper's experiment
-//! 0.92). Seeds 1-120: max|sigma| <= 0.92 mm on 119, every dwell below
-//! 0.05 mm on 113 (833 of 840 dwells). Each part is needed (seeds 1-60:
-//! max|sigma| <= 0.92 / every dwell < 0.05 mm): 12 / 19 seeds with neither
-//! (the extension of sections 1-3 alone), 9 / 53 with the preloads only,
-//! 48 / 14 with the state per regime only, 60 / 56 with both.
-//! Disturbance: load-phase `L2[sigma]` 0.229 / 0.232 / 0.228 mm (paper law
-//! 1.72 / 1.11 / 1.00), |sigma| back below 0.3 mm within 0.2 s of each load
-//! change. Sine and multisine: within a few percent of the paper law or
-//! better (sine-0.5 max|e| 0.5 vs 1.3/3.2 mm); these references never rest,
-//! so sections 4-5 never act there.
+//! Smooth step, default noise seed 1: every dwell ends below 0.05 mm (worst
+//! 0.027 mm; paper law 1.31 mm) and max|sigma| is 0.77 mm (paper law
+//! 3.42 mm; the paper's experiment 0.92 mm). The closed loop with
+//! stick-slip is chaotic, the noise seed decides where a slip lands, so the
+//! figures are counted over seeds: seeds 1-20, max|sigma| 0.67-0.88 mm
+//! (<= 0.92 on all), every dwell below 0.05 mm on 19 (139 of 140 dwells;
+//! seed 2 ends one dwell at 0.060 mm); seeds 1-120, 117 / 116 / 113 seeds
+//! meet max|sigma| / every dwell / both, 836 of 840 dwells below 0.05 mm.
+//! Each part is needed (seeds 1-60; max|sigma| <= 0.92 mm / every dwell
+//! < 0.05 mm / both): sections 1-3 alone 12 / 19 / 3 seeds, with the
+//! preloads 10 / 57 / 9, with the state per regime 48 / 14 / 11, with both
+//! 59 / 58 / 57.
+//! Disturbance: load-phase `L2[sigma]` 0.229 / 0.232 / 0.228 mm on seeds
+//! 1-3 (paper law 1.72 / 1.11 / 1.00), |sigma| back below 0.3 mm within
+//! 0.2 s of each load change. Sine and multisine: within a few percent of
+//! the paper law or better (sine-0.5 max|e| 0.5 vs 1.3/3.2 mm); these
+//! references never rest, so sections 4-5 never act there.
 //!
 //! `no_std`, no allocation, generic over T and N, no panics; fault periods
 //! give the inner safe command, and a fault latched in either instance
