@@ -18,8 +18,18 @@ use rayon::prelude::*;
 /// The smooth step with an extended controller of configuration `cfg`
 /// (the suite's loop and metrics, paper-like rig, seed `seed`).
 fn smooth_step(cfg: ExtendedConfig<f64, 2>, seed: u64) -> Option<Metrics> {
-    let sc = Scenario::preset("smooth-step")?;
-    let rig = Rig::new(RigConfig::paper_like(), seed).ok()?;
+    run_extended(cfg, &Scenario::preset("smooth-step")?, RigConfig::paper_like(), seed)
+}
+
+/// A scenario with an extended controller of configuration `cfg` on `rig`
+/// (the suite's loop and metrics).
+fn run_extended(
+    cfg: ExtendedConfig<f64, 2>,
+    sc: &Scenario,
+    rig: RigConfig<f64, 2>,
+    seed: u64,
+) -> Option<Metrics> {
+    let rig = Rig::new(rig, seed).ok()?;
     let ctrl = AnyController::Extended(Box::new(Extended::new(cfg).ok()?), Box::new(None));
     let ts = 1e-3;
     let n = (sc.duration / ts).round() as usize;
@@ -69,6 +79,9 @@ fn count(cfg: ExtendedConfig<f64, 2>, seeds: std::ops::RangeInclusive<u64>) -> S
 enum Kind {
     Paper,
     Extended,
+    /// The extension with its preloads set for the rig: 2/3 (start) and 1/2
+    /// (rest) of the smallest breakaway force.
+    Commissioned,
 }
 
 impl Kind {
@@ -76,6 +89,7 @@ impl Kind {
         match self {
             Kind::Paper => "diarc",
             Kind::Extended => "diarc-extended",
+            Kind::Commissioned => "diarc-extended, preloads set for the rig",
         }
     }
 
@@ -84,6 +98,16 @@ impl Kind {
         let kind = match self {
             Kind::Paper => ControllerKind::Diarc,
             Kind::Extended => ControllerKind::DiarcExtended,
+            Kind::Commissioned => {
+                let f_s = rig.axes.iter().map(|a| a.stiction).fold(f64::INFINITY, f64::min);
+                let mut cfg = ExtendedConfig::<f64, 2>::paper_like();
+                cfg.breakaway = cfg.breakaway.map(|b| diarc::extended::Breakaway {
+                    start_preload: f_s * 2.0 / 3.0,
+                    rest_preload: f_s / 2.0,
+                    ..b
+                });
+                return run_extended(cfg, sc, rig, seed);
+            }
         };
         let mut o = RunOptions::new(*sc, kind);
         o.rig_config = Some(rig);
@@ -173,7 +197,7 @@ fn main() {
     };
     println!();
     println!("smooth step, paper-like rig; seeds meeting max|sigma| <= 0.92 mm / every dwell < 0.05 mm / both");
-    println!("| extension | seeds | dwells < 0.05 mm | worst max|sigma| mm | worst dwell mm | diverged |");
+    println!("| extension | seeds | dwells < 0.05 mm | worst max\\|sigma\\| mm | worst dwell mm | diverged |");
     println!("|---|---|---|---|---|---|");
     println!("| paper_like(), seeds 1-120 | {} |", count(full, 1..=120));
     for (label, cfg) in [
@@ -197,7 +221,7 @@ fn main() {
     let mut grid = Vec::new();
     for s in scales {
         for q in ratios {
-            for k in kinds {
+            for k in [Kind::Paper, Kind::Extended, Kind::Commissioned] {
                 grid.push((s, q, k));
             }
         }
@@ -213,8 +237,8 @@ fn main() {
             let get = |n: &str| Scenario::preset(n).and_then(|sc| k.run(&sc, rig, 1));
             let sine = get("sine-0.25").map_or("div".into(), |m| format!("{:.3}", m.l2_sigma));
             let step = get("smooth-step")
-                .and_then(|m| m.end_of_dwell.map(|d| d.max_mm))
-                .map_or("div".into(), |v| format!("{v:.3}"));
+                .and_then(|m| m.end_of_dwell.map(|d| (d.max_mm, m.max_sigma)))
+                .map_or("div | div".into(), |(d, p)| format!("{d:.3} | {p:.2}"));
             let dist = get("disturbance")
                 .and_then(|m| m.load_phase.map(|l| l.l2_sigma_mm))
                 .map_or("div".into(), |v| format!("{v:.3}"));
@@ -228,8 +252,8 @@ fn main() {
         .collect();
     println!();
     println!("seed 1; F_c scaled on both axes, F_s = ratio * F_c; mm");
-    println!("| F_c | F_s/F_c | controller | sine-0.25 L2[sigma] | smooth-step end-of-dwell max | disturbance load-phase L2[sigma] |");
-    println!("|---|---|---|---|---|---|");
+    println!("| F_c | F_s/F_c | controller | sine-0.25 L2[sigma] | smooth-step end-of-dwell max | smooth-step max\\|sigma\\| | disturbance load-phase L2[sigma] |");
+    println!("|---|---|---|---|---|---|---|");
     for r in table {
         println!("{r}");
     }
