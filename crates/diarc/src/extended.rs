@@ -364,6 +364,8 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     was_rest: bool,
     /// A move from rest is running on `mover`.
     in_move: bool,
+    /// `mover` ran the last period.
+    mover_ran: bool,
     /// Direction of the current move (+1 / -1).
     direction: T,
     /// Net force averaged while the reference rests, N.
@@ -390,6 +392,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             preload: SVector::zeros(),
             was_rest: false,
             in_move: false,
+            mover_ran: false,
             direction: T::zero(),
             resting_force: SVector::zeros(),
             breaking: [false; N],
@@ -418,6 +421,16 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
     /// configuration, its own state).
     pub fn mover(&self) -> &Controller<T, N> {
         &self.mover
+    }
+
+    /// The instance that ran the last period ([`Extended::inner`] before
+    /// the first).
+    pub fn active(&self) -> &Controller<T, N> {
+        if self.mover_ran {
+            &self.mover
+        } else {
+            &self.inner
+        }
     }
 
     /// The integral shift z, m.
@@ -578,6 +591,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             self.inner.update(&fed, r)
         };
         let normal = out.diagnostics.fault.is_none();
+        self.mover_ran = use_mover;
 
         if let (Some(b), true, true) = (&breakaway, rest, normal) {
             self.breakaway_at_rest(b, m, &e);
@@ -630,6 +644,7 @@ impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N
             self.preload = SVector::zeros();
             self.was_rest = false;
             self.in_move = false;
+            self.mover_ran = false;
         }
     }
 }

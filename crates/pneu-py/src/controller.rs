@@ -485,7 +485,9 @@ impl PyController {
     fn estimates<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
         let c = match &self.ctrl {
             AnyController::Diarc(c, _) => c.as_ref(),
-            AnyController::Extended(e, _) => e.inner(),
+            // The law instance that ran the last period (the extension runs
+            // moves from rest on a second instance).
+            AnyController::Extended(e, _) => e.active(),
             AnyController::Pid(_) => return Ok(None),
         };
         let s = c.state();
