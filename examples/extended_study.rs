@@ -18,7 +18,12 @@ use rayon::prelude::*;
 /// The smooth step with an extended controller of configuration `cfg`
 /// (the suite's loop and metrics, paper-like rig, seed `seed`).
 fn smooth_step(cfg: ExtendedConfig<f64, 2>, seed: u64) -> Option<Metrics> {
-    run_extended(cfg, &Scenario::preset("smooth-step")?, RigConfig::paper_like(), seed)
+    run_extended(
+        cfg,
+        &Scenario::preset("smooth-step")?,
+        RigConfig::paper_like(),
+        seed,
+    )
 }
 
 /// A scenario with an extended controller of configuration `cfg` on `rig`
@@ -99,7 +104,11 @@ impl Kind {
             Kind::Paper => ControllerKind::Diarc,
             Kind::Extended => ControllerKind::DiarcExtended,
             Kind::Commissioned => {
-                let f_s = rig.axes.iter().map(|a| a.stiction).fold(f64::INFINITY, f64::min);
+                let f_s = rig
+                    .axes
+                    .iter()
+                    .map(|a| a.stiction)
+                    .fold(f64::INFINITY, f64::min);
                 let mut cfg = ExtendedConfig::<f64, 2>::paper_like();
                 cfg.breakaway = cfg.breakaway.map(|b| diarc::extended::Breakaway {
                     start_preload: f_s * 2.0 / 3.0,
