@@ -236,7 +236,9 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     /// Breakaway learning and preloads (section 4; `None`: off).
     pub breakaway: Option<Breakaway<T>>,
     /// Moves from rest to rest run on a second instance of the inner law
-    /// with its own state (section 5).
+    /// with its own state (section 5). The integral shift belongs to the
+    /// first instance: it is held (not integrated, not fed) during such a
+    /// move; the start preload is fed to whichever instance runs.
     pub move_state: bool,
 }
 

@@ -29,7 +29,7 @@
 //! | [`supervisor`] | | [`SyncSupervisor`]: the reference waits for an axis that falls behind |
 //! | [`pid`] | Sec. 6 baseline | [`Pid`]: PID + feed-forward + cross-coupled PI |
 //! | [`tuned`] | | gains tuned for the simulated rigs ([`DiarcConfig::tuned`], `tuned_harsh`) |
-//! | [`extended`] | beyond the paper | [`extended::Extended`]: desired compensation ([`CompensationVelocity::Desired`]), speed-gated estimation (`DiarcConfig::estimation_min_speed`) and integral action with anti-windup, for stick-slip friction and load steps; `ExtendedConfig::paper()` is the paper-faithful law bit for bit |
+//! | [`extended`] | beyond the paper | [`extended::Extended`]: desired compensation ([`CompensationVelocity::Desired`]), speed-gated estimation (`DiarcConfig::estimation_min_speed`), integral action with anti-windup, breakaway preloads ([`extended::Breakaway`]) and a second law instance for moves from rest, for stick-slip friction and load steps; `ExtendedConfig::paper()` is the paper-faithful law bit for bit |
 //! | [`trajectory`] | Sec. 6 | [`Reference`], [`Trajectory`], sines, smooth steps, combinators |
 //!
 //! Configuration is separate from state (the style of quartiq/idsp):
