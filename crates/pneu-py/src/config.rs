@@ -153,6 +153,92 @@ pub type DiarcCfg = DiarcConfig<f64, 2>;
 pub type PidCfg = PidConfig<f64, 2>;
 /// The Rust type behind `RigConfig`.
 pub type RigCfg = RigConfig<f64, 2>;
+/// The Rust type behind `ExtendedConfig`.
+pub type ExtCfg = diarc::extended::ExtendedConfig<f64, 2>;
+
+/// The breakaway preloads of an `ExtendedConfig` (its defaults when off).
+fn breakaway(c: &ExtCfg) -> diarc::extended::Breakaway<f64> {
+    c.breakaway
+        .unwrap_or_else(diarc::extended::Breakaway::paper_like)
+}
+
+/// The breakaway preloads to write (switched on by the write).
+fn breakaway_mut(c: &mut ExtCfg) -> &mut diarc::extended::Breakaway<f64> {
+    c.breakaway
+        .get_or_insert_with(diarc::extended::Breakaway::paper_like)
+}
+
+macro_rules! breakaway_scalar {
+    ($name:literal, $doc:literal, $f:ident) => {
+        Field {
+            name: $name,
+            doc: $doc,
+            kind: Kind::Scalar(|c| breakaway(c).$f, |c, v| breakaway_mut(c).$f = v),
+        }
+    };
+}
+
+impl Config for ExtCfg {
+    const NAME: &'static str = "ExtendedConfig";
+
+    fn fields() -> Vec<Field<Self>> {
+        vec![
+            per_axis!("k_i", "integral gain of the position shift while the reference moves, 1/s (>= 0)", k_i),
+            per_axis!("k_i_rest", "integral gain while the reference rests, 1/s (>= 0)", k_i_rest),
+            per_axis!("shift_max", "bound of the integral shift |z|, m (> 0)", shift_max),
+            scalar!("hold_band", "in-position band at rest, m (>= 0; 0 disables): inside it the shift relaxes", hold_band),
+            scalar!("hold_release", "rate at which the shift of an in-position axis relaxes, 1/s (>= 0)", hold_release),
+            Field {
+                name: "release_on_start",
+                doc: "clear the integral shift when the reference starts to move",
+                kind: Kind::Flag(|c| c.release_on_start, |c, v| c.release_on_start = v),
+            },
+            Field {
+                name: "move_state",
+                doc: "run moves from rest to rest on a second instance of the law with its own state",
+                kind: Kind::Flag(|c| c.move_state, |c, v| c.move_state = v),
+            },
+            Field {
+                name: "breakaway.enabled",
+                doc: "breakaway preloads on (setting any other breakaway field switches them on)",
+                kind: Kind::Flag(
+                    |c| c.breakaway.is_some(),
+                    |c, v| {
+                        if v {
+                            breakaway_mut(c);
+                        } else {
+                            c.breakaway = None;
+                        }
+                    },
+                ),
+            },
+            breakaway_scalar!("breakaway.start_preload", "net force every axis is preloaded to at a move start, N (>= 0; below the smallest breakaway force)", start_preload),
+            breakaway_scalar!("breakaway.rest_preload", "net force a stuck axis at rest is preloaded to towards its target, N (>= 0)", rest_preload),
+            breakaway_scalar!("breakaway.moving_speed", "velocity in the move direction at which the start preload is removed, m/s (> 0)", moving_speed),
+            breakaway_scalar!("breakaway.stuck_speed", "|velocity| below which an axis at rest counts as stuck, m/s (> 0)", stuck_speed),
+            Field {
+                name: "breakaway.stuck_periods",
+                doc: "periods an axis must be stuck before a preload at rest (integer >= 1)",
+                kind: Kind::Scalar(
+                    |c| f64::from(breakaway(c).stuck_periods),
+                    |c, v| {
+                        // Anything that is not a whole number in range is 0,
+                        // which the validation rejects with the field's name.
+                        let whole = v.is_finite() && v.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&v);
+                        breakaway_mut(c).stuck_periods = if whole { v as u32 } else { 0 };
+                    },
+                ),
+            },
+            breakaway_scalar!("breakaway.force_time", "time constant of the resting net force average, s (> 0)", force_time),
+        ]
+    }
+
+    fn check(&self) -> Result<(), String> {
+        diarc::extended::Extended::new(*self)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+}
 
 impl Config for DiarcCfg {
     const NAME: &'static str = "DiarcConfig";
@@ -1068,6 +1154,54 @@ config_class!(PyPidConfig, "PidConfig", PidCfg, {
     /// A copy without the cross-coupled PI (K_C = K_CI = 0).
     fn uncoupled(&self) -> Self {
         Self::new(self.inner.uncoupled())
+    }
+});
+
+config_class!(PyExtendedConfig, "ExtendedConfig", ExtCfg, {
+    /// `ExtendedConfig(inner=None, **fields)`: the extended controller
+    /// (`diarc::extended`) as measured on the paper-like rig, with any
+    /// fields changed; `inner` is the law's `DiarcConfig` (default
+    /// `DiarcConfig("extended")`).
+    #[new]
+    #[pyo3(signature = (inner = None, **kwargs))]
+    fn py_new(
+        inner: Option<PyRef<'_, PyDiarcConfig>>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let mut base = ExtCfg::paper_like();
+        if let Some(d) = inner {
+            base.inner = d.inner;
+        }
+        let made = Self::build(base, kwargs)?;
+        made.inner
+            .check()
+            .map_err(|e| value_error(format!("ExtendedConfig: {e}")))?;
+        Ok(made)
+    }
+
+    /// Every extension off: the paper-faithful law (`DiarcConfig.paper()`).
+    #[staticmethod]
+    fn paper() -> Self {
+        Self::new(ExtCfg::paper())
+    }
+
+    /// The inner law's configuration (a read-only copy; change it with
+    /// `with_inner`).
+    #[getter]
+    fn inner(&self) -> PyDiarcConfig {
+        PyDiarcConfig::read_only(
+            self.inner.inner,
+            "this is a copy of the ExtendedConfig's inner law: use cfg.with_inner(d) with an edited d = cfg.inner.copy()",
+        )
+    }
+
+    /// A copy with the inner law's configuration replaced (validated).
+    fn with_inner(&self, inner: PyRef<'_, PyDiarcConfig>) -> PyResult<Self> {
+        let mut c = self.inner;
+        c.inner = inner.inner;
+        c.check()
+            .map_err(|e| value_error(format!("ExtendedConfig: {e}")))?;
+        Ok(Self::new(c))
     }
 });
 

@@ -1,7 +1,7 @@
 //! `Controller`: DIARC (any configuration) or the PID baseline, one call
 //! per sample period.
 
-use crate::config::{PyDiarcConfig, PyPidConfig};
+use crate::config::{PyDiarcConfig, PyExtendedConfig, PyPidConfig};
 use crate::convert::{
     array, float, floats, is_number, ro_array, type_error, type_name, value_error,
 };
@@ -58,6 +58,8 @@ pub enum ControllerSpec {
     Diarc(Box<diarc::DiarcConfig<f64, 2>>),
     /// A PID configuration.
     Pid(Box<diarc::pid::PidConfig<f64, 2>>),
+    /// An extended controller's configuration.
+    Extended(Box<diarc::extended::ExtendedConfig<f64, 2>>),
     /// An existing controller (cloned and reset).
     Existing(Box<AnyController>, Option<&'static str>),
 }
@@ -74,12 +76,15 @@ impl ControllerSpec {
         if let Ok(c) = obj.cast::<PyPidConfig>() {
             return Ok(Self::Pid(Box::new(c.borrow().inner)));
         }
+        if let Ok(c) = obj.cast::<PyExtendedConfig>() {
+            return Ok(Self::Extended(Box::new(c.borrow().inner)));
+        }
         if let Ok(c) = obj.cast::<PyController>() {
             let c = c.borrow();
             return Ok(Self::Existing(Box::new(c.ctrl.clone()), c.preset));
         }
         Err(type_error(format!(
-            "controller: expected a kind ({}), a DiarcConfig, a PidConfig or a Controller, got {}",
+            "controller: expected a kind ({}), a DiarcConfig, a PidConfig, an ExtendedConfig or a Controller, got {}",
             KINDS.join(", "),
             type_name(obj)
         )))
@@ -91,6 +96,7 @@ impl ControllerSpec {
             Self::Kind(_) => None,
             Self::Diarc(c) => Some(c.ts),
             Self::Pid(c) => Some(c.ts),
+            Self::Extended(c) => Some(c.inner.ts),
             Self::Existing(c, _) => Some(any_ts(c)),
         }
     }
@@ -110,6 +116,7 @@ impl ControllerSpec {
             Self::Kind(k) => k.label().into(),
             Self::Diarc(_) => "diarc (custom)".into(),
             Self::Pid(_) => "pid (custom)".into(),
+            Self::Extended(_) => "diarc-extended (custom)".into(),
             Self::Existing(c, p) => match (p, c.as_ref()) {
                 (Some(p), _) => (*p).into(),
                 (None, AnyController::Diarc(..)) => "diarc (custom)".into(),
@@ -134,6 +141,19 @@ impl ControllerSpec {
                 diarc::pid::Pid::new(diarc::pid::PidConfig { ts, ..**c })
                     .map_err(|e| value_error(format!("PidConfig: {e}")))?,
             )),
+            Self::Extended(c) => {
+                let cfg = diarc::extended::ExtendedConfig {
+                    inner: c.inner.with_ts(ts),
+                    ..**c
+                };
+                AnyController::Extended(
+                    Box::new(
+                        diarc::extended::Extended::new(cfg)
+                            .map_err(|e| value_error(format!("ExtendedConfig: {e}")))?,
+                    ),
+                    Box::new(None),
+                )
+            }
             Self::Existing(c, _) => {
                 if (any_ts(c) - ts).abs() > 0.0 {
                     return Err(value_error(format!(

@@ -32,6 +32,7 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<config::PyDiarcConfig>()?;
     m.add_class::<config::PyPidConfig>()?;
     m.add_class::<config::PyRigConfig>()?;
+    m.add_class::<config::PyExtendedConfig>()?;
     m.add_class::<config::ConfigSection>()?;
     m.add_class::<rig::PyMeasurement>()?;
     m.add_class::<rig::PyRig>()?;

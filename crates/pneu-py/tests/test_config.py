@@ -192,3 +192,49 @@ def test_compensation_velocity_and_estimation_gate():
     a = pneu.simulate("sine-0.5", controller=paper, duration=2.0)
     b = pneu.simulate("sine-0.5", controller=ext, duration=2.0)
     assert not np.array_equal(a.u, b.u)
+
+
+def test_extended_config_fields_validation_and_runs():
+    ext = pneu.ExtendedConfig()
+    assert ext.k_i.tolist() == [10.0, 10.0] and ext.k_i_rest.tolist() == [40.0, 40.0]
+    assert ext.hold_band == 2e-5 and ext.release_on_start and ext.move_state
+    assert ext.breakaway.enabled
+    assert ext.breakaway.start_preload == 60.0 and ext.breakaway.rest_preload == 45.0
+    assert ext.breakaway.stuck_periods == 20
+    assert ext.inner == pneu.DiarcConfig("extended")
+    with pytest.raises(AttributeError):
+        ext.inner.k_p = 1.0  # a read-only copy
+    with pytest.raises(ValueError, match="start_preload"):
+        ext.breakaway.start_preload = -1.0
+    with pytest.raises(ValueError, match="stuck_periods"):
+        ext.breakaway.stuck_periods = 2.5
+    with pytest.raises(ValueError, match="shift_max"):
+        pneu.ExtendedConfig(shift_max=0.0)
+    with pytest.raises(ValueError, match="k_p"):
+        ext.with_inner(pneu.DiarcConfig("extended").replace(k_p=0.0))
+    # Round trips.
+    assert pneu.ExtendedConfig(**ext.to_dict()) == ext
+    assert pickle.loads(pickle.dumps(ext)) == ext
+    # The default is the CLI's diarc-extended, bit for bit.
+    a = pneu.simulate("smooth-step", controller="diarc-extended", duration=6.0)
+    b = pneu.simulate("smooth-step", controller=ext, duration=6.0)
+    assert np.array_equal(a.u, b.u)
+    assert b.controller == "diarc-extended (custom)"
+    # A rig with half the Coulomb friction and F_s = 1.3 F_c: the default
+    # 60 / 45 N preloads break the pistons away by themselves; set for the
+    # rig (2/3 and 1/2 of its smallest breakaway force, 39 N) every dwell
+    # ends below 0.05 mm again (README sensitivity table).
+    rig = pneu.RigConfig(coulomb=[30.0, 37.5], stiction=[39.0, 48.75])
+    set_for_rig = ext.replace(breakaway={"start_preload": 26.0, "rest_preload": 19.5})
+    r_default = pneu.simulate("smooth-step", controller=ext, rig=rig)
+    r_set = pneu.simulate("smooth-step", controller=set_for_rig, rig=rig)
+    d_default = r_default.metrics()["end_of_dwell"]["max_mm"]
+    d_set = r_set.metrics()["end_of_dwell"]["max_mm"]
+    assert d_set < 0.05, d_set
+    assert d_set < d_default, (d_set, d_default)
+    # Everything off: the paper-faithful law.
+    off = pneu.ExtendedConfig.paper()
+    assert not off.breakaway.enabled and not off.move_state
+    p = pneu.simulate("sine-0.25", controller="diarc", duration=2.0)
+    q = pneu.simulate("sine-0.25", controller=off, duration=2.0)
+    assert np.array_equal(p.u, q.u)

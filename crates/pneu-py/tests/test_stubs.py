@@ -56,7 +56,7 @@ def test_every_stub_name_exists_and_vice_versa():
 def test_config_stub_fields_match():
     tree = stub_tree()
     by = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
-    for cls_name in ("DiarcConfig", "PidConfig", "RigConfig"):
+    for cls_name in ("DiarcConfig", "PidConfig", "RigConfig", "ExtendedConfig"):
         declared = {i.target.id for i in by[cls_name].body
                     if isinstance(i, ast.AnnAssign) and isinstance(i.target, ast.Name)}
         top = {f for f in getattr(pneu, cls_name).fields() if "." not in f}

@@ -17,7 +17,7 @@ Three = Union[float, Sequence[float], npt.ArrayLike]
 ReferenceLike = Union[Tuple[float, float, float, float], Sequence[float], float, Mapping[str, float]]
 #: A Measurement, a dict or an object with x, xdot, pa, pb (and optionally p_supply).
 MeasurementLike = Union["Measurement", Mapping[str, Any], Any]
-ControllerLike = Union[str, "DiarcConfig", "PidConfig", "Controller"]
+ControllerLike = Union[str, "DiarcConfig", "PidConfig", "ExtendedConfig", "Controller"]
 RigLike = Union[str, "RigConfig"]
 LoadLike = Union[Tuple[int, float, float, float], Mapping[str, float], bool, None]
 ReferenceSpec = Union[
@@ -181,6 +181,38 @@ class PidConfig(_Config):
     def uncoupled(self) -> PidConfig: ...
     def replace(self, **fields: Any) -> PidConfig: ...
     def copy(self) -> PidConfig: ...
+
+class _BreakawaySection(ConfigSection):
+    enabled: bool
+    start_preload: float
+    rest_preload: float
+    moving_speed: float
+    stuck_speed: float
+    stuck_periods: float
+    force_time: float
+
+class ExtendedConfig(_Config):
+    """The extended controller (diarc::extended): the inner law plus
+    integral action, breakaway preloads and a second law instance for
+    moves from rest; paper-like defaults. Every change is validated
+    (ValueError naming the field)."""
+
+    k_i: FloatArray
+    k_i_rest: FloatArray
+    shift_max: FloatArray
+    hold_band: float
+    hold_release: float
+    release_on_start: bool
+    move_state: bool
+    breakaway: _BreakawaySection
+    def __init__(self, inner: Optional[DiarcConfig] = None, **fields: Any) -> None: ...
+    @staticmethod
+    def paper() -> ExtendedConfig: ...
+    @property
+    def inner(self) -> DiarcConfig: ...
+    def with_inner(self, inner: DiarcConfig) -> ExtendedConfig: ...
+    def replace(self, **fields: Any) -> ExtendedConfig: ...
+    def copy(self) -> ExtendedConfig: ...
 
 class RigConfig(_Config):
     """The simulated rig: true parameters per axis, sensors, physics."""
