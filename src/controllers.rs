@@ -1,31 +1,184 @@
-//! The controllers the runner can drive, behind one enum.
+//! The controllers the runner can drive: their names, their configurations,
+//! and one enum that runs any of them for N axes.
+//!
+//! A name means one thing everywhere (CLI, Python, JSON): `diarc-tuned` is
+//! always `DiarcConfig::tuned()` (the 150 Hz valve's gains), whatever rig it
+//! runs on; `diarc-tuned-harsh` is `DiarcConfig::tuned_harsh()` (100 Hz).
 
-use crate::record::Record;
-use crate::runner::{ControllerKind, RigPreset};
-use diarc::{Controller, DiarcConfig, Reference, SyncController};
-use nalgebra::Vector2;
+use crate::record::Diagnosed;
+use clap::ValueEnum;
+use diarc::extended::{Extended, ExtendedConfig};
+use diarc::pid::{Pid, PidConfig};
+use diarc::{Controller, DiarcConfig, Diagnostics, Reference, SyncController};
+use nalgebra::SVector;
 use pneu_model::Measurement;
+use serde::{Deserialize, Serialize};
 
-/// A controller of the suite, with what the runner records from it.
+/// A named controller.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// DIARC with cross-coupling, the paper's gains (`DiarcConfig::paper()`).
+    Diarc,
+    /// DIARC with the gains `pneu tune` found for the 150 Hz valve of the
+    /// paper-like rig (`DiarcConfig::tuned()`).
+    DiarcTuned,
+    /// DIARC with the gains `pneu tune` found for the 100 Hz valve of the
+    /// harsh rig (`DiarcConfig::tuned_harsh()`).
+    DiarcTunedHarsh,
+    /// DIARC with the paper's gains without cross-coupling (beta = 0,
+    /// K_sigma = 0).
+    DiarcUncoupled,
+    /// Per-axis PID with feed-forward plus a cross-coupled PI on sigma.
+    Pid,
+    /// The paper's DIARC gains with the extension layer
+    /// (`ExtendedConfig::paper_like()`, `diarc::extended`).
+    DiarcExtended,
+}
+
+/// Every kind, in the order the CLI lists them.
+pub const KINDS: [ControllerKind; 6] = [
+    ControllerKind::Diarc,
+    ControllerKind::DiarcTuned,
+    ControllerKind::DiarcTunedHarsh,
+    ControllerKind::DiarcUncoupled,
+    ControllerKind::Pid,
+    ControllerKind::DiarcExtended,
+];
+
+impl ControllerKind {
+    /// The controllers of the default suite.
+    pub fn suite() -> &'static [ControllerKind] {
+        &[
+            ControllerKind::Diarc,
+            ControllerKind::DiarcUncoupled,
+            ControllerKind::Pid,
+            ControllerKind::DiarcTuned,
+            ControllerKind::DiarcExtended,
+        ]
+    }
+
+    /// Command-line name.
+    pub fn label(&self) -> &'static str {
+        match self {
+            ControllerKind::Diarc => "diarc",
+            ControllerKind::DiarcTuned => "diarc-tuned",
+            ControllerKind::DiarcTunedHarsh => "diarc-tuned-harsh",
+            ControllerKind::DiarcUncoupled => "diarc-uncoupled",
+            ControllerKind::Pid => "pid",
+            ControllerKind::DiarcExtended => "diarc-extended",
+        }
+    }
+
+    /// The kind of a command-line name.
+    pub fn parse(name: &str) -> Option<Self> {
+        KINDS.iter().copied().find(|k| k.label() == name)
+    }
+
+    /// The family of the controller (which law runs).
+    pub fn family(&self) -> Family {
+        match self {
+            ControllerKind::Pid => Family::Pid,
+            ControllerKind::DiarcExtended => Family::Extended,
+            _ => Family::Diarc,
+        }
+    }
+
+    /// The configuration this name stands for, at sample period `ts`.
+    pub fn config<const N: usize>(&self, ts: f64) -> ControllerConfig<N> {
+        match self {
+            ControllerKind::Diarc => ControllerConfig::Diarc(DiarcConfig::paper().with_ts(ts)),
+            ControllerKind::DiarcTuned => ControllerConfig::Diarc(DiarcConfig::tuned().with_ts(ts)),
+            ControllerKind::DiarcTunedHarsh => {
+                ControllerConfig::Diarc(DiarcConfig::tuned_harsh().with_ts(ts))
+            }
+            ControllerKind::DiarcUncoupled => {
+                ControllerConfig::Diarc(DiarcConfig::paper().uncoupled().with_ts(ts))
+            }
+            ControllerKind::Pid => ControllerConfig::Pid(PidConfig {
+                ts,
+                ..PidConfig::tuned()
+            }),
+            ControllerKind::DiarcExtended => {
+                let mut c = ExtendedConfig::paper_like();
+                c.inner = c.inner.with_ts(ts);
+                ControllerConfig::Extended(Box::new(c))
+            }
+        }
+    }
+}
+
+/// Which law a controller runs.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Family {
+    /// `diarc::Controller`.
+    Diarc,
+    /// `diarc::pid::Pid`.
+    Pid,
+    /// `diarc::extended::Extended`.
+    Extended,
+}
+
+/// A controller's full configuration for N axes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerConfig<const N: usize> {
+    /// The DIARC law.
+    Diarc(DiarcConfig<f64, N>),
+    /// The PID baseline.
+    Pid(PidConfig<f64, N>),
+    /// The extended controller.
+    Extended(Box<ExtendedConfig<f64, N>>),
+}
+
+impl<const N: usize> ControllerConfig<N> {
+    /// The same configuration at sample period `ts`.
+    pub fn with_ts(self, ts: f64) -> Self {
+        match self {
+            ControllerConfig::Diarc(c) => ControllerConfig::Diarc(c.with_ts(ts)),
+            ControllerConfig::Pid(c) => ControllerConfig::Pid(PidConfig { ts, ..c }),
+            ControllerConfig::Extended(mut c) => {
+                c.inner = c.inner.with_ts(ts);
+                ControllerConfig::Extended(c)
+            }
+        }
+    }
+
+    /// Build the controller; the error names the field.
+    pub fn build(&self) -> Result<AnyController<N>, String> {
+        match self {
+            ControllerConfig::Diarc(c) => Controller::new(*c)
+                .map(|c| AnyController::Diarc(Box::new(c), Box::new(None)))
+                .map_err(|e| format!("invalid controller configuration: {e}")),
+            ControllerConfig::Pid(c) => Pid::new(*c)
+                .map(|c| AnyController::Pid(Box::new(c)))
+                .map_err(|e| format!("invalid PID configuration: {e}")),
+            ControllerConfig::Extended(c) => Extended::new(**c)
+                .map(|c| AnyController::Extended(Box::new(c), Box::new(None)))
+                .map_err(|e| format!("invalid controller configuration: {e}")),
+        }
+    }
+}
+
+/// A controller of the suite, with the diagnostics of its last period.
 #[derive(Clone, Debug)]
-pub enum AnyController {
+pub enum AnyController<const N: usize> {
     /// A DIARC controller (any configuration).
     Diarc(
-        Box<Controller<f64, 2>>,
-        Box<Option<diarc::Diagnostics<f64, 2>>>,
+        Box<Controller<f64, N>>,
+        Box<Option<Diagnostics<f64, N>>>,
     ),
     /// The PID baseline.
-    Pid(Box<diarc::pid::Pid<f64, 2>>),
+    Pid(Box<Pid<f64, N>>),
     /// The extended DIARC controller (`diarc::extended`).
     Extended(
-        Box<diarc::extended::Extended<f64, 2>>,
-        Box<Option<diarc::Diagnostics<f64, 2>>>,
+        Box<Extended<f64, N>>,
+        Box<Option<Diagnostics<f64, N>>>,
     ),
 }
 
-impl AnyController {
-    /// One period.
-    pub fn step(&mut self, m: &Measurement<f64, 2>, r: &Reference<f64>) -> Vector2<f64> {
+impl<const N: usize> SyncController<f64, N> for AnyController<N> {
+    fn step(&mut self, m: &Measurement<f64, N>, r: &Reference<f64>) -> SVector<f64, N> {
         match self {
             AnyController::Diarc(c, last) => {
                 let out = c.update(m, r);
@@ -41,101 +194,26 @@ impl AnyController {
         }
     }
 
-    /// Append this period's estimates and fault code to the record.
-    pub fn record(&self, rec: &mut Record) {
+    fn reset(&mut self) {
         match self {
-            AnyController::Diarc(_, last) | AnyController::Extended(_, last) if last.is_some() => {
-                let Some(d) = last.as_ref() else { return };
-                for i in 0..2 {
-                    for j in 0..3 {
-                        rec.theta1[i][j].push(d.theta1[i][j]);
-                    }
-                    rec.theta2[i].push(d.theta2[i]);
-                    rec.dc1[i].push(d.dc1[i]);
-                    rec.dc2[i].push(d.dc2[i]);
-                }
-                rec.fault.push(d.fault_code());
+            AnyController::Diarc(c, last) => {
+                c.reset();
+                **last = None;
             }
-            _ => {
-                for i in 0..2 {
-                    for j in 0..3 {
-                        rec.theta1[i][j].push(f64::NAN);
-                    }
-                    rec.theta2[i].push(f64::NAN);
-                    rec.dc1[i].push(f64::NAN);
-                    rec.dc2[i].push(f64::NAN);
-                }
-                rec.fault.push(0);
+            AnyController::Pid(c) => c.reset(),
+            AnyController::Extended(c, last) => {
+                SyncController::reset(c.as_mut());
+                **last = None;
             }
         }
     }
 }
 
-/// The DIARC configuration a kind stands for, at sample period `ts`.
-pub fn diarc_config(kind: ControllerKind, ts: f64) -> Option<DiarcConfig<f64, 2>> {
-    match kind {
-        ControllerKind::Diarc => Some(DiarcConfig::paper().with_ts(ts)),
-        ControllerKind::DiarcUncoupled => Some(DiarcConfig::paper().uncoupled().with_ts(ts)),
-        ControllerKind::Pid => None,
-        ControllerKind::DiarcTuned => Some(DiarcConfig::tuned().with_ts(ts)),
-        ControllerKind::DiarcExtended => Some(
-            diarc::extended::ExtendedConfig::paper_like()
-                .inner
-                .with_ts(ts),
-        ),
-    }
-}
-
-/// The DIARC configuration a kind stands for on a rig preset: as
-/// [`diarc_config`], except that `diarc-tuned` takes
-/// `DiarcConfig::tuned_harsh()` on the harsh rig.
-pub fn diarc_config_for(
-    kind: ControllerKind,
-    rig: RigPreset,
-    ts: f64,
-) -> Option<DiarcConfig<f64, 2>> {
-    match (kind, rig) {
-        (ControllerKind::DiarcTuned, RigPreset::Harsh) => {
-            Some(DiarcConfig::tuned_harsh().with_ts(ts))
+impl<const N: usize> Diagnosed<N> for AnyController<N> {
+    fn last_diagnostics(&self) -> Option<&Diagnostics<f64, N>> {
+        match self {
+            AnyController::Diarc(_, d) | AnyController::Extended(_, d) => d.as_ref().as_ref(),
+            AnyController::Pid(_) => None,
         }
-        _ => diarc_config(kind, ts),
-    }
-}
-
-/// Build a controller of the given kind at sample period `ts`; `custom`
-/// replaces the kind's DIARC configuration.
-pub fn build(
-    kind: ControllerKind,
-    custom: Option<DiarcConfig<f64, 2>>,
-    ts: f64,
-) -> Result<AnyController, String> {
-    if kind == ControllerKind::DiarcExtended {
-        // The extension around its own inner law (or a custom inner law).
-        let inner = custom
-            .unwrap_or_else(|| diarc::extended::ExtendedConfig::paper_like().inner)
-            .with_ts(ts);
-        let cfg = diarc::extended::ExtendedConfig {
-            inner,
-            ..diarc::extended::ExtendedConfig::paper_like()
-        };
-        return diarc::extended::Extended::new(cfg)
-            .map(|c| AnyController::Extended(Box::new(c), Box::new(None)))
-            .map_err(|e| format!("invalid controller configuration: {e}"));
-    }
-    let cfg = match (kind, custom) {
-        (ControllerKind::Pid, _) => None,
-        (_, Some(c)) => Some(c.with_ts(ts)),
-        (k, None) => diarc_config(k, ts),
-    };
-    match cfg {
-        Some(cfg) => Controller::new(cfg)
-            .map(|c| AnyController::Diarc(Box::new(c), Box::new(None)))
-            .map_err(|e| format!("invalid controller configuration: {e}")),
-        None => diarc::pid::Pid::new(diarc::pid::PidConfig {
-            ts,
-            ..diarc::pid::PidConfig::tuned()
-        })
-        .map(|c| AnyController::Pid(Box::new(c)))
-        .map_err(|e| format!("invalid PID configuration: {e}")),
     }
 }

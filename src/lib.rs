@@ -19,6 +19,7 @@ pub mod controllers;
 pub mod maps;
 pub mod metrics;
 pub mod record;
+pub mod reference;
 pub mod runner;
 pub mod scenario;
 pub mod table;

@@ -10,7 +10,8 @@
 //! ([`pneu::maps`]).
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use pneu::runner::{self, ControllerKind, RigPreset, RunOptions, RunResult};
+use pneu::controllers::ControllerKind;
+use pneu::runner::{self, RigPreset, RigSpec, RunOptions, RunResult};
 use pneu::scenario::{Scenario, NAMES};
 use pneu::table;
 use std::path::PathBuf;
@@ -341,11 +342,10 @@ fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
     for s in &scenarios {
         for c in &controllers {
             jobs.push(RunOptions {
-                scenario: *s,
-                controller: *c,
-                rig: cli.rig,
-                rig_config: None,
-                diarc_config: None,
+                scenario: s.clone(),
+                controller: (*c).into(),
+                rig: RigSpec::Preset(cli.rig),
+                axes: 2,
                 ts: cli.ts,
                 seed: cli.seed,
                 settle: cli.settle,

@@ -10,7 +10,8 @@
 //! the valve's at-limit fraction, [`MapResult::json`] the same as JSON.
 
 use crate::metrics::Metrics;
-use crate::runner::{self, ControllerKind, Outcome, RigPreset, RunOptions};
+use crate::controllers::ControllerConfig;
+use crate::runner::{self, ControllerSpec, Outcome, RigSpec, RunOptions};
 use crate::scenario::Scenario;
 use clap::ValueEnum;
 use diarc::DiarcConfig;
@@ -81,7 +82,7 @@ impl MapOptions {
     /// 0.5, 1, 1.5, 2; every configuration; seed 1, Ts 1 ms.
     pub fn new() -> Self {
         Self {
-            scenario: Scenario::preset("sine-0.25").unwrap_or_else(|| Scenario::all()[0]),
+            scenario: Scenario::preset("sine-0.25").unwrap_or_else(|| Scenario::new("sine-0.25", crate::reference::Traj::Sine(diarc::trajectory::Sine::spec_025()), 20.0)),
             valve_hz: vec![60.0, 100.0, 150.0, 200.0, 250.0],
             friction_scales: vec![0.5, 1.0, 1.5, 2.0],
             configs: MapConfig::ALL.to_vec(),
@@ -131,7 +132,7 @@ pub struct MapCell {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MapResult {
     /// Scenario name.
-    pub scenario: &'static str,
+    pub scenario: String,
     /// Valve frequencies, Hz (columns).
     pub valve_hz: Vec<f64>,
     /// Friction scales (rows).
@@ -276,11 +277,13 @@ pub fn robustness_map(o: &MapOptions) -> Result<MapResult, String> {
                 rig.validate()
                     .map_err(|e| format!("invalid rig at {f} Hz x{s}: {e}"))?;
                 jobs.push(RunOptions {
-                    scenario: o.scenario,
-                    controller: ControllerKind::Diarc,
-                    rig: RigPreset::PaperLike,
-                    rig_config: Some(rig),
-                    diarc_config: Some(cfg),
+                    scenario: o.scenario.clone(),
+                    controller: ControllerSpec::Two(
+                        Box::new(ControllerConfig::Diarc(cfg)),
+                        config.label().into(),
+                    ),
+                    rig: RigSpec::Two(Box::new(rig), format!("valve {f} Hz, friction x{s}")),
+                    axes: 2,
                     ts: o.ts,
                     seed: o.seed,
                     settle: o.settle,
@@ -307,7 +310,7 @@ pub fn robustness_map(o: &MapOptions) -> Result<MapResult, String> {
         })
         .collect();
     Ok(MapResult {
-        scenario: o.scenario.name,
+        scenario: o.scenario.name.clone(),
         valve_hz: o.valve_hz.clone(),
         friction_scales: o.friction_scales.clone(),
         configs: o.configs.clone(),

@@ -1,66 +1,29 @@
-//! The closed loop: rig, sensors and controller stepped at the controller's
-//! period, every signal recorded.
+//! Runs of the closed loop: a scenario, a controller, a rig, N axes, a seed.
+//!
+//! The loop itself is the engine's ([`pneu_sim::engine::run`]); this module
+//! builds its pieces from data, records every signal ([`Record`]) and
+//! computes the metrics with the engine's metrics core while the run goes.
 
-use crate::controllers::AnyController;
+use crate::controllers::{AnyController, ControllerConfig, ControllerKind};
 use crate::metrics::{self, Metrics};
 use crate::record::Record;
-use crate::scenario::{LoadStep, Scenario};
+use crate::scenario::Scenario;
 use clap::ValueEnum;
-use diarc::trajectory::Trajectory;
-use nalgebra::Vector2;
+use diarc::{Reference, Trajectory};
 use pneu_model::{Rig, RigConfig};
+use pneu_sim::metrics::{dwell_window_len, MetricsCore, MetricsSetup};
+use pneu_sim::{engine, NoProbe, Plan};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::any::Any;
 
-/// Which controller drives the rig.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, ValueEnum, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerKind {
-    /// DIARC with cross-coupling, the paper's gains (`DiarcConfig::paper()`).
-    Diarc,
-    /// DIARC with gains tuned for the rig's valve by `pneu tune`:
-    /// `DiarcConfig::tuned()`, or `DiarcConfig::tuned_harsh()` when the rig
-    /// preset is `harsh` (also for a user-defined rig run under that preset).
-    DiarcTuned,
-    /// DIARC with the paper's gains without cross-coupling (beta = 0,
-    /// K_sigma = 0).
-    DiarcUncoupled,
-    /// Per-axis PID with feed-forward plus a cross-coupled PI on sigma.
-    Pid,
-    /// The paper's DIARC gains with desired compensation, speed-gated
-    /// estimation and integral action (`diarc::extended`).
-    DiarcExtended,
-}
-
-impl ControllerKind {
-    /// The controllers of the default suite.
-    pub fn suite() -> &'static [ControllerKind] {
-        &[
-            ControllerKind::Diarc,
-            ControllerKind::DiarcUncoupled,
-            ControllerKind::Pid,
-            ControllerKind::DiarcTuned,
-            ControllerKind::DiarcExtended,
-        ]
-    }
-
-    /// Command-line name.
-    pub fn label(&self) -> &'static str {
-        match self {
-            ControllerKind::Diarc => "diarc",
-            ControllerKind::DiarcUncoupled => "diarc-uncoupled",
-            ControllerKind::Pid => "pid",
-            ControllerKind::DiarcTuned => "diarc-tuned",
-            ControllerKind::DiarcExtended => "diarc-extended",
-        }
-    }
-}
+pub use pneu_sim::engine::STOP_MARGIN;
 
 /// Which simulated rig.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, ValueEnum, Serialize)]
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum RigPreset {
-    /// SPEC 2.7's non-idealities (`Rig::paper_like()`).
+    /// The simulated rig with its non-idealities (`Rig::paper_like()`).
     PaperLike,
     /// The controller's own model as plant (`Rig::ideal()`).
     Ideal,
@@ -78,8 +41,8 @@ impl RigPreset {
         }
     }
 
-    /// The rig configuration at sample period `ts`.
-    pub fn config(&self, ts: f64) -> RigConfig<f64, 2> {
+    /// The rig configuration for N axes at sample period `ts`.
+    pub fn config_n<const N: usize>(&self, ts: f64) -> RigConfig<f64, N> {
         let mut c = match self {
             RigPreset::PaperLike => RigConfig::paper_like(),
             RigPreset::Ideal => RigConfig::ideal(),
@@ -88,55 +51,179 @@ impl RigPreset {
         c.ts = ts;
         c
     }
+
+    /// The two-axis rig configuration at sample period `ts`.
+    pub fn config(&self, ts: f64) -> RigConfig<f64, 2> {
+        self.config_n(ts)
+    }
+}
+
+/// The smallest and largest number of axes a run may have.
+pub const AXES: std::ops::RangeInclusive<usize> = 2..=4;
+
+/// A configuration for some number of axes, held for a run of that many.
+fn downcast<T: Any + Clone, U: Any>(v: &U) -> Option<T> {
+    (v as &dyn Any).downcast_ref::<T>().cloned()
+}
+
+/// The controller of a run: a name, or a full configuration (for 2, 3 or 4
+/// axes).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerSpec {
+    /// A named controller.
+    Kind(ControllerKind),
+    /// A configuration for two axes, with its label.
+    Two(Box<ControllerConfig<2>>, String),
+    /// A configuration for three axes.
+    Three(Box<ControllerConfig<3>>, String),
+    /// A configuration for four axes.
+    Four(Box<ControllerConfig<4>>, String),
+}
+
+impl From<ControllerKind> for ControllerSpec {
+    fn from(k: ControllerKind) -> Self {
+        ControllerSpec::Kind(k)
+    }
+}
+
+impl ControllerSpec {
+    /// The label in tables and JSON.
+    pub fn label(&self) -> String {
+        match self {
+            ControllerSpec::Kind(k) => k.label().into(),
+            ControllerSpec::Two(_, l) | ControllerSpec::Three(_, l) | ControllerSpec::Four(_, l) => {
+                l.clone()
+            }
+        }
+    }
+
+    /// The configuration for a run of N axes at period `ts`.
+    pub fn config<const N: usize>(&self, ts: f64) -> Result<ControllerConfig<N>, String> {
+        let (held, axes) = match self {
+            ControllerSpec::Kind(k) => return Ok(k.config::<N>(ts)),
+            ControllerSpec::Two(c, _) => (downcast::<ControllerConfig<N>, _>(c.as_ref()), 2),
+            ControllerSpec::Three(c, _) => (downcast::<ControllerConfig<N>, _>(c.as_ref()), 3),
+            ControllerSpec::Four(c, _) => (downcast::<ControllerConfig<N>, _>(c.as_ref()), 4),
+        };
+        held.map(|c| c.with_ts(ts)).ok_or_else(|| {
+            format!("the controller configuration is for {axes} axes, the run has {N}")
+        })
+    }
+
+    /// The number of axes a configuration is for (None for a name).
+    pub fn axes(&self) -> Option<usize> {
+        match self {
+            ControllerSpec::Kind(_) => None,
+            ControllerSpec::Two(..) => Some(2),
+            ControllerSpec::Three(..) => Some(3),
+            ControllerSpec::Four(..) => Some(4),
+        }
+    }
+}
+
+/// The rig of a run: a preset, or a full configuration (2, 3 or 4 axes).
+#[derive(Clone, Debug, PartialEq)]
+pub enum RigSpec {
+    /// A preset.
+    Preset(RigPreset),
+    /// A two-axis rig, with its label.
+    Two(Box<RigConfig<f64, 2>>, String),
+    /// A three-axis rig.
+    Three(Box<RigConfig<f64, 3>>, String),
+    /// A four-axis rig.
+    Four(Box<RigConfig<f64, 4>>, String),
+}
+
+impl From<RigPreset> for RigSpec {
+    fn from(p: RigPreset) -> Self {
+        RigSpec::Preset(p)
+    }
+}
+
+impl RigSpec {
+    /// The label in tables and JSON.
+    pub fn label(&self) -> String {
+        match self {
+            RigSpec::Preset(p) => p.label().into(),
+            RigSpec::Two(_, l) | RigSpec::Three(_, l) | RigSpec::Four(_, l) => l.clone(),
+        }
+    }
+
+    /// The rig configuration for N axes at period `ts` (validated).
+    pub fn config<const N: usize>(&self, ts: f64) -> Result<RigConfig<f64, N>, String> {
+        let (held, axes) = match self {
+            RigSpec::Preset(p) => (Some(p.config_n::<N>(ts)), N),
+            RigSpec::Two(c, _) => (downcast::<RigConfig<f64, N>, _>(c.as_ref()), 2),
+            RigSpec::Three(c, _) => (downcast::<RigConfig<f64, N>, _>(c.as_ref()), 3),
+            RigSpec::Four(c, _) => (downcast::<RigConfig<f64, N>, _>(c.as_ref()), 4),
+        };
+        let mut cfg = held
+            .ok_or_else(|| format!("the rig configuration is for {axes} axes, the run has {N}"))?;
+        cfg.ts = ts;
+        cfg.validate().map_err(|e| format!("invalid rig: {e}"))?;
+        Ok(cfg)
+    }
+
+    /// The number of axes a configuration is for (None for a preset).
+    pub fn axes(&self) -> Option<usize> {
+        match self {
+            RigSpec::Preset(_) => None,
+            RigSpec::Two(..) => Some(2),
+            RigSpec::Three(..) => Some(3),
+            RigSpec::Four(..) => Some(4),
+        }
+    }
 }
 
 /// One run to make.
-#[derive(Copy, Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RunOptions {
     /// The experiment.
     pub scenario: Scenario,
     /// The controller.
-    pub controller: ControllerKind,
-    /// The rig preset.
-    pub rig: RigPreset,
-    /// A user-defined rig instead of the preset (its `ts` is replaced by the
-    /// run's `ts`).
-    pub rig_config: Option<RigConfig<f64, 2>>,
-    /// A user-defined DIARC configuration instead of the kind's (its `ts` is
-    /// replaced by the run's `ts`; ignored for the PID baseline).
-    pub diarc_config: Option<diarc::DiarcConfig<f64, 2>>,
+    pub controller: ControllerSpec,
+    /// The rig.
+    pub rig: RigSpec,
+    /// Number of axes (2..=4).
+    pub axes: usize,
     /// Sample period, s.
     pub ts: f64,
-    /// Sensor-noise seed.
+    /// Sensor-noise seed (the scenario's `seed` overrides it).
     pub seed: u64,
     /// Settling window of the metrics, s.
     pub settle: f64,
 }
 
 impl RunOptions {
-    /// The default run of a scenario: paper-like rig, 1 ms, seed 1.
-    pub fn new(scenario: Scenario, controller: ControllerKind) -> Self {
+    /// The default run of a scenario: paper-like rig, two axes, 1 ms, seed
+    /// 1, the scenario's settling window.
+    pub fn new(scenario: Scenario, controller: impl Into<ControllerSpec>) -> Self {
+        let settle = scenario.settle;
         Self {
             scenario,
-            controller,
-            rig: RigPreset::PaperLike,
-            rig_config: None,
-            diarc_config: None,
+            controller: controller.into(),
+            rig: RigSpec::Preset(RigPreset::PaperLike),
+            axes: 2,
             ts: 1e-3,
             seed: 1,
-            settle: metrics::SETTLE,
+            settle,
         }
+    }
+
+    /// The noise seed the run uses: the scenario's, else the run's.
+    pub fn noise_seed(&self) -> u64 {
+        self.scenario.seed.unwrap_or(self.seed)
     }
 }
 
 /// How a run ended.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "status", rename_all = "kebab-case")]
 pub enum Outcome {
     /// Ran to the end.
     Completed,
-    /// Stopped early: a non-finite signal, or a piston at its end stop while
-    /// tracking.
+    /// Stopped early: a non-finite signal, a piston at its end stop, or an
+    /// invalid setup.
     Diverged {
         /// When, s.
         t: f64,
@@ -158,6 +245,24 @@ impl Outcome {
             Outcome::Diverged { t, reason } => format!("DIVERGED at t = {t:.3} s: {reason}"),
         }
     }
+
+    fn of_engine(o: engine::Outcome) -> Self {
+        match o {
+            engine::Outcome::Completed { .. } => Outcome::Completed,
+            engine::Outcome::Diverged { t, cause, .. } => Outcome::Diverged {
+                t,
+                reason: match cause {
+                    engine::Divergence::NonFinite => "non-finite signal".into(),
+                    engine::Divergence::EndStop(i) => {
+                        format!("cylinder {} hit its end stop", i + 1)
+                    }
+                    engine::Divergence::InvalidTruthChange(e) => {
+                        format!("scheduled truth change refused: {e}")
+                    }
+                },
+            },
+        }
+    }
 }
 
 /// The result of one run.
@@ -173,129 +278,99 @@ pub struct RunResult {
     pub record: Record,
 }
 
-/// A piston within this distance of an end stop counts as having hit it.
-pub const STOP_MARGIN: f64 = 1e-4;
-
-/// Run one closed loop.
+/// Run one closed loop (any supported number of axes).
 pub fn run(opts: &RunOptions) -> RunResult {
-    let rig_cfg = match opts.rig_config {
-        Some(mut c) => {
-            c.ts = opts.ts;
-            c
-        }
-        None => opts.rig.config(opts.ts),
+    let r = match opts.axes {
+        2 => run_n::<2>(opts),
+        3 => run_n::<3>(opts),
+        4 => run_n::<4>(opts),
+        n => Err(format!("axes must be 2, 3 or 4, got {n}")),
     };
-    let custom = opts
-        .diarc_config
-        .or_else(|| crate::controllers::diarc_config_for(opts.controller, opts.rig, opts.ts));
-    let built = crate::controllers::build(opts.controller, custom, opts.ts).and_then(|c| {
-        Rig::new(rig_cfg, opts.seed)
-            .map(|r| (c, r))
-            .map_err(|e| format!("invalid rig: {e}"))
-    });
-    let (ctrl, rig) = match built {
-        Ok(pair) => pair,
-        Err(reason) => {
-            return RunResult {
-                options: *opts,
-                outcome: Outcome::Diverged { t: 0.0, reason },
-                metrics: None,
-                record: Record::default(),
-            }
-        }
-    };
-    let sc = &opts.scenario;
-    let n = (sc.duration / opts.ts).round() as usize;
-    let mut reference =
-        |_k: usize, t: f64| -> Result<_, std::convert::Infallible> { Ok(sc.reference.at(t)) };
-    let Ok((outcome, rec, metrics)) =
-        run_loop(&mut reference, sc.load, ctrl, rig, n, opts.ts, opts.settle);
-    RunResult {
-        options: *opts,
-        outcome,
-        metrics,
-        record: rec,
-    }
+    r.unwrap_or_else(|reason| RunResult {
+        options: opts.clone(),
+        outcome: Outcome::Diverged { t: 0.0, reason },
+        metrics: None,
+        record: Record::default(),
+    })
 }
 
-/// The closed loop itself, for any reference (a preset's trajectory, samples,
-/// or a user's function that may fail with `E`), controller and rig: `n`
-/// periods of `ts`. Per period: the load is set, the reference taken, the
-/// sensors read, the controller stepped, the true state recorded with the
-/// command computed from it, then the rig advanced. A non-finite signal or a
-/// piston at its end stop ends the run as diverged (no metrics).
-pub fn run_loop<E>(
-    reference: &mut dyn FnMut(usize, f64) -> Result<diarc::Reference<f64>, E>,
-    load: Option<LoadStep>,
-    mut ctrl: AnyController,
-    mut rig: Rig<f64, 2>,
+fn run_n<const N: usize>(opts: &RunOptions) -> Result<RunResult, String> {
+    let ctrl = opts.controller.config::<N>(opts.ts)?.build()?;
+    let rig_cfg = opts.rig.config::<N>(opts.ts)?;
+    let rig = Rig::new(rig_cfg, opts.noise_seed()).map_err(|e| format!("invalid rig: {e}"))?;
+    let sc = &opts.scenario;
+    let n = (sc.duration / opts.ts).round() as usize;
+    let traj = &sc.reference;
+    let Ok((outcome, record, metrics)) = run_loop::<std::convert::Infallible, N>(
+        &mut |_k, t| Ok(traj.at(t)),
+        sc,
+        ctrl,
+        rig,
+        n,
+        opts.ts,
+        opts.settle,
+    );
+    Ok(RunResult {
+        options: opts.clone(),
+        outcome,
+        metrics,
+        record,
+    })
+}
+
+/// The closed loop for any reference (the scenario's, samples, or a user's
+/// function that may fail with `E`), controller and rig: `n` periods of
+/// `ts` with the scenario's loads, truth changes, measurement delay and
+/// sensor faults (its reference is not used: `reference` is). Records every
+/// signal and computes the metrics over t >= `settle` (None if the run
+/// diverged).
+pub fn run_loop<E, const N: usize>(
+    reference: &mut dyn FnMut(usize, f64) -> Result<Reference<f64>, E>,
+    scenario: &Scenario,
+    mut ctrl: AnyController<N>,
+    mut rig: Rig<f64, N>,
     n: usize,
     ts: f64,
     settle: f64,
 ) -> Result<(Outcome, Record, Option<Metrics>), E> {
-    let half = rig.config().model.cylinder.half_stroke();
-    let mut rec = Record::with_capacity(n);
-    let mut outcome = Outcome::Completed;
-    for k in 0..n {
-        let t = k as f64 * ts;
-        let l = load.map(|l| l.force_at(t)).unwrap_or([0.0; 2]);
-        rig.set_load_force(Vector2::new(l[0], l[1]));
-        let r = reference(k, t)?;
-        let m = rig.measure();
-        let u = ctrl.step(&m, &r);
-        let truth = rig.truth();
-        rec.t.push(t);
-        rec.x_d.push(r.x);
-        rec.xdot_d.push(r.xdot);
-        for i in 0..2 {
-            rec.x[i].push(truth.x[i]);
-            rec.xdot[i].push(truth.xdot[i]);
-            rec.pa[i].push(truth.pa[i]);
-            rec.pb[i].push(truth.pb[i]);
-            rec.u[i].push(u[i]);
-            rec.e[i].push(truth.x[i] - r.x);
-            rec.load[i].push(l[i]);
-        }
-        rec.sigma.push((truth.x[0] - r.x) - (truth.x[1] - r.x));
-        ctrl.record(&mut rec);
-        rec.air.push(rig.air_consumed());
-        let finite = truth
-            .x
-            .iter()
-            .chain(truth.pa.iter())
-            .chain(truth.pb.iter())
-            .all(|v| v.is_finite())
-            && u.iter().all(|v| v.is_finite());
-        if !finite {
-            outcome = Outcome::Diverged {
-                t,
-                reason: "non-finite signal".into(),
-            };
-            break;
-        }
-        if let Some(i) = (0..2).find(|&i| truth.x[i].abs() >= half - STOP_MARGIN) {
-            outcome = Outcome::Diverged {
-                t,
-                reason: format!("cylinder {} hit its end stop", i + 1),
-            };
-            break;
-        }
-        rig.step(&u);
-    }
-    let metrics = if outcome.completed() {
-        Some(metrics::compute(
-            &rec,
-            settle,
-            load.map(|l| (l.start, l.end)),
-        ))
-    } else {
-        None
+    let valve = rig.config().model.valve;
+    let setup = MetricsSetup {
+        ts,
+        settle,
+        load_window: scenario.load_window(),
+        u_min: valve.command_min,
+        u_max: valve.command_max,
     };
-    Ok((outcome, rec, metrics))
+    let mut window = vec![0.0; dwell_window_len(ts)];
+    let core = MetricsCore::<f64, N>::new(setup, &mut window);
+    let plan = Plan {
+        periods: n,
+        ts,
+        loads: &scenario.loads,
+        truth: &scenario.truth,
+        delay: scenario.delay,
+        faults: &scenario.faults,
+    };
+    let mut observers = (Record::with_capacity(N, n), core);
+    let outcome = engine::run(
+        &plan,
+        reference,
+        &mut ctrl,
+        &mut rig,
+        &mut observers,
+        &mut NoProbe,
+    )?;
+    let (record, mut core) = observers;
+    let outcome = Outcome::of_engine(outcome);
+    let metrics = outcome
+        .completed()
+        .then(|| metrics::from_summary(&core.summary(), settle));
+    Ok((outcome, record, metrics))
 }
 
 /// Run many closed loops in parallel on all cores; `progress` is called as
-/// each finishes (done, total, result), in completion order.
+/// each finishes (done, total, result), in completion order. The results
+/// are in the order of `jobs` and identical to serial runs.
 pub fn run_all<F>(jobs: &[RunOptions], progress: F) -> Vec<RunResult>
 where
     F: Fn(usize, usize, &RunResult) + Sync,

@@ -1,6 +1,7 @@
 //! The suite's results as a text table and as JSON.
 
-use crate::runner::{ControllerKind, RunResult};
+use crate::controllers::KINDS;
+use crate::runner::{ControllerSpec, RunResult};
 use serde_json::{json, Value};
 use std::fmt::Write;
 
@@ -10,9 +11,13 @@ fn f2(v: f64) -> String {
 
 fn pair(a: Option<[f64; 2]>) -> String {
     match a {
-        Some([x, y]) => format!("{}/{}", f2(x), f2(y)),
+        Some(v) => axes(&v),
         None => "-".into(),
     }
+}
+
+fn axes(v: &[f64]) -> String {
+    v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join("/")
 }
 
 fn one(a: Option<f64>) -> String {
@@ -30,12 +35,13 @@ pub fn render(results: &[RunResult]) -> String {
     let rig = results
         .first()
         .map(|r| r.options.rig.label())
-        .unwrap_or("-");
+        .unwrap_or_else(|| "-".into());
+    let n_axes = results.first().map(|r| r.options.axes).unwrap_or(2);
     let ts = results.first().map(|r| r.options.ts).unwrap_or(1e-3);
     let seed = results.first().map(|r| r.options.seed).unwrap_or(0);
     let _ = writeln!(
         out,
-        "rig {rig}, Ts = {} ms, seed {seed}; errors in mm over t >= {settle} s (settling window {settle} s)",
+        "rig {rig}, {n_axes} axes, Ts = {} ms, seed {seed}; every metric over t >= {settle} s (settling window {settle} s), errors in mm",
         ts * 1e3
     );
     let _ = writeln!(
@@ -53,8 +59,8 @@ pub fn render(results: &[RunResult]) -> String {
     );
     let mut seen = Vec::new();
     for r in results {
-        if !seen.contains(&r.options.scenario.name) {
-            seen.push(r.options.scenario.name);
+        if !seen.contains(&r.options.scenario.name.as_str()) {
+            seen.push(r.options.scenario.name.as_str());
         }
     }
     for name in seen {
@@ -62,10 +68,13 @@ pub fn render(results: &[RunResult]) -> String {
             .iter()
             .filter(|r| r.options.scenario.name == name)
             .collect();
-        let mut ordered: Vec<&RunResult> = Vec::new();
-        for k in ControllerKind::value_variants_ordered() {
-            ordered.extend(rows.iter().filter(|r| r.options.controller == k));
-        }
+        // Named controllers in their CLI order, then configurations as given.
+        let rank = |r: &&RunResult| match &r.options.controller {
+            ControllerSpec::Kind(k) => KINDS.iter().position(|x| x == k).unwrap_or(KINDS.len()),
+            _ => KINDS.len(),
+        };
+        let mut ordered: Vec<&RunResult> = rows.clone();
+        ordered.sort_by_key(rank);
         let mut paper_printed = false;
         for r in ordered {
             let label = r.options.controller.label();
@@ -103,8 +112,8 @@ pub fn render(results: &[RunResult]) -> String {
                         "{:<12} {:<16} {:>11} {:>11} {:>8} {:>8} {:>7.1} {:>7.3} {:>7.3}  {}",
                         name,
                         label,
-                        pair(Some(m.l2_e)),
-                        pair(Some(m.max_e)),
+                        axes(&m.l2_e),
+                        axes(&m.max_e),
                         f2(m.l2_sigma),
                         f2(m.max_sigma),
                         m.valve.at_limit_fraction * 100.0,
@@ -119,7 +128,7 @@ pub fn render(results: &[RunResult]) -> String {
             }
             if !paper_printed {
                 let p = r.options.scenario.paper;
-                let extra = match (p.end_of_dwell_sigma, r.options.scenario.load) {
+                let extra = match (p.end_of_dwell_sigma, r.options.scenario.loads.first()) {
                     (Some(v), _) => format!("steady-state |sig| < {v}"),
                     (None, Some(_)) => "\"only transient spikes at the load changes\"".into(),
                     _ => String::new(),
@@ -145,14 +154,6 @@ pub fn render(results: &[RunResult]) -> String {
     out
 }
 
-impl ControllerKind {
-    /// Every controller in table order.
-    pub fn value_variants_ordered() -> Vec<ControllerKind> {
-        use clap::ValueEnum;
-        ControllerKind::value_variants().to_vec()
-    }
-}
-
 /// The results as one JSON document (schema in the README).
 pub fn json(results: &[RunResult]) -> Value {
     let runs: Vec<Value> = results
@@ -160,16 +161,20 @@ pub fn json(results: &[RunResult]) -> Value {
         .map(|r| {
             json!({
                 "scenario": r.options.scenario.name,
-                "controller": r.options.controller,
-                "rig": r.options.rig,
+                "controller": r.options.controller.label(),
+                "rig": r.options.rig.label(),
+                "axes": r.options.axes,
                 "ts": r.options.ts,
                 "seed": r.options.seed,
                 "duration_s": r.options.scenario.duration,
                 "outcome": r.outcome,
                 "metrics": r.metrics,
                 "paper": r.options.scenario.paper,
+                "scenario_spec": r.options.scenario,
+                "noise_seed": r.options.noise_seed(),
+                "settle_s": r.options.settle,
             })
         })
         .collect();
-    json!({ "schema": "pneu.suite/1", "units": {"errors": "mm", "du": "V", "air": "g/s", "time": "s"}, "runs": runs })
+    json!({ "schema": "pneu.suite/2", "version": env!("CARGO_PKG_VERSION"), "units": {"errors": "mm", "du": "V", "air": "g/s", "time": "s"}, "runs": runs })
 }

@@ -31,7 +31,8 @@
 //! smaller random step along every parameter.
 
 use crate::metrics::Metrics;
-use crate::runner::{self, ControllerKind, Outcome, RigPreset, RunOptions};
+use crate::controllers::ControllerConfig;
+use crate::runner::{self, ControllerSpec, Outcome, RigPreset, RigSpec, RunOptions};
 use crate::scenario::Scenario;
 use argmin::core::observers::{Observe, ObserverMode};
 use argmin::core::{CostFunction, Executor, IterState, State, KV};
@@ -401,7 +402,7 @@ pub fn start_for_valve(valve_hz: f64) -> DiarcConfig<f64, 2> {
 #[derive(Clone, Debug, Serialize)]
 pub struct RunScore {
     /// Scenario name.
-    pub scenario: &'static str,
+    pub scenario: String,
     /// Sensor-noise seed.
     pub noise_seed: u64,
     /// How it ended.
@@ -483,11 +484,13 @@ impl Objective<'_> {
             .iter()
             .flat_map(|s| {
                 self.opts.noise_seeds.iter().map(move |&seed| RunOptions {
-                    scenario: *s,
-                    controller: ControllerKind::Diarc,
-                    rig: self.opts.rig,
-                    rig_config: Some(self.rig),
-                    diarc_config: Some(*cfg),
+                    scenario: s.clone(),
+                    controller: ControllerSpec::Two(
+                        Box::new(ControllerConfig::Diarc(*cfg)),
+                        "diarc (candidate)".into(),
+                    ),
+                    rig: RigSpec::Two(Box::new(self.rig), self.opts.rig.label().into()),
+                    axes: 2,
                     ts: self.opts.ts,
                     seed,
                     settle: self.opts.settle,
@@ -500,7 +503,7 @@ impl Objective<'_> {
                 let r = runner::run(j);
                 let score = w.score(r.metrics.as_ref());
                 RunScore {
-                    scenario: j.scenario.name,
+                    scenario: j.scenario.name.clone(),
                     noise_seed: j.seed,
                     outcome: r.outcome,
                     metrics: r.metrics,

@@ -527,6 +527,17 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         Ok(())
     }
 
+    /// Change the true supply pressure p_s (Pa absolute) on the running rig
+    /// (a compressor that sags, another supply): the state is kept. A value
+    /// that does not validate changes nothing and names `supply_pressure`.
+    pub fn set_supply_pressure(&mut self, p_supply: T) -> Result<(), Error> {
+        let mut cfg = self.config;
+        cfg.model.supply_pressure = p_supply;
+        cfg.validate()?;
+        self.config = cfg;
+        Ok(())
+    }
+
     /// Hold axis `i` where it is (an obstacle) until released.
     pub fn set_blocked(&mut self, i: usize, blocked: bool) {
         if i < N {

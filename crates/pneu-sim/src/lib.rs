@@ -1,81 +1,52 @@
-//! # pneu-sim: the closed loop as one allocation-free, `no_std` function
+//! # pneu-sim: the closed-loop engine, `no_std` and allocation-free
 //!
-//! [`run_paper_sine`] runs the DIARC synchronization controller with the
-//! paper's gains ([`diarc::DiarcConfig::paper`], N = 2) against the simulated
-//! rig [`pneu_model::Rig::paper_like`] (with a given noise seed) tracking the
-//! SPEC 6 "sine-0.25" reference `0.125 sin(2 pi 0.25 t)`, and returns
-//! [`LoopMetrics`]: rms and max of e1, e2 and sigma = e1 - e2 after a settling
-//! window, plus valve activity and air use. Generic over the scalar (f32 and
-//! f64), no heap, no `std`.
+//! One closed loop for every caller: the `pneu` command and its Python
+//! package (through the root crate's runner), the tests, the benches and the
+//! Cortex-M4F firmware all run [`engine::run`]:
 //!
-//! The same function runs on the host (tests, `examples/host_f32.rs`) and on
-//! a Cortex-M4 under QEMU (`firmware/`); both print the metrics through
-//! [`write_metrics`], so the two lines can be compared as text. With
-//! nalgebra's `libm-force` both sides use the same libm code, Rust never
-//! contracts `a * b + c` into an FMA, and every basic f32/f64 operation is
-//! IEEE correctly rounded on both (the M4's FPU for f32, compiler-builtins'
-//! soft float for f64), so the f32 runs agree bit for bit.
+//! * [`engine`]: per period, rig-truth changes -> load -> reference ->
+//!   sensors ([`sensors`]: noise and quantisation in the rig, then delay
+//!   and faults) -> controller -> observers -> end-stop / finiteness checks
+//!   -> rig step;
+//! * [`schedule`]: loads and changes of the rig's true parameters (any
+//!   field of `AxisTruth`, and the supply pressure) at given times;
+//! * [`sensors`]: measurement delay per signal kind and sensor faults (NaN,
+//!   stuck, offset, spike, dropout) per axis and channel;
+//! * [`metrics`]: the metrics (L2 and max of e and sigma after a settling
+//!   window, valve activity, air, end of dwell, load phase), accumulated as
+//!   the run goes: the one implementation behind every table.
 //!
-//! ## The loop (the same convention as the root runner)
-//! For k = 0, 1, ..., periods - 1 with t_k = k Ts (Ts = 1 ms, computed in
-//! f64 and rounded once to T):
-//! 1. `r = Sine::spec_025().at(t_k)`;
-//! 2. `m = rig.measure()` (noisy sensors), `u = controller.step(&m, &r)`;
-//! 3. the metrics sample the rig's *true* positions at t_k:
-//!    `e_i = x_i - x_d`, `sigma = e1 - e2`, for `k >= settle_periods`;
-//! 4. `rig.step(&u)` advances the plant by Ts.
+//! Generic over the scalar (f32 and f64) and the number of axes.
 //!
-//! rms = `sqrt(sum(e^2) / n)` with the sums accumulated in T (f32 sums of
-//! 8000 squares lose at most ~1e-4 relative: irrelevant for a metric).
-//!
-//! ## Timing hooks
-//! A [`Probe`] is called around the reference evaluation, the sensor
-//! read-out, the controller step and the plant's period, so the firmware can
-//! count SysTick ticks for each. `core::hint::black_box` fences the inputs
-//! and outputs of each section so the compiler cannot move work across the
-//! probe's timer reads.
+//! [`run_paper_sine`] and [`run_extended_sine`] are the firmware's runs: the
+//! DIARC controller with the paper's gains (or the extended controller)
+//! against [`pneu_model::Rig::paper_like`] on the 0.25 Hz sine, returning
+//! [`LoopMetrics`]. Host and firmware print them with [`write_metrics`] and
+//! compare the lines as text. With nalgebra's `libm-force` both sides use
+//! the same libm code, Rust never contracts `a * b + c` into an FMA, and
+//! every basic f32/f64 operation is IEEE correctly rounded on both (the M4's
+//! FPU for f32, compiler-builtins' soft float for f64), so the f32 runs
+//! agree bit for bit.
 #![no_std]
 #![deny(missing_docs)]
 
+pub mod engine;
+pub mod metrics;
+pub mod schedule;
+pub mod sensors;
+
+pub use engine::{run, NoProbe, Observer, Outcome, Period, Plan, Probe, Section};
+
 use core::fmt::{self, Write};
-use core::hint::black_box;
 use diarc::extended::Extended;
 use diarc::trajectory::Sine;
 use diarc::{Controller, DiarcConfig, SyncController, Trajectory};
-use nalgebra::{RealField, SVector};
+use metrics::{MetricsCore, MetricsSetup};
+use nalgebra::RealField;
 use pneu_model::{convert as c, Rig};
 
 /// Number of axes (the paper's two cylinders).
 pub const N: usize = 2;
-
-/// The part of a period a [`Probe`] is told about.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum Section {
-    /// `Trajectory::at(t)`: the reference and its three derivatives.
-    Reference,
-    /// `SyncController::step`: the whole DIARC law, estimators included.
-    Controller,
-    /// `Rig::measure`: the simulated sensors (seeded noise, f64 Box-Muller).
-    Sensors,
-    /// `Rig::step`: one period of the simulated plant (RK4 sub-steps).
-    Rig,
-}
-
-/// Timing hooks around the sections of one period (all default to nothing).
-pub trait Probe {
-    /// Called immediately before `section` starts.
-    #[inline(always)]
-    fn enter(&mut self, _section: Section) {}
-    /// Called immediately after `section` ended.
-    #[inline(always)]
-    fn leave(&mut self, _section: Section) {}
-}
-
-/// A probe that does nothing.
-#[derive(Copy, Clone, Debug, Default)]
-pub struct NoProbe;
-
-impl Probe for NoProbe {}
 
 /// What to run.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -134,12 +105,12 @@ pub struct LoopMetrics<T> {
     pub max_e2: T,
     /// max |sigma|, m.
     pub max_sigma: T,
-    /// Axis-periods (both axes pooled, whole run) with the command at 0 or
-    /// 10 V.
+    /// Axis-periods of the metrics window (both axes pooled) with the
+    /// command at 0 or 10 V.
     pub at_limit: u32,
-    /// Mean |u(k) - u(k-1)| over both axes and the whole run, V.
+    /// Mean |u(k) - u(k-1)| over both axes and the metrics window, V.
     pub mean_abs_du: T,
-    /// Air taken from the supply over the whole run, kg.
+    /// Air taken from the supply during the metrics window, kg.
     pub air: T,
     /// Samples in the metrics (periods after the settling window).
     pub samples: u32,
@@ -196,7 +167,9 @@ pub fn run_extended_sine<T: RealField + Copy, P: Probe>(
     Ok(run_loop(controller, rig, &Sine::spec_025(), setup, probe))
 }
 
-/// The loop itself, for any synchronization controller and trajectory.
+/// The firmware's loop for any synchronization controller and trajectory:
+/// [`engine::run`] with nothing scheduled and the metrics core (no
+/// end-of-dwell buffer) as observer.
 pub fn run_loop<T, C, Tr, P>(
     mut controller: C,
     mut rig: Rig<T, N>,
@@ -210,84 +183,42 @@ where
     Tr: Trajectory<T>,
     P: Probe,
 {
-    let lo = rig.config().model.valve.clamp_command(c(-1e30));
-    let hi = rig.config().model.valve.clamp_command(c(1e30));
-    let mut sum_sq = [T::zero(); 3];
-    let mut max_abs = [T::zero(); 3];
-    let mut samples = 0u32;
-    let mut at_limit = 0u32;
-    let mut sum_du = T::zero();
-    let mut u_prev: SVector<T, N> = SVector::repeat(rig.config().model.valve.centre);
-    let mut completed = true;
-    let mut k = 0u32;
-    while k < setup.periods {
-        let t: T = c(k as f64 * TS);
-
-        probe.enter(Section::Reference);
-        let r = reference.at(black_box(t));
-        let r = black_box(r);
-        probe.leave(Section::Reference);
-
-        probe.enter(Section::Sensors);
-        let m = rig.measure();
-        let m = black_box(m);
-        probe.leave(Section::Sensors);
-
-        probe.enter(Section::Controller);
-        let m = black_box(m);
-        let u = controller.step(&m, &r);
-        let u = black_box(u);
-        probe.leave(Section::Controller);
-
-        let truth = rig.truth();
-        let e1 = truth.x[0] - r.x;
-        let e2 = truth.x[1] - r.x;
-        let e = [e1, e2, e1 - e2];
-        if !(e.iter().all(|v| v.is_finite()) && u.iter().all(|v| v.is_finite())) {
-            completed = false;
-            break;
-        }
-        if k >= setup.settle_periods {
-            for j in 0..3 {
-                sum_sq[j] += e[j] * e[j];
-                let a = e[j].abs();
-                if a > max_abs[j] {
-                    max_abs[j] = a;
-                }
-            }
-            samples += 1;
-        }
-        for i in 0..N {
-            if u[i] <= lo || u[i] >= hi {
-                at_limit += 1;
-            }
-            sum_du += (u[i] - u_prev[i]).abs();
-        }
-        u_prev = u;
-
-        probe.enter(Section::Rig);
-        rig.step(&black_box(u));
-        black_box(&rig);
-        probe.leave(Section::Rig);
-
-        k += 1;
-    }
-    let n: T = c(samples as f64);
-    let rms = |s: T| (s / n).sqrt();
-    let axis_periods: T = c(k as f64 * N as f64);
+    let valve = rig.config().model.valve;
+    let msetup = MetricsSetup {
+        ts: TS,
+        settle: setup.settle_s(),
+        load_window: None,
+        u_min: valve.command_min,
+        u_max: valve.command_max,
+    };
+    let mut core = MetricsCore::<T, N>::new(msetup, &mut []);
+    let plan = Plan::plain(setup.periods as usize, TS);
+    let outcome = engine::run(
+        &plan,
+        |_, t| Ok::<_, core::convert::Infallible>(reference.at(c(t))),
+        &mut controller,
+        &mut rig,
+        &mut core,
+        probe,
+    );
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(e) => match e {},
+    };
+    let s = core.summary();
     LoopMetrics {
-        rms_e1: rms(sum_sq[0]),
-        rms_e2: rms(sum_sq[1]),
-        rms_sigma: rms(sum_sq[2]),
-        max_e1: max_abs[0],
-        max_e2: max_abs[1],
-        max_sigma: max_abs[2],
-        at_limit,
-        mean_abs_du: sum_du / axis_periods,
-        air: rig.air_consumed(),
-        samples,
-        periods: k,
-        completed,
+        rms_e1: s.l2_e[0],
+        rms_e2: s.l2_e[1],
+        rms_sigma: s.l2_sigma[0],
+        max_e1: s.max_e[0],
+        max_e2: s.max_e[1],
+        max_sigma: s.max_sigma[0],
+        at_limit: s.at_limit as u32,
+        mean_abs_du: s.mean_abs_du,
+        air: s.air,
+        samples: s.samples as u32,
+        periods: s.periods as u32,
+        completed: outcome.completed(),
     }
 }
 
