@@ -15,7 +15,7 @@
 use std::time::Instant;
 
 use diarc::trajectory::Trajectory;
-use diarc::{Controller, SyncController};
+use diarc::Controller;
 use pneu::runner::{run, ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
 use pneu_model::Rig;
@@ -46,17 +46,19 @@ fn main() {
     let start = Instant::now();
     let summary = match mode {
         "bare" => {
-            // The closed loop of `run` without the record and the metrics.
-            let opts = RunOptions::new(sc, ControllerKind::Diarc);
+            // The engine's closed loop without the record and the metrics.
+            let opts = RunOptions::new(sc.clone(), ControllerKind::Diarc);
             let mut rig = Rig::<f64, 2>::paper_like().with_seed(opts.seed);
             let mut ctrl = Controller::<f64, 2>::paper().expect("paper configuration is valid");
             let n = (sc.duration / opts.ts).round() as usize;
-            for k in 0..n {
-                let r = sc.reference.at(k as f64 * opts.ts);
-                let m = rig.measure();
-                let u = ctrl.step(&m, &r);
-                rig.step(&u);
-            }
+            let _ = pneu_sim::run(
+                &pneu_sim::Plan::plain(n, opts.ts),
+                |_, t| Ok::<_, std::convert::Infallible>(sc.reference.at(t)),
+                &mut ctrl,
+                &mut rig,
+                &mut (),
+                &mut pneu_sim::NoProbe,
+            );
             format!("x1(end) = {:.6} m", rig.truth().x[0])
         }
         _ => {

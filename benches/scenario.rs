@@ -11,7 +11,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, SamplingMode};
 use diarc::trajectory::Trajectory;
-use diarc::{Controller, SyncController};
+use diarc::Controller;
 use pneu::runner::{run, ControllerKind, RunOptions};
 use pneu::scenario::Scenario;
 use pneu_model::Rig;
@@ -21,17 +21,20 @@ fn options(controller: ControllerKind) -> RunOptions {
     RunOptions::new(sc, controller)
 }
 
-/// The closed loop of `run` without the record and the metrics.
+/// The engine's closed loop without the record and the metrics.
 fn bare_loop(opts: &RunOptions) -> f64 {
     let mut rig = Rig::<f64, 2>::paper_like().with_seed(opts.seed);
     let mut ctrl = Controller::<f64, 2>::paper().expect("paper configuration is valid");
     let n = (opts.scenario.duration / opts.ts).round() as usize;
-    for k in 0..n {
-        let r = opts.scenario.reference.at(k as f64 * opts.ts);
-        let m = rig.measure();
-        let u = ctrl.step(&m, &r);
-        rig.step(&u);
-    }
+    let traj = &opts.scenario.reference;
+    let _ = pneu_sim::run(
+        &pneu_sim::Plan::plain(n, opts.ts),
+        |_, t| Ok::<_, std::convert::Infallible>(traj.at(t)),
+        &mut ctrl,
+        &mut rig,
+        &mut (),
+        &mut pneu_sim::NoProbe,
+    );
     rig.truth().x[0]
 }
 

@@ -40,15 +40,8 @@ fn run_extended(
     let n = (sc.duration / ts).round() as usize;
     let mut reference =
         |_k: usize, t: f64| -> Result<_, std::convert::Infallible> { Ok(sc.reference.at(t)) };
-    let Ok((_, _, m)) = run_loop(
-        &mut reference,
-        sc.load,
-        ctrl,
-        rig,
-        n,
-        ts,
-        pneu::metrics::SETTLE,
-    );
+    let Ok((_, _, m)) =
+        run_loop::<_, 2>(&mut reference, sc, ctrl, rig, n, ts, pneu::metrics::SETTLE);
     m
 }
 
@@ -118,8 +111,8 @@ impl Kind {
                 return run_extended(cfg, sc, rig, seed);
             }
         };
-        let mut o = RunOptions::new(*sc, kind);
-        o.rig_config = Some(rig);
+        let mut o = RunOptions::new(sc.clone(), kind);
+        o.rig = pneu::runner::RigSpec::Two(Box::new(rig), "custom".into());
         o.seed = seed;
         pneu::runner::run(&o).metrics
     }

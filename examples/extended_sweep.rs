@@ -26,7 +26,7 @@ fn main() {
                 "disturbance",
             ] {
                 let mut o = RunOptions::new(Scenario::preset(name).unwrap(), ControllerKind::Diarc);
-                o.diarc_config = Some(cfg);
+                o.controller = pneu::runner::ControllerSpec::diarc(cfg);
                 let r = run(&o);
                 match r.metrics {
                     Some(m) => {

@@ -25,7 +25,7 @@ fn main() {
                 cfg.max_substep = sub;
                 let mut o =
                     RunOptions::new(Scenario::preset(&name).unwrap(), ControllerKind::Diarc);
-                o.rig_config = Some(cfg);
+                o.rig = pneu::runner::RigSpec::Two(Box::new(cfg), "custom".into());
                 o.seed = seed;
                 let m = run(&o).metrics.unwrap();
                 format!(

@@ -29,7 +29,7 @@ fn main() {
             }
             cfg.max_substep = sub;
             let mut o = RunOptions::new(Scenario::preset(name).unwrap(), ControllerKind::Diarc);
-            o.rig_config = Some(cfg);
+            o.rig = pneu::runner::RigSpec::Two(Box::new(cfg), "custom".into());
             let r = run(&o);
             match r.metrics {
                 Some(m) => println!(

@@ -9,7 +9,7 @@ use crate::record::Diagnosed;
 use clap::ValueEnum;
 use diarc::extended::{Extended, ExtendedConfig};
 use diarc::pid::{Pid, PidConfig};
-use diarc::{Controller, DiarcConfig, Diagnostics, Reference, SyncController};
+use diarc::{Controller, Diagnostics, DiarcConfig, Reference, SyncController};
 use nalgebra::SVector;
 use pneu_model::Measurement;
 use serde::{Deserialize, Serialize};
@@ -164,17 +164,11 @@ impl<const N: usize> ControllerConfig<N> {
 #[derive(Clone, Debug)]
 pub enum AnyController<const N: usize> {
     /// A DIARC controller (any configuration).
-    Diarc(
-        Box<Controller<f64, N>>,
-        Box<Option<Diagnostics<f64, N>>>,
-    ),
+    Diarc(Box<Controller<f64, N>>, Box<Option<Diagnostics<f64, N>>>),
     /// The PID baseline.
     Pid(Box<Pid<f64, N>>),
     /// The extended DIARC controller (`diarc::extended`).
-    Extended(
-        Box<Extended<f64, N>>,
-        Box<Option<Diagnostics<f64, N>>>,
-    ),
+    Extended(Box<Extended<f64, N>>, Box<Option<Diagnostics<f64, N>>>),
 }
 
 impl<const N: usize> SyncController<f64, N> for AnyController<N> {

@@ -9,8 +9,8 @@
 //! ([`MapResult`]); [`MapResult::render`] prints tables of `L2[sigma]` and of
 //! the valve's at-limit fraction, [`MapResult::json`] the same as JSON.
 
-use crate::metrics::Metrics;
 use crate::controllers::ControllerConfig;
+use crate::metrics::Metrics;
 use crate::runner::{self, ControllerSpec, Outcome, RigSpec, RunOptions};
 use crate::scenario::Scenario;
 use clap::ValueEnum;
@@ -82,7 +82,13 @@ impl MapOptions {
     /// 0.5, 1, 1.5, 2; every configuration; seed 1, Ts 1 ms.
     pub fn new() -> Self {
         Self {
-            scenario: Scenario::preset("sine-0.25").unwrap_or_else(|| Scenario::new("sine-0.25", crate::reference::Traj::Sine(diarc::trajectory::Sine::spec_025()), 20.0)),
+            scenario: Scenario::preset("sine-0.25").unwrap_or_else(|| {
+                Scenario::new(
+                    "sine-0.25",
+                    crate::reference::Traj::Sine(diarc::trajectory::Sine::spec_025()),
+                    20.0,
+                )
+            }),
             valve_hz: vec![60.0, 100.0, 150.0, 200.0, 250.0],
             friction_scales: vec![0.5, 1.0, 1.5, 2.0],
             configs: MapConfig::ALL.to_vec(),

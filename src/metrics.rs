@@ -12,7 +12,6 @@ use serde::{Deserialize, Serialize};
 /// Default settling window, s: metrics ignore the first two seconds.
 pub const SETTLE: f64 = 2.0;
 
-
 /// The end of every dwell of a point-to-point scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EndOfDwell {
@@ -40,7 +39,6 @@ pub struct LoadPhase {
     /// reversals of the reference).
     pub back_in_band_s: [Option<f64>; 2],
 }
-
 
 /// How hard the valve works and how much air it costs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,7 +81,10 @@ pub struct Metrics {
 /// The metrics in mm from the engine's summary (SI units). `load` says
 /// whether the run had a load window, `dwells` whether the end-of-dwell
 /// metric was computed.
-pub fn from_summary<const N: usize>(s: &pneu_sim::metrics::Summary<f64, N>, settle: f64) -> Metrics {
+pub fn from_summary<const N: usize>(
+    s: &pneu_sim::metrics::Summary<f64, N>,
+    settle: f64,
+) -> Metrics {
     let mm = |v: f64| v * 1e3;
     let pairs = s.pairs;
     Metrics {

@@ -135,7 +135,12 @@ impl Record {
                 h.push(format!("theta1_{p}_{i}"));
             }
         }
-        for (name, unit) in [("theta2", "Pa_s"), ("dc1", "N"), ("dc2", "Pa_s"), ("load", "N")] {
+        for (name, unit) in [
+            ("theta2", "Pa_s"),
+            ("dc1", "N"),
+            ("dc2", "Pa_s"),
+            ("load", "N"),
+        ] {
             for i in 1..=n {
                 h.push(format!("{name}{i}_{unit}"));
             }

@@ -4,7 +4,8 @@
 //! builds its pieces from data, records every signal ([`Record`]) and
 //! computes the metrics with the engine's metrics core while the run goes.
 
-use crate::controllers::{AnyController, ControllerConfig, ControllerKind};
+pub use crate::controllers::ControllerKind;
+use crate::controllers::{AnyController, ControllerConfig};
 use crate::metrics::{self, Metrics};
 use crate::record::Record;
 use crate::scenario::Scenario;
@@ -87,13 +88,21 @@ impl From<ControllerKind> for ControllerSpec {
 }
 
 impl ControllerSpec {
+    /// A two-axis DIARC configuration, labelled "diarc (custom)".
+    pub fn diarc(cfg: diarc::DiarcConfig<f64, 2>) -> Self {
+        ControllerSpec::Two(
+            Box::new(ControllerConfig::Diarc(cfg)),
+            "diarc (custom)".into(),
+        )
+    }
+
     /// The label in tables and JSON.
     pub fn label(&self) -> String {
         match self {
             ControllerSpec::Kind(k) => k.label().into(),
-            ControllerSpec::Two(_, l) | ControllerSpec::Three(_, l) | ControllerSpec::Four(_, l) => {
-                l.clone()
-            }
+            ControllerSpec::Two(_, l)
+            | ControllerSpec::Three(_, l)
+            | ControllerSpec::Four(_, l) => l.clone(),
         }
     }
 

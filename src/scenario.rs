@@ -143,11 +143,7 @@ impl Scenario {
                     end_of_dwell_sigma: Some(0.05),
                     ..PaperFigures::default()
                 },
-                ..Scenario::new(
-                    name,
-                    Traj::smooth_steps(StepsParams::paper()).ok()?,
-                    20.0,
-                )
+                ..Scenario::new(name, Traj::smooth_steps(StepsParams::paper()).ok()?, 20.0)
             },
             "multisine" => Scenario {
                 description: "0.05 (sin 1.25 pi t + sin pi t + sin 0.5 pi t)".into(),
@@ -206,14 +202,20 @@ impl Scenario {
             if v > 0.0 && v.is_finite() {
                 Ok(())
             } else {
-                Err(format!("scenario `{}`: {name} must be positive and finite, got {v}", self.name))
+                Err(format!(
+                    "scenario `{}`: {name} must be positive and finite, got {v}",
+                    self.name
+                ))
             }
         };
         let nonneg = |v: f64, name: &str| -> Result<(), String> {
             if v >= 0.0 && v.is_finite() {
                 Ok(())
             } else {
-                Err(format!("scenario `{}`: {name} must be >= 0 and finite, got {v}", self.name))
+                Err(format!(
+                    "scenario `{}`: {name} must be >= 0 and finite, got {v}",
+                    self.name
+                ))
             }
         };
         pos(self.duration, "duration")?;
@@ -226,22 +228,32 @@ impl Scenario {
         }
         for (i, l) in self.loads.iter().enumerate() {
             if l.axis >= axes {
-                return Err(format!("scenario `{}`: loads[{i}].axis = {} but the run has {axes} axes", self.name, l.axis));
+                return Err(format!(
+                    "scenario `{}`: loads[{i}].axis = {} but the run has {axes} axes",
+                    self.name, l.axis
+                ));
             }
-            if !(l.force.is_finite() && l.start.is_finite() && l.end.is_finite() && l.end > l.start) {
+            if !(l.force.is_finite() && l.start.is_finite() && l.end.is_finite() && l.end > l.start)
+            {
                 return Err(format!("scenario `{}`: loads[{i}]: force, start and end must be finite with end > start", self.name));
             }
         }
         if let Some([a, b]) = self.load_phase {
             if !(a.is_finite() && b.is_finite() && b > a) {
-                return Err(format!("scenario `{}`: load_phase must be [start, end] with end > start", self.name));
+                return Err(format!(
+                    "scenario `{}`: load_phase must be [start, end] with end > start",
+                    self.name
+                ));
             }
         }
         for (i, c) in self.truth.iter().enumerate() {
             nonneg(c.at, &format!("truth[{i}].at"))?;
             if let Some(a) = c.axis {
                 if a >= axes {
-                    return Err(format!("scenario `{}`: truth[{i}].axis = {a} but the run has {axes} axes", self.name));
+                    return Err(format!(
+                        "scenario `{}`: truth[{i}].axis = {a} but the run has {axes} axes",
+                        self.name
+                    ));
                 }
             }
         }
@@ -255,13 +267,19 @@ impl Scenario {
         }
         for (i, f) in self.faults.iter().enumerate() {
             if f.channel != Channel::Supply && f.axis >= axes {
-                return Err(format!("scenario `{}`: faults[{i}].axis = {} but the run has {axes} axes", self.name, f.axis));
+                return Err(format!(
+                    "scenario `{}`: faults[{i}].axis = {} but the run has {axes} axes",
+                    self.name, f.axis
+                ));
             }
             nonneg(f.start, &format!("faults[{i}].start"))?;
             pos(f.duration, &format!("faults[{i}].duration"))?;
             if let FaultKind::Offset(v) | FaultKind::Spike(v) = f.kind {
                 if !v.is_finite() {
-                    return Err(format!("scenario `{}`: faults[{i}]: the offset must be finite", self.name));
+                    return Err(format!(
+                        "scenario `{}`: faults[{i}]: the offset must be finite",
+                        self.name
+                    ));
                 }
             }
         }

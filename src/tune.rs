@@ -30,8 +30,8 @@
 //! log-space step of about [`TuneOptions::spread`] along parameter j plus a
 //! smaller random step along every parameter.
 
-use crate::metrics::Metrics;
 use crate::controllers::ControllerConfig;
+use crate::metrics::Metrics;
 use crate::runner::{self, ControllerSpec, Outcome, RigPreset, RigSpec, RunOptions};
 use crate::scenario::Scenario;
 use argmin::core::observers::{Observe, ObserverMode};

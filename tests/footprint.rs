@@ -63,7 +63,18 @@ fn footprint_is_small_and_reported() {
             r.size,
             LIMIT
         );
-        assert!(r.size > 0, "{} has no size", r.name);
+    }
+    // f32 halves the scalars: an f32 type is at most ~60 % of its f64 twin
+    // (a field kept in f64 by mistake would show here).
+    for (a, b) in [
+        (
+            size_of::<Controller<f32, 2>>(),
+            size_of::<Controller<f64, 2>>(),
+        ),
+        (size_of::<Rig<f32, 2>>(), size_of::<Rig<f64, 2>>()),
+        (size_of::<Pid<f32, 2>>(), size_of::<Pid<f64, 2>>()),
+    ] {
+        assert!(10 * a <= 6 * b, "f32 {a} bytes vs f64 {b} bytes");
     }
 }
 

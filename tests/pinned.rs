@@ -73,13 +73,33 @@ fn the_engine_reproduces_the_pinned_default_suite_bit_for_bit() {
         let runs = pin["runs"].as_array().expect("runs");
         assert_eq!(runs.len(), results.len());
         for (p, r) in runs.iter().zip(&results) {
-            let what = format!("seed {seed} {} {}", r.options.scenario.name, r.options.controller.label());
-            assert_eq!(p["scenario"], Value::from(r.options.scenario.name.clone()), "{what}");
-            assert_eq!(p["controller"], Value::from(r.options.controller.label()), "{what}");
+            let what = format!(
+                "seed {seed} {} {}",
+                r.options.scenario.name,
+                r.options.controller.label()
+            );
+            assert_eq!(
+                p["scenario"],
+                Value::from(r.options.scenario.name.clone()),
+                "{what}"
+            );
+            assert_eq!(
+                p["controller"],
+                Value::from(r.options.controller.label()),
+                "{what}"
+            );
             assert_eq!(p["outcome"]["status"], "completed", "{what}");
             let m = serde_json::to_value(r.metrics.as_ref().expect("metrics")).expect("json");
             let pm = &p["metrics"];
-            for key in ["l2_e", "max_e", "l2_sigma", "max_sigma", "end_of_dwell", "load_phase", "settle_s"] {
+            for key in [
+                "l2_e",
+                "max_e",
+                "l2_sigma",
+                "max_sigma",
+                "end_of_dwell",
+                "load_phase",
+                "settle_s",
+            ] {
                 assert_eq!(m[key], pm[key], "{what}: {key}");
             }
             // Bit-level check of the scalar error metrics (serde_json with
@@ -87,12 +107,22 @@ fn the_engine_reproduces_the_pinned_default_suite_bit_for_bit() {
             for key in ["l2_sigma", "max_sigma"] {
                 assert_eq!(bits(&m[key]), bits(&pm[key]), "{what}: {key}");
             }
-            for (i, (a, b)) in m["l2_e"].as_array().unwrap().iter().zip(pm["l2_e"].as_array().unwrap()).enumerate() {
+            for (i, (a, b)) in m["l2_e"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .zip(pm["l2_e"].as_array().unwrap())
+                .enumerate()
+            {
                 assert_eq!(bits(a), bits(b), "{what}: l2_e[{i}]");
             }
             let (lim, du, air) = whole_run_valve(r);
             let pv = &pm["valve"];
-            assert_eq!(Some(lim.to_bits()), bits(&pv["at_limit_fraction"]), "{what}: at_limit");
+            assert_eq!(
+                Some(lim.to_bits()),
+                bits(&pv["at_limit_fraction"]),
+                "{what}: at_limit"
+            );
             assert_eq!(Some(du.to_bits()), bits(&pv["mean_abs_du"]), "{what}: du");
             assert_eq!(Some(air.to_bits()), bits(&pv["air_g_per_s"]), "{what}: air");
         }

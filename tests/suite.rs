@@ -16,7 +16,7 @@ fn suite(c: ControllerKind) -> Vec<RunResult> {
 #[test]
 fn ideal_rig_tracks_the_slow_sine_below_a_tenth_of_a_millimetre() {
     let mut o = opts("sine-0.25", ControllerKind::Diarc);
-    o.rig = RigPreset::Ideal;
+    o.rig = RigPreset::Ideal.into();
     let r = run(&o);
     let m = r.metrics.expect("completed");
     println!(
@@ -45,7 +45,7 @@ fn paper_like_rig_no_scenario_diverges_and_the_paper_figures_hold() {
             r.options.scenario.name, m.l2_e[0], m.l2_e[1], p.l2_e, m.max_e[0], m.max_e[1], p.max_e, m.l2_sigma, p.l2_sigma,
             m.max_sigma, p.max_sigma
         );
-        if ["sine-0.25", "sine-0.5", "multisine"].contains(&r.options.scenario.name) {
+        if ["sine-0.25", "sine-0.5", "multisine"].contains(&r.options.scenario.name.as_str()) {
             let l2 = p.l2_e.unwrap();
             assert!(
                 m.l2_e[0] <= l2[0] && m.l2_e[1] <= l2[1],
@@ -60,7 +60,7 @@ fn paper_like_rig_no_scenario_diverges_and_the_paper_figures_hold() {
                 r.options.scenario.name
             );
         }
-        if ["sine-0.25", "multisine"].contains(&r.options.scenario.name) {
+        if ["sine-0.25", "multisine"].contains(&r.options.scenario.name.as_str()) {
             let mx = p.max_e.unwrap();
             assert!(
                 m.max_e[0] <= mx[0] && m.max_e[1] <= mx[1],
@@ -185,7 +185,7 @@ fn a_diverging_run_is_reported_as_such_never_as_a_number() {
         a.valve_damping = 0.1;
     }
     let mut o = opts("sine-0.5", ControllerKind::Diarc);
-    o.rig_config = Some(cfg);
+    o.rig = pneu::runner::RigSpec::Two(Box::new(cfg), "custom".into());
     let r = run(&o);
     if !r.outcome.completed() {
         assert!(r.metrics.is_none());
@@ -194,7 +194,7 @@ fn a_diverging_run_is_reported_as_such_never_as_a_number() {
     let mut cfg = RigPreset::PaperLike.config(1e-3);
     cfg.axes[0].initial_position = 0.25;
     let mut o = opts("sine-0.25", ControllerKind::Diarc);
-    o.rig_config = Some(cfg);
+    o.rig = pneu::runner::RigSpec::Two(Box::new(cfg), "custom".into());
     let r = run(&o);
     assert!(!r.outcome.completed());
     assert!(r.metrics.is_none());

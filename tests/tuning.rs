@@ -2,9 +2,10 @@
 //! maps, on the simulated rigs.
 
 use diarc::DiarcConfig;
+use pneu::controllers::{ControllerConfig, ControllerKind};
 use pneu::maps::{robustness_map, MapConfig, MapOptions};
 use pneu::metrics::Metrics;
-use pneu::runner::{run_all, ControllerKind, RigPreset, RunOptions};
+use pneu::runner::{run_all, ControllerSpec, RigPreset, RunOptions};
 use pneu::scenario::Scenario;
 use pneu::tune::{evaluate, tune, TuneOptions, Weights};
 use std::process::Command;
@@ -15,21 +16,20 @@ fn metrics(
     cfg: DiarcConfig<f64, 2>,
     names: &[&str],
     seeds: &[u64],
-) -> Vec<(&'static str, u64, Metrics)> {
+) -> Vec<(String, u64, Metrics)> {
     let mut jobs = Vec::new();
     for n in names {
         for &seed in seeds {
-            let mut o = RunOptions::new(Scenario::preset(n).unwrap(), ControllerKind::Diarc);
-            o.rig = rig;
+            let mut o = RunOptions::new(Scenario::preset(n).unwrap(), ControllerSpec::diarc(cfg));
+            o.rig = rig.into();
             o.seed = seed;
-            o.diarc_config = Some(cfg);
             jobs.push(o);
         }
     }
     run_all(&jobs, |_, _, _| {})
         .into_iter()
         .map(|r| {
-            let name = r.options.scenario.name;
+            let name = r.options.scenario.name.clone();
             let seed = r.options.seed;
             let m = r
                 .metrics
@@ -195,18 +195,42 @@ fn the_robustness_map_runs_and_the_harsh_tuning_beats_the_paper_at_slow_valves()
     );
 }
 
+/// A name means one thing everywhere: `diarc-tuned` is the 150 Hz gains on
+/// every rig (before, the runner silently swapped in the harsh gains on the
+/// harsh rig, while `Controller("diarc-tuned")` did not), and the harsh
+/// gains have a name of their own.
 #[test]
-fn the_suite_has_a_tuned_row_that_uses_the_harsh_tuning_on_the_harsh_rig() {
+fn controller_names_mean_one_configuration_whatever_the_rig() {
     assert!(ControllerKind::suite().contains(&ControllerKind::DiarcTuned));
     assert_eq!(ControllerKind::DiarcTuned.label(), "diarc-tuned");
+    assert_eq!(ControllerKind::DiarcTunedHarsh.label(), "diarc-tuned-harsh");
     assert_eq!(
-        pneu::controllers::diarc_config_for(ControllerKind::DiarcTuned, RigPreset::Harsh, 1e-3),
-        Some(DiarcConfig::tuned_harsh())
+        ControllerKind::DiarcTuned.config::<2>(1e-3),
+        ControllerConfig::Diarc(DiarcConfig::tuned())
     );
     assert_eq!(
-        pneu::controllers::diarc_config_for(ControllerKind::DiarcTuned, RigPreset::PaperLike, 1e-3),
-        Some(DiarcConfig::tuned())
+        ControllerKind::DiarcTunedHarsh.config::<2>(1e-3),
+        ControllerConfig::Diarc(DiarcConfig::tuned_harsh())
     );
+    // On the harsh rig, `diarc-tuned` runs exactly the tuned() gains.
+    let sc = Scenario::preset("sine-0.25").unwrap();
+    let named = |k: ControllerKind| {
+        let mut o = RunOptions::new(sc.clone(), k);
+        o.rig = RigPreset::Harsh.into();
+        o
+    };
+    let mut custom = RunOptions::new(sc.clone(), ControllerSpec::diarc(DiarcConfig::tuned()));
+    custom.rig = RigPreset::Harsh.into();
+    let r = run_all(
+        &[
+            named(ControllerKind::DiarcTuned),
+            custom,
+            named(ControllerKind::DiarcTunedHarsh),
+        ],
+        |_, _, _| {},
+    );
+    assert_eq!(r[0].metrics, r[1].metrics);
+    assert_ne!(r[0].metrics, r[2].metrics);
 }
 
 fn pneu(args: &[&str]) -> std::process::Output {

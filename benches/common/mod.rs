@@ -13,6 +13,7 @@ use diarc::trajectory::{Sine, Trajectory};
 use diarc::{Controller, Reference, SyncController};
 use nalgebra::{RealField, SVector};
 use pneu_model::{convert, Measurement, Rig};
+use pneu_sim::{NoProbe, Observer, Period, Plan};
 
 /// Periods recorded per trajectory (2 s at Ts = 1 ms).
 pub const PERIODS: usize = 2000;
@@ -46,8 +47,17 @@ impl<T: RealField + Copy, const N: usize> Recording<T, N> {
     }
 }
 
+impl<T: RealField + Copy, const N: usize, C: ?Sized> Observer<T, N, C> for Recording<T, N> {
+    fn observe(&mut self, p: &Period<'_, T, N>, _: &C) {
+        self.measurements.push(*p.measured);
+        self.references.push(*p.reference);
+        self.commands.push(*p.u);
+    }
+}
+
 /// Close the loop on `rig` with `ctrl` for `periods` periods of the paper's
-/// sine-0.25 reference (0.125 sin(2 pi 0.25 t)), recording every period.
+/// sine-0.25 reference (0.125 sin(2 pi 0.25 t)) in the engine
+/// (`pneu_sim::run`), recording every period.
 pub fn record<T, C, const N: usize>(
     mut rig: Rig<T, N>,
     mut ctrl: C,
@@ -58,26 +68,23 @@ where
     C: SyncController<T, N>,
 {
     let traj = Sine::<T>::spec_025();
-    let ts = rig.config().ts;
+    let ts: f64 = nalgebra::try_convert(rig.config().ts).unwrap_or(1e-3);
     let mut rec = Recording {
         measurements: Vec::with_capacity(periods),
         references: Vec::with_capacity(periods),
         commands: Vec::with_capacity(periods),
     };
-    for k in 0..periods {
-        let r = traj.at(ts * convert::<T>(k as f64));
-        let m = rig.measure();
-        let u = ctrl.step(&m, &r);
-        rig.step(&u);
-        rec.measurements.push(m);
-        rec.references.push(r);
-        rec.commands.push(u);
-    }
-    let last = rig.truth();
-    let bound: T = convert(0.2);
+    let outcome = pneu_sim::run(
+        &Plan::plain(periods, ts),
+        |_, t| Ok::<_, std::convert::Infallible>(traj.at(convert(t))),
+        &mut ctrl,
+        &mut rig,
+        &mut rec,
+        &mut NoProbe,
+    );
     assert!(
-        last.x.iter().all(|x| x.is_finite() && x.abs() < bound),
-        "recorded closed loop went astray: {last:?}"
+        matches!(outcome, Ok(o) if o.completed()),
+        "recorded closed loop went astray: {outcome:?}"
     );
     rec
 }

@@ -243,7 +243,7 @@ pub fn robustness_map<'py>(
         .detach(|| pneu::maps::robustness_map(&o))
         .map_err(value_error)?;
     let d = PyDict::new(py);
-    d.set_item("scenario", r.scenario)?;
+    d.set_item("scenario", &r.scenario)?;
     d.set_item("seed", seed)?;
     d.set_item("ts", o.ts)?;
     d.set_item("settle", o.settle)?;

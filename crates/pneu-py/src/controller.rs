@@ -8,8 +8,10 @@ use crate::convert::{
 use crate::rig::extract_measurement;
 use diarc::{Controller, Diagnostics, Reference, SyncController};
 use numpy::{PyArray1, PyArrayMethods};
-use pneu::controllers::AnyController;
-use pneu::runner::ControllerKind;
+use pneu::controllers::{AnyController as AnyN, ControllerKind};
+
+/// The two-axis controller of the Python classes.
+pub type AnyController = AnyN<2>;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
 
@@ -17,28 +19,25 @@ const CONFIG_COPY: &str = "this is a read-only copy of the controller's configur
 changing it would not change the controller; edit cfg = controller.config.copy() and build \
 pneu.Controller(cfg)";
 
-/// The controller kind names.
-pub const KINDS: [&str; 5] = [
+/// The controller kind names (the CLI's, in its order).
+pub const KINDS: [&str; 6] = [
     "diarc",
+    "diarc-tuned",
+    "diarc-tuned-harsh",
     "diarc-uncoupled",
     "pid",
-    "diarc-tuned",
     "diarc-extended",
 ];
 
 /// A controller kind by name.
 pub fn controller_kind(name: &str) -> PyResult<ControllerKind> {
     let norm = name.replace('_', "-").to_lowercase();
-    ControllerKind::suite()
-        .iter()
-        .copied()
-        .find(|k| k.label() == norm)
-        .ok_or_else(|| {
-            value_error(format!(
-                "unknown controller `{name}` (one of: {})",
-                KINDS.join(", ")
-            ))
-        })
+    ControllerKind::parse(&norm).ok_or_else(|| {
+        value_error(format!(
+            "unknown controller `{name}` (one of: {})",
+            KINDS.join(", ")
+        ))
+    })
 }
 
 /// A check of a sample period: finite, in (0, 0.01] s (the CLI's range).
@@ -129,7 +128,7 @@ impl ControllerSpec {
     /// Build the controller at sample period `ts`.
     pub fn build(&self, ts: f64) -> PyResult<AnyController> {
         let c = match self {
-            Self::Kind(k) => pneu::controllers::build(*k, None, ts).map_err(value_error)?,
+            Self::Kind(k) => k.config::<2>(ts).build().map_err(value_error)?,
             Self::Diarc(c) => AnyController::Diarc(
                 Box::new(
                     Controller::new(c.with_ts(ts))
@@ -522,9 +521,20 @@ impl PyController {
         Ok(Some(out))
     }
 
-    /// "diarc" or "pid": the control law.
+    /// The controller's name: the preset it was built from
+    /// ("diarc-tuned", ...), or for a configuration object the law it
+    /// runs ("diarc", "pid", "diarc-extended").
     #[getter]
     fn kind(&self) -> &'static str {
+        if let Some(p) = self.preset {
+            return p;
+        }
+        self.law()
+    }
+
+    /// The control law: "diarc", "pid" or "diarc-extended".
+    #[getter]
+    fn law(&self) -> &'static str {
         match self.ctrl {
             AnyController::Diarc(..) => "diarc",
             AnyController::Pid(_) => "pid",
@@ -539,7 +549,8 @@ impl PyController {
         self.preset
     }
 
-    /// A copy of the configuration (a DiarcConfig or a PidConfig).
+    /// A copy of the configuration (a DiarcConfig, a PidConfig or, for the
+    /// extended controller, its ExtendedConfig).
     #[getter]
     fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         Ok(match &self.ctrl {
@@ -551,11 +562,9 @@ impl PyController {
             AnyController::Pid(p) => {
                 Py::new(py, PyPidConfig::read_only(*p.config(), CONFIG_COPY))?.into_any()
             }
-            AnyController::Extended(e, _) => Py::new(
-                py,
-                PyDiarcConfig::read_only(*e.inner().diarc().config(), CONFIG_COPY),
-            )?
-            .into_any(),
+            AnyController::Extended(e, _) => {
+                Py::new(py, PyExtendedConfig::read_only(*e.config(), CONFIG_COPY))?.into_any()
+            }
         })
     }
 
@@ -587,7 +596,7 @@ impl PyController {
             "Controller({}, ts={:?}, steps={})",
             self.preset
                 .map(|p| format!("'{p}'"))
-                .unwrap_or_else(|| format!("{} (custom)", self.kind())),
+                .unwrap_or_else(|| format!("{} (custom)", self.law())),
             any_ts(&self.ctrl),
             self.steps
         )
@@ -603,7 +612,7 @@ impl PyController {
 #[pyo3(name = "_bench_step")]
 pub fn bench_step(py: Python<'_>, kind: &str, n: usize) -> PyResult<f64> {
     let kind = controller_kind(kind)?;
-    let mut ctrl = pneu::controllers::build(kind, None, 1e-3).map_err(value_error)?;
+    let mut ctrl = kind.config::<2>(1e-3).build().map_err(value_error)?;
     let mut rig = pneu_model::Rig::<f64, 2>::paper_like().with_seed(1);
     let ms: Vec<pneu_model::Measurement<f64, 2>> = (0..64).map(|_| rig.measure()).collect();
     let traj = diarc::trajectory::Sine::<f64>::spec_025();

@@ -192,3 +192,54 @@ pub fn to_py<'py, S: serde::Serialize>(py: Python<'py>, v: &S) -> PyResult<Bound
     let j = serde_json::to_value(v).map_err(|e| value_error(e.to_string()))?;
     json_to_py(py, &j)
 }
+
+/// A Python object (dicts, lists, tuples, numbers, strings, None, NumPy
+/// arrays and scalars) as JSON, to deserialize a Rust value from it.
+pub fn from_py(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
+    use serde_json::Value;
+    if obj.is_none() {
+        return Ok(Value::Null);
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(Value::Bool(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        if let Ok(v) = obj.extract::<i64>() {
+            return Ok(Value::from(v));
+        }
+        return Ok(Value::from(obj.extract::<u64>()?));
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        let v: f64 = obj.extract()?;
+        return serde_json::Number::from_f64(v)
+            .map(Value::Number)
+            .ok_or_else(|| value_error(format!("{v} is not a finite number")));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(Value::String(s.to_str()?.to_string()));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut m = serde_json::Map::new();
+        for (k, v) in d.iter() {
+            let key: String = k.extract().map_err(|_| {
+                type_error(format!("dict keys must be strings, got {}", type_name(&k)))
+            })?;
+            m.insert(key, from_py(py, &v)?);
+        }
+        return Ok(Value::Object(m));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let v: PyResult<Vec<Value>> = obj.try_iter()?.map(|x| from_py(py, &x?)).collect();
+        return Ok(Value::Array(v?));
+    }
+    if obj.hasattr("tolist")? {
+        return from_py(py, &obj.call_method0("tolist")?);
+    }
+    if let Ok(v) = obj.extract::<f64>() {
+        return from_py(py, &pyo3::types::PyFloat::new(py, v).into_any());
+    }
+    Err(type_error(format!(
+        "expected dicts, lists, numbers or strings, got {}",
+        type_name(obj)
+    )))
+}

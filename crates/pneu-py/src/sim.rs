@@ -1,12 +1,12 @@
 //! `simulate`, `run_suite` and the `RunResult` they return.
 //!
-//! Preset scenarios with preset controllers go through
-//! `pneu::runner::run`, the very function behind the `pneu` command, so
-//! their records and metrics are identical to the CLI's. Everything else
-//! (a Trajectory, samples, a Python callable, a configuration object as
-//! controller) runs `pneu::runner::run_loop`, the same loop in the same order (load,
-//! reference, measure, controller step, record the truth, rig step) over the
-//! same pieces.
+//! Everything runs the engine's closed loop (`pneu_sim::engine::run`)
+//! through the root crate's runner: a scenario (a preset, a `Scenario` with
+//! its loads, truth changes, delay and faults, or a reference wrapped in
+//! one) with a named controller or a configuration object goes through
+//! `pneu::runner::run`, the function behind the `pneu` command, so records
+//! and metrics are identical to the CLI's; a Python callable as reference or
+//! an existing `Controller` runs `pneu::runner::run_loop`, the same loop.
 
 use crate::config::{rig_preset, RIG_PRESETS};
 use crate::controller::{check_ts, controller_kind, extract_reference, ControllerSpec};
@@ -15,12 +15,14 @@ use crate::rig::{extract_rig_config, extract_seed};
 use crate::trajectory::{
     extract_load, samples_from_data, scenario_by_name, PyScenario, PyTrajectory, Traj,
 };
-use diarc::Trajectory;
 use numpy::{PyArray1, PyArrayMethods};
+use pneu::controllers::ControllerConfig;
 use pneu::metrics::Metrics;
 use pneu::record::Record;
-use pneu::runner::{self, Outcome, RigPreset, RunOptions, RunResult};
-use pneu::scenario::{LoadStep, PaperFigures, Scenario, NAMES};
+use pneu::runner::{
+    self, ControllerSpec as RunController, Outcome, RigSpec, RunOptions, RunResult,
+};
+use pneu::scenario::{PaperFigures, Scenario, NAMES};
 use pneu_model::Rig;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -37,31 +39,27 @@ pub struct PyRunResult {
     record: Record,
     outcome: Outcome,
     metrics: Option<Metrics>,
-    scenario: String,
+    scenario: Scenario,
     controller: String,
     rig: String,
+    axes: usize,
     ts: f64,
     seed: u64,
     settle: f64,
-    duration: f64,
-    paper: Option<PaperFigures>,
-    load: Option<LoadStep>,
 }
 
 impl PyRunResult {
-    fn from_runner(r: RunResult, rig_label: &str) -> Self {
+    fn from_runner(r: RunResult) -> Self {
         Self {
             outcome: r.outcome,
             metrics: r.metrics,
-            scenario: r.options.scenario.name.into(),
-            controller: r.options.controller.label().into(),
-            rig: rig_label.into(),
+            controller: r.options.controller.label(),
+            rig: r.options.rig.label(),
+            axes: r.options.axes,
             ts: r.options.ts,
-            seed: r.options.seed,
+            seed: r.options.noise_seed(),
             settle: r.options.settle,
-            duration: r.options.scenario.duration,
-            paper: Some(r.options.scenario.paper),
-            load: r.options.scenario.load,
+            scenario: r.options.scenario,
             record: r.record,
         }
     }
@@ -71,14 +69,17 @@ fn col<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)
 }
 
-fn pair<'py>(py: Python<'py>, v: &[Vec<f64>; 2]) -> PyResult<Bound<'py, PyAny>> {
-    let n = v[0].len().min(v[1].len());
-    let mut flat = Vec::with_capacity(2 * n);
-    for (a, b) in v[0].iter().zip(v[1].iter()) {
-        flat.push(*a);
-        flat.push(*b);
+/// Per-axis columns as an n x N array.
+fn pair<'py>(py: Python<'py>, v: &[Vec<f64>]) -> PyResult<Bound<'py, PyAny>> {
+    let axes = v.len();
+    let n = v.iter().map(|c| c.len()).min().unwrap_or(0);
+    let mut flat = Vec::with_capacity(axes * n);
+    for k in 0..n {
+        for c in v {
+            flat.push(c[k]);
+        }
     }
-    Ok(PyArray1::from_vec(py, flat).reshape([n, 2])?.into_any())
+    Ok(PyArray1::from_vec(py, flat).reshape([n, axes])?.into_any())
 }
 
 #[pymethods]
@@ -98,7 +99,28 @@ impl PyRunResult {
     fn xdot_d<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         col(py, &self.record.xdot_d)
     }
-    /// True positions, m (n x 2).
+    /// Measured positions (what the controller was given: noise,
+    /// quantisation, delay, faults), m (n x N).
+    #[getter]
+    fn x_measured<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        pair(py, &self.record.x_measured)
+    }
+    /// Measured velocities, m/s (n x N).
+    #[getter]
+    fn xdot_measured<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        pair(py, &self.record.xdot_measured)
+    }
+    /// Measured chamber a pressures, Pa (n x N).
+    #[getter]
+    fn pa_measured<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        pair(py, &self.record.pa_measured)
+    }
+    /// Measured chamber b pressures, Pa (n x N).
+    #[getter]
+    fn pb_measured<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        pair(py, &self.record.pb_measured)
+    }
+    /// True positions, m (n x N).
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         pair(py, &self.record.x)
@@ -143,7 +165,7 @@ impl PyRunResult {
             .map(|v| v.len())
             .min()
             .unwrap_or(0);
-        let mut flat = Vec::with_capacity(6 * n);
+        let mut flat = Vec::with_capacity(3 * th.len() * n);
         for k in 0..n {
             for a in th.iter() {
                 for c in a.iter() {
@@ -151,7 +173,9 @@ impl PyRunResult {
                 }
             }
         }
-        Ok(PyArray1::from_vec(py, flat).reshape([n, 2, 3])?.into_any())
+        Ok(PyArray1::from_vec(py, flat)
+            .reshape([n, th.len(), 3])?
+            .into_any())
     }
     /// theta2_hat = d_n per axis (n x 2; NaN for PID).
     #[getter]
@@ -210,7 +234,21 @@ impl PyRunResult {
     /// The scenario name ("custom" for other references).
     #[getter]
     fn scenario(&self) -> &str {
-        &self.scenario
+        &self.scenario.name
+    }
+
+    /// The scenario that ran (with its loads, truth changes, delay, faults).
+    #[getter]
+    fn scenario_spec(&self) -> PyScenario {
+        PyScenario {
+            inner: self.scenario.clone(),
+        }
+    }
+
+    /// Number of axes.
+    #[getter]
+    fn axes(&self) -> usize {
+        self.axes
     }
 
     /// The controller label.
@@ -246,30 +284,35 @@ impl PyRunResult {
     /// Requested run length, s.
     #[getter]
     fn duration(&self) -> f64 {
-        self.duration
+        self.scenario.duration
     }
 
-    /// The load step (dict) or None.
+    /// The first load step (dict) or None.
     #[getter]
     fn load_step<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.load)
+        to_py(py, &self.scenario.loads.first())
     }
 
     /// The paper's figures for a preset scenario (dict), else None.
     #[getter]
     fn paper<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.paper)
+        let p = self.scenario.paper;
+        if p == PaperFigures::default() {
+            return Ok(py.None().into_bound(py));
+        }
+        to_py(py, &p)
     }
 
     /// This run as one entry of the CLI's JSON document (`runs[i]`).
     fn to_json<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        d.set_item("scenario", &self.scenario)?;
+        d.set_item("scenario", &self.scenario.name)?;
         d.set_item("controller", &self.controller)?;
         d.set_item("rig", &self.rig)?;
+        d.set_item("axes", self.axes)?;
         d.set_item("ts", self.ts)?;
         d.set_item("seed", self.seed)?;
-        d.set_item("duration_s", self.duration)?;
+        d.set_item("duration_s", self.scenario.duration)?;
         d.set_item("outcome", self.outcome(py)?)?;
         d.set_item("metrics", self.metrics(py)?)?;
         d.set_item("paper", self.paper(py)?)?;
@@ -299,14 +342,22 @@ impl PyRunResult {
     fn __repr__(&self) -> String {
         let status = self.outcome.describe();
         match &self.metrics {
-            Some(m) => format!(
-                "RunResult({} / {} / {}, seed {}, {} periods, {status}: L2[e] {:.3}/{:.3} mm, max|e| {:.3}/{:.3} mm, L2[sigma] {:.3} mm, max|sigma| {:.3} mm)",
-                self.scenario, self.controller, self.rig, self.seed, self.record.len(),
-                m.l2_e[0], m.l2_e[1], m.max_e[0], m.max_e[1], m.l2_sigma, m.max_sigma
-            ),
+            Some(m) => {
+                let j = |v: &[f64]| {
+                    v.iter()
+                        .map(|x| format!("{x:.3}"))
+                        .collect::<Vec<_>>()
+                        .join("/")
+                };
+                format!(
+                    "RunResult({} / {} / {}, seed {}, {} periods, {status}: L2[e] {} mm, max|e| {} mm, L2[sigma] {:.3} mm, max|sigma| {:.3} mm)",
+                    self.scenario.name, self.controller, self.rig, self.seed, self.record.len(),
+                    j(&m.l2_e), j(&m.max_e), m.l2_sigma, m.max_sigma
+                )
+            }
             None => format!(
                 "RunResult({} / {} / {}, seed {}, {} periods, {status})",
-                self.scenario,
+                self.scenario.name,
                 self.controller,
                 self.rig,
                 self.seed,
@@ -317,17 +368,17 @@ impl PyRunResult {
 }
 
 enum RefSpec {
-    Scenario(Scenario),
+    Scenario(Box<Scenario>),
     Traj(Traj),
     Callable(Py<PyAny>),
 }
 
 fn extract_ref(obj: &Bound<'_, PyAny>, ts: f64) -> PyResult<RefSpec> {
     if let Ok(s) = obj.extract::<String>() {
-        return Ok(RefSpec::Scenario(scenario_by_name(&s)?));
+        return Ok(RefSpec::Scenario(Box::new(scenario_by_name(&s)?)));
     }
     if let Ok(s) = obj.cast::<PyScenario>() {
-        return Ok(RefSpec::Scenario(s.get().inner));
+        return Ok(RefSpec::Scenario(Box::new(s.get().inner.clone())));
     }
     if let Ok(t) = obj.cast::<PyTrajectory>() {
         return Ok(RefSpec::Traj(t.get().inner.clone()));
@@ -350,31 +401,59 @@ fn positive_finite(v: f64, name: &str) -> PyResult<f64> {
     }
 }
 
+/// The runner's controller for a Python specification (None: an existing
+/// controller, which runs as it is).
+fn run_controller(spec: &ControllerSpec) -> Option<RunController> {
+    let label = spec.label();
+    Some(match spec {
+        ControllerSpec::Kind(k) => RunController::Kind(*k),
+        ControllerSpec::Diarc(c) => {
+            RunController::Two(Box::new(ControllerConfig::Diarc(**c)), label)
+        }
+        ControllerSpec::Pid(c) => RunController::Two(Box::new(ControllerConfig::Pid(**c)), label),
+        ControllerSpec::Extended(c) => {
+            RunController::Two(Box::new(ControllerConfig::Extended(c.clone())), label)
+        }
+        ControllerSpec::Existing(..) => return None,
+    })
+}
+
+fn axes_arg(axes: usize) -> PyResult<usize> {
+    if runner::AXES.contains(&axes) {
+        Ok(axes)
+    } else {
+        Err(value_error(format!("axes must be 2, 3 or 4, got {axes}")))
+    }
+}
+
 /// Run one closed loop in Rust (without the GIL, except to call a Python
 /// reference function) and return its `RunResult`.
 ///
-/// * `reference`: a scenario name (see `scenarios()`) or `Scenario`; a
+/// * `reference`: a scenario name (see `scenarios()`) or a `Scenario` (with
+///   its loads, truth changes, measurement delay and sensor faults); a
 ///   `Trajectory`; x_d samples at t = k ts (1-D array, n x 4 array of x,
 ///   xdot, xddot, xdddot, or a dict of arrays; missing derivatives by
 ///   finite differences); or a Python callable `f(t) -> (x, xdot, xddot,
-///   xdddot)` (called once per period with the GIL taken: slower).
-/// * `controller`: "diarc", "diarc-uncoupled", "pid", a `DiarcConfig`, a
-///   `PidConfig` or a `Controller` (its configuration, from a fresh state).
+///   xdddot)` (called once per period with the GIL taken: slower; two axes).
+/// * `controller`: a name ("diarc", "diarc-tuned", "diarc-tuned-harsh",
+///   "diarc-uncoupled", "pid", "diarc-extended"), a `DiarcConfig`, a
+///   `PidConfig`, an `ExtendedConfig` or a `Controller` (its configuration,
+///   from a fresh state).
 /// * `rig`: "paper-like", "ideal", "harsh" or a `RigConfig` (its `ts` is
 ///   replaced by the run's).
 /// * `duration` (s): default the scenario's or the samples' length;
 ///   required for a Trajectory or a callable.
 /// * `ts` (s, in (0, 0.01]): default 1 ms, or the `ts` of a configuration
 ///   object given as controller; it overrides the configurations' own.
-/// * `seed`: sensor-noise seed (default 1, like the CLI).
-/// * `settle` (s): the metrics use t >= settle (default 2).
-/// * `load`: None (the scenario's load step, if any), False (none), or a
-///   load step (axis, force N, start s, end s) / dict.
-///
-/// A preset scenario with a preset controller runs `pneu::runner::run`,
-/// the function behind the `pneu` command: same records, same metrics.
+/// * `seed`: sensor-noise seed (default 1, like the CLI; a scenario's own
+///   `seed` takes precedence).
+/// * `settle` (s): the metrics use t >= settle (default the scenario's, 2 s);
+///   it must be shorter than the run.
+/// * `load`: None (the scenario's loads), False (none), or a load step
+///   (axis, force N, start s, end s) / dict.
+/// * `axes`: number of cylinders, 2..4 (presets and names only for 3 and 4).
 #[pyfunction]
-#[pyo3(signature = (reference, controller = None, rig = None, *, duration = None, ts = None, seed = None, settle = 2.0, load = None))]
+#[pyo3(signature = (reference, controller = None, rig = None, *, duration = None, ts = None, seed = None, settle = None, load = None, axes = 2))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -384,120 +463,128 @@ pub fn simulate(
     duration: Option<f64>,
     ts: Option<f64>,
     seed: Option<&Bound<'_, PyAny>>,
-    settle: f64,
+    settle: Option<f64>,
     load: Option<&Bound<'_, PyAny>>,
+    axes: usize,
 ) -> PyResult<PyRunResult> {
+    let axes = axes_arg(axes)?;
     let spec = match controller {
         Some(c) if !c.is_none() => ControllerSpec::extract(c)?,
-        _ => ControllerSpec::Kind(pneu::runner::ControllerKind::Diarc),
+        _ => ControllerSpec::Kind(pneu::controllers::ControllerKind::Diarc),
     };
     let ts = check_ts(ts.or(spec.own_ts()).unwrap_or(1e-3))?;
-    let (rig_cfg, preset) = match rig {
-        Some(r) if !r.is_none() => extract_rig_config(r)?,
-        _ => (RigPreset::PaperLike.config(ts), Some(RigPreset::PaperLike)),
+    let rig_spec = match rig {
+        Some(r) if !r.is_none() => match extract_rig_config(r)? {
+            (_, Some(p)) => RigSpec::Preset(p),
+            (c, None) => RigSpec::Two(Box::new(c), "custom".into()),
+        },
+        _ => RigSpec::Preset(pneu::runner::RigPreset::PaperLike),
     };
-    let rig_label = preset.map(|p| p.label()).unwrap_or("custom");
     let seed = match seed {
         Some(s) if !s.is_none() => extract_seed(s)?,
         _ => 1,
     };
-    if !(settle >= 0.0 && settle.is_finite()) {
-        return Err(value_error(format!(
-            "settle must be >= 0 and finite, got {settle}"
-        )));
-    }
     let refspec = extract_ref(reference, ts)?;
-    let load_override: Option<Option<LoadStep>> = match load {
-        None => None,
-        Some(l) if l.is_none() => None,
+    let (mut scenario, callable) = match refspec {
+        RefSpec::Scenario(s) => (*s, None),
+        RefSpec::Traj(t) => {
+            let d = match (duration, t.sampled_duration()) {
+                (Some(d), _) => d,
+                (None, Some(d)) => d,
+                (None, None) => {
+                    return Err(value_error(
+                        "duration is required for a Trajectory reference",
+                    ))
+                }
+            };
+            (Scenario::new("custom", t, d), None)
+        }
+        RefSpec::Callable(f) => {
+            let d = duration
+                .ok_or_else(|| value_error("duration is required for a callable reference"))?;
+            (Scenario::new("custom", Traj::Constant(0.0), d), Some(f))
+        }
+    };
+    if let Some(d) = duration {
+        scenario.duration = positive_finite(d, "duration")?;
+    }
+    if let Some(s) = settle {
+        scenario.settle = s;
+    }
+    match load {
+        None => {}
+        Some(l) if l.is_none() => {}
         Some(l) if l.is_instance_of::<pyo3::types::PyBool>() => {
             if l.extract::<bool>()? {
                 return Err(type_error(
                     "load: True is not a load step (use None, False or (axis, force, start, end))",
                 ));
             }
-            Some(None)
+            scenario.loads.clear();
+            scenario.load_phase = None;
         }
-        Some(l) => Some(Some(extract_load(l)?)),
-    };
-    let duration = match (&refspec, duration) {
-        (_, Some(d)) => positive_finite(d, "duration")?,
-        (RefSpec::Scenario(s), None) => s.duration,
-        (RefSpec::Traj(t), None) => t
-            .sampled_duration()
-            .ok_or_else(|| value_error("duration is required for a Trajectory reference"))?,
-        (RefSpec::Callable(_), None) => {
-            return Err(value_error("duration is required for a callable reference"))
+        Some(l) => {
+            scenario.loads = vec![extract_load(l)?];
+            scenario.load_phase = None;
         }
-    };
-    let n = (duration / ts).round();
+    }
+    let n = (scenario.duration / ts).round();
     if !(n >= 1.0) || n > MAX_STEPS as f64 {
         return Err(value_error(format!(
             "duration / ts must give between 1 and {MAX_STEPS} periods, got {n}"
         )));
     }
     let n = n as usize;
+    let half = pneu_model::PlantModel::<f64>::paper()
+        .cylinder
+        .half_stroke();
+    if callable.is_none() {
+        scenario.validate(axes, half).map_err(value_error)?;
+    } else if !(scenario.settle >= 0.0 && scenario.settle < scenario.duration) {
+        return Err(value_error(format!(
+            "settle must be >= 0 and shorter than the duration ({} s), got {}",
+            scenario.duration, scenario.settle
+        )));
+    }
+    let settle = scenario.settle;
 
     // The runner itself, when it can run this.
-    let runner_controller = match &spec {
-        ControllerSpec::Kind(k) => Some((*k, None)),
-        ControllerSpec::Diarc(c) => Some((pneu::runner::ControllerKind::Diarc, Some(**c))),
-        _ => None,
-    };
-    if let (RefSpec::Scenario(sc), Some((kind, diarc_config))) = (&refspec, runner_controller) {
-        let mut sc = *sc;
-        sc.duration = duration;
-        if let Some(l) = load_override {
-            sc.load = l;
-        }
+    if let (None, Some(controller)) = (&callable, run_controller(&spec)) {
         let opts = RunOptions {
-            scenario: sc,
-            controller: kind,
-            rig: preset.unwrap_or(RigPreset::PaperLike),
-            rig_config: if preset.is_none() {
-                Some(rig_cfg)
-            } else {
-                None
-            },
-            diarc_config,
+            scenario,
+            controller,
+            rig: rig_spec,
+            axes,
             ts,
             seed,
             settle,
         };
-        if let Some(c) = opts.rig_config {
-            let mut c = c;
-            c.ts = ts;
-            c.validate()
-                .map_err(|e| value_error(format!("RigConfig: {e}")))?;
-        }
         let r = py.detach(|| runner::run(&opts));
         if let Outcome::Diverged { reason, .. } = &r.outcome {
             if r.record.is_empty() {
                 return Err(value_error(reason.clone()));
             }
         }
-        let mut res = PyRunResult::from_runner(r, rig_label);
-        res.controller = spec.label();
-        return Ok(res);
+        return Ok(PyRunResult::from_runner(r));
     }
 
-    // The same loop over anything else.
+    // The same loop with an existing controller or a Python reference.
+    if axes != 2 {
+        return Err(value_error(
+            "axes: a Python callable reference or an existing Controller runs two axes",
+        ));
+    }
     let ctrl = spec.build(ts)?;
-    let mut cfg = rig_cfg;
-    cfg.ts = ts;
-    let rig_sim = Rig::new(cfg, seed).map_err(|e| value_error(format!("RigConfig: {e}")))?;
-    let (scenario_name, paper, default_load) = match &refspec {
-        RefSpec::Scenario(s) => (s.name.to_string(), Some(s.paper), s.load),
-        _ => ("custom".to_string(), None, None),
-    };
-    let load_step = load_override.unwrap_or(default_load);
-    let (outcome, record, metrics) = match refspec {
-        RefSpec::Scenario(sc) => {
-            let traj = sc.reference;
+    let rig_cfg = rig_spec.config::<2>(ts).map_err(value_error)?;
+    let rig_sim = Rig::new(rig_cfg, scenario.seed.unwrap_or(seed))
+        .map_err(|e| value_error(format!("RigConfig: {e}")))?;
+    let (outcome, record, metrics) = match callable {
+        None => {
+            let traj = scenario.reference.clone();
             py.detach(|| {
-                runner::run_loop::<std::convert::Infallible>(
-                    &mut |_, t| Ok(traj.at(t)),
-                    load_step,
+                runner::run_loop::<std::convert::Infallible, 2>(
+                    &mut |_, t| Ok(diarc::Trajectory::at(&traj, t)),
+                    &scenario,
                     ctrl,
                     rig_sim,
                     n,
@@ -507,21 +594,8 @@ pub fn simulate(
             })
             .unwrap_or_else(|e| match e {})
         }
-        RefSpec::Traj(traj) => py
-            .detach(|| {
-                runner::run_loop::<std::convert::Infallible>(
-                    &mut |_, t| Ok(traj.at(t)),
-                    load_step,
-                    ctrl,
-                    rig_sim,
-                    n,
-                    ts,
-                    settle,
-                )
-            })
-            .unwrap_or_else(|e| match e {}),
-        RefSpec::Callable(f) => py.detach(|| {
-            runner::run_loop::<PyErr>(
+        Some(f) => py.detach(|| {
+            runner::run_loop::<PyErr, 2>(
                 &mut |k, t| {
                     Python::attach(|py| {
                         if k % 1024 == 1023 {
@@ -538,7 +612,7 @@ pub fn simulate(
                         })
                     })
                 },
-                load_step,
+                &scenario,
                 ctrl,
                 rig_sim,
                 n,
@@ -551,73 +625,82 @@ pub fn simulate(
         record,
         outcome,
         metrics,
-        scenario: scenario_name,
         controller: spec.label(),
-        rig: rig_label.into(),
+        rig: rig_spec.label(),
+        axes: 2,
         ts,
-        seed,
+        seed: scenario.seed.unwrap_or(seed),
         settle,
-        duration,
-        paper,
-        load: load_step,
+        scenario,
     })
 }
 
 /// Run scenarios x controllers in parallel on all cores (the CLI's suite,
 /// `pneu::runner::run_all`, without the GIL) and return the results in
-/// scenario-major order. Defaults: every scenario, the three controllers.
+/// scenario-major order. Defaults: every scenario, the suite's controllers
+/// (diarc, diarc-uncoupled, pid, diarc-tuned, diarc-extended).
 #[pyfunction]
-#[pyo3(signature = (scenarios = None, controllers = None, rig = "paper-like", *, ts = 1e-3, seed = None, settle = 2.0))]
+#[pyo3(signature = (scenarios = None, controllers = None, rig = "paper-like", *, ts = 1e-3, seed = None, settle = None, axes = 2))]
+#[allow(clippy::too_many_arguments)]
 pub fn run_suite(
     py: Python<'_>,
-    scenarios: Option<Vec<String>>,
+    scenarios: Option<Vec<Bound<'_, PyAny>>>,
     controllers: Option<Vec<String>>,
     rig: &str,
     ts: f64,
     seed: Option<&Bound<'_, PyAny>>,
-    settle: f64,
+    settle: Option<f64>,
+    axes: usize,
 ) -> PyResult<Vec<PyRunResult>> {
     let ts = check_ts(ts)?;
-    if !(settle >= 0.0 && settle.is_finite()) {
-        return Err(value_error(format!(
-            "settle must be >= 0 and finite, got {settle}"
-        )));
-    }
+    let axes = axes_arg(axes)?;
     let seed = match seed {
         Some(s) if !s.is_none() => extract_seed(s)?,
         _ => 1,
     };
     let preset = rig_preset(rig)?;
-    let names: Vec<String> =
-        scenarios.unwrap_or_else(|| NAMES.iter().map(|s| s.to_string()).collect());
+    let scs: Vec<Scenario> = match scenarios {
+        None => Scenario::all(),
+        Some(v) => v
+            .iter()
+            .map(|o| {
+                if let Ok(s) = o.cast::<PyScenario>() {
+                    Ok(s.get().inner.clone())
+                } else {
+                    scenario_by_name(&o.extract::<String>()?)
+                }
+            })
+            .collect::<PyResult<_>>()?,
+    };
     let kinds = match controllers {
         Some(c) => c
             .iter()
             .map(|k| controller_kind(k))
             .collect::<PyResult<Vec<_>>>()?,
-        None => pneu::runner::ControllerKind::suite().to_vec(),
+        None => pneu::controllers::ControllerKind::suite().to_vec(),
     };
+    let half = pneu_model::PlantModel::<f64>::paper()
+        .cylinder
+        .half_stroke();
     let mut jobs = Vec::new();
-    for n in &names {
-        let sc = scenario_by_name(n)?;
+    for sc in &scs {
+        let mut sc = sc.clone();
+        if let Some(s) = settle {
+            sc.settle = s;
+        }
+        sc.validate(axes, half).map_err(value_error)?;
         for k in &kinds {
             jobs.push(RunOptions {
-                scenario: sc,
-                controller: *k,
-                rig: preset,
-                rig_config: None,
-                diarc_config: None,
+                rig: RigSpec::Preset(preset),
+                axes,
                 ts,
                 seed,
-                settle,
+                ..RunOptions::new(sc.clone(), *k)
             });
         }
     }
     let results = py.detach(|| runner::run_all(&jobs, |_, _, _| {}));
-    Ok(results
-        .into_iter()
-        .map(|r| PyRunResult::from_runner(r, preset.label()))
-        .collect())
+    Ok(results.into_iter().map(PyRunResult::from_runner).collect())
 }
 
 /// The scenario preset names, in suite order.

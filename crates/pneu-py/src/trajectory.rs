@@ -1,183 +1,14 @@
 //! Reference trajectories and the paper's scenarios.
 
 use crate::convert::{float, float_vec, to_py, type_error, type_name, value_error};
-use diarc::trajectory::{
-    Constant, Delayed, Hold, MultiSine, Offset, Sine, SmoothMove, SmoothSteps, Trajectory,
-};
-use diarc::Reference;
+use diarc::trajectory::{MultiSine, Sine, SmoothMove, Trajectory};
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
-use pneu::scenario::{LoadStep, Scenario, ScenarioReference, NAMES};
+use pneu::scenario::{LoadStep, Scenario, NAMES};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::sync::Arc;
 
-/// Sampled reference: x_d and its derivatives at t = k ts.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Samples {
-    /// Sample spacing, s.
-    pub ts: f64,
-    /// x, xdot, xddot, xdddot per sample.
-    pub v: [Vec<f64>; 4],
-}
-
-impl Samples {
-    fn at(&self, t: f64) -> Reference<f64> {
-        let n = self.v[0].len();
-        let get = |k: usize| Reference {
-            x: self.v[0][k],
-            xdot: self.v[1][k],
-            xddot: self.v[2][k],
-            xdddot: self.v[3][k],
-        };
-        if n == 0 || t.is_nan() {
-            return Reference::hold(f64::NAN);
-        }
-        let pos = t / self.ts;
-        if !(pos > 0.0) {
-            return get(0);
-        }
-        let k = pos.round();
-        if (pos - k).abs() <= 1e-9 * pos.max(1.0) {
-            let k = k as usize;
-            return if k < n {
-                get(k)
-            } else {
-                Reference::hold(self.v[0][n - 1])
-            };
-        }
-        let k0 = pos.floor() as usize;
-        if k0 + 1 >= n {
-            return Reference::hold(self.v[0][n - 1]);
-        }
-        let w = pos - k0 as f64;
-        let lerp = |c: &Vec<f64>| c[k0] + (c[k0 + 1] - c[k0]) * w;
-        Reference {
-            x: lerp(&self.v[0]),
-            xdot: lerp(&self.v[1]),
-            xddot: lerp(&self.v[2]),
-            xdddot: lerp(&self.v[3]),
-        }
-    }
-
-    /// Duration covered by the samples, s.
-    pub fn duration(&self) -> f64 {
-        self.v[0].len() as f64 * self.ts
-    }
-}
-
-/// Second-order numerical derivative (central inside, one-sided second
-/// order at the ends; `numpy.gradient(v, h, edge_order=2)`).
-pub fn gradient(v: &[f64], h: f64) -> Vec<f64> {
-    let n = v.len();
-    match n {
-        0 => vec![],
-        1 => vec![0.0],
-        2 => {
-            let d = (v[1] - v[0]) / h;
-            vec![d, d]
-        }
-        _ => {
-            let mut d = vec![0.0; n];
-            for k in 1..n - 1 {
-                d[k] = (v[k + 1] - v[k - 1]) / (2.0 * h);
-            }
-            d[0] = (-3.0 * v[0] + 4.0 * v[1] - v[2]) / (2.0 * h);
-            d[n - 1] = (3.0 * v[n - 1] - 4.0 * v[n - 2] + v[n - 3]) / (2.0 * h);
-            d
-        }
-    }
-}
-
-/// Any reference the package can evaluate in Rust.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Traj {
-    /// A scenario's reference.
-    Scenario(ScenarioReference),
-    /// One sine.
-    Sine(Sine<f64>),
-    /// A sum of sines.
-    MultiSine(MultiSine<f64>),
-    /// Smooth steps with dwells.
-    SmoothSteps(SmoothSteps<f64>),
-    /// One smooth move.
-    SmoothMove(SmoothMove<f64>),
-    /// A constant position.
-    Constant(f64),
-    /// Samples.
-    Samples(Arc<Samples>),
-    /// Shifted in position.
-    Offset(Box<Traj>, f64),
-    /// Started late.
-    Delayed(Box<Traj>, f64),
-    /// Held after a time.
-    Hold(Box<Traj>, f64),
-}
-
-impl Trajectory<f64> for Traj {
-    fn at(&self, t: f64) -> Reference<f64> {
-        match self {
-            Traj::Scenario(s) => s.at(t),
-            Traj::Sine(s) => s.at(t),
-            Traj::MultiSine(s) => s.at(t),
-            Traj::SmoothSteps(s) => s.at(t),
-            Traj::SmoothMove(s) => s.at(t),
-            Traj::Constant(x) => Constant(*x).at(t),
-            Traj::Samples(s) => s.at(t),
-            Traj::Offset(inner, o) => Offset {
-                inner: inner.as_ref(),
-                offset: *o,
-            }
-            .at(t),
-            Traj::Delayed(inner, d) => Delayed {
-                inner: inner.as_ref(),
-                delay: *d,
-            }
-            .at(t),
-            Traj::Hold(inner, d) => Hold {
-                inner: inner.as_ref(),
-                duration: *d,
-            }
-            .at(t),
-        }
-    }
-}
-
-impl Traj {
-    fn describe(&self) -> String {
-        match self {
-            Traj::Scenario(ScenarioReference::Sine(s)) | Traj::Sine(s) => format!(
-                "sine(amplitude={:?}, frequency_hz={:?}, phase={:?}, offset={:?})",
-                s.amplitude, s.frequency_hz, s.phase, s.offset
-            ),
-            Traj::Scenario(ScenarioReference::MultiSine(m)) | Traj::MultiSine(m) => {
-                format!("multisine({} components)", m.components().len())
-            }
-            Traj::Scenario(ScenarioReference::SmoothSteps(_)) | Traj::SmoothSteps(_) => {
-                "smooth_steps(...)".into()
-            }
-            Traj::SmoothMove(m) => format!(
-                "smooth_move(start={:?}, end={:?}, duration={:?})",
-                m.from(),
-                m.to(),
-                m.duration()
-            ),
-            Traj::Constant(x) => format!("constant({x:?})"),
-            Traj::Samples(s) => format!("samples(n={}, ts={:?})", s.v[0].len(), s.ts),
-            Traj::Offset(i, o) => format!("{}.offset({o:?})", i.describe()),
-            Traj::Delayed(i, d) => format!("{}.delayed({d:?})", i.describe()),
-            Traj::Hold(i, d) => format!("{}.hold_after({d:?})", i.describe()),
-        }
-    }
-
-    /// The natural length of a sampled reference.
-    pub fn sampled_duration(&self) -> Option<f64> {
-        match self {
-            Traj::Samples(s) => Some(s.duration()),
-            Traj::Offset(i, _) => i.sampled_duration(),
-            _ => None,
-        }
-    }
-}
+pub use pneu::reference::{gradient, MoveParams, Samples, StepsParams, Traj};
 
 fn finite(v: f64, name: &str) -> PyResult<f64> {
     if v.is_finite() {
@@ -281,7 +112,15 @@ impl PyTrajectory {
         let m = SmoothMove::new(start, end, v_max, a_max)
             .map_err(|e| value_error(format!("Trajectory.smooth_move: {e}")))?;
         Ok(Self {
-            inner: Traj::SmoothMove(m),
+            inner: Traj::SmoothMove(
+                m,
+                MoveParams {
+                    from: start,
+                    to: end,
+                    v_max,
+                    a_max,
+                },
+            ),
         })
     }
 
@@ -299,25 +138,17 @@ impl PyTrajectory {
         a_max: Option<f64>,
         dwell: Option<f64>,
     ) -> PyResult<Self> {
-        if [start, high, low, v_max, a_max, dwell]
-            .iter()
-            .all(|v| v.is_none())
-        {
-            return Ok(Self {
-                inner: Traj::SmoothSteps(SmoothSteps::spec()),
-            });
-        }
-        let s = SmoothSteps::new(
-            start.unwrap_or(0.0),
-            high.unwrap_or(0.1),
-            low.unwrap_or(-0.1),
-            v_max.unwrap_or(0.3),
-            a_max.unwrap_or(0.75 * std::f64::consts::PI),
-            dwell.unwrap_or(2.0),
-        )
-        .map_err(|e| value_error(format!("Trajectory.smooth_steps: {e}")))?;
+        let p = StepsParams::paper();
+        let p = StepsParams {
+            start: start.unwrap_or(p.start),
+            high: high.unwrap_or(p.high),
+            low: low.unwrap_or(p.low),
+            v_max: v_max.unwrap_or(p.v_max),
+            a_max: a_max.unwrap_or(p.a_max),
+            dwell: dwell.unwrap_or(p.dwell),
+        };
         Ok(Self {
-            inner: Traj::SmoothSteps(s),
+            inner: Traj::smooth_steps(p).map_err(|e| value_error(format!("Trajectory.{e}")))?,
         })
     }
 
@@ -421,49 +252,21 @@ pub fn samples_from(
     derivs: [Option<&Bound<'_, PyAny>>; 3],
     ts: f64,
 ) -> PyResult<Samples> {
-    if !(ts > 0.0 && ts.is_finite()) {
-        return Err(value_error(format!(
-            "ts must be positive and finite, got {ts}"
-        )));
-    }
     let x = float_vec(x, "x")?;
-    if x.is_empty() {
-        return Err(value_error("x: the reference needs at least one sample"));
-    }
-    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-        return Err(value_error(format!("x: sample {i} is not finite")));
-    }
     let names = ["xdot", "xddot", "xdddot"];
-    let mut cols: [Vec<f64>; 4] = [x, vec![], vec![], vec![]];
+    let mut cols: [Option<Vec<f64>>; 3] = [None, None, None];
     for (i, d) in derivs.iter().enumerate() {
-        cols[i + 1] = match d {
-            Some(o) if !o.is_none() => {
-                let v = float_vec(o, names[i])?;
-                if v.len() != cols[0].len() {
-                    return Err(value_error(format!(
-                        "{}: expected {} samples (as many as x), got {}",
-                        names[i],
-                        cols[0].len(),
-                        v.len()
-                    )));
-                }
-                if let Some(k) = v.iter().position(|v| !v.is_finite()) {
-                    return Err(value_error(format!(
-                        "{}: sample {k} is not finite",
-                        names[i]
-                    )));
-                }
-                v
+        if let Some(o) = d {
+            if !o.is_none() {
+                cols[i] = Some(float_vec(o, names[i])?);
             }
-            _ => gradient(&cols[i], ts),
-        };
+        }
     }
-    Ok(Samples { ts, v: cols })
+    Samples::new(ts, x, cols).map_err(value_error)
 }
 
-/// A reference from array-like data: a 1-D array (x_d samples), an n x 4
-/// array (x, xdot, xddot, xdddot per row) or a dict of arrays with the keys
-/// x and optionally xdot, xddot, xdddot.
+/// Samples from a 1-D array of x_d, an n x 4 array (x, xdot, xddot,
+/// xdddot) or a dict of arrays.
 pub fn samples_from_data(obj: &Bound<'_, PyAny>, ts: f64) -> PyResult<Samples> {
     if let Ok(d) = obj.cast::<PyDict>() {
         let x = d.get_item("x")?.ok_or_else(|| {
@@ -514,17 +317,29 @@ pub fn scenario_by_name(name: &str) -> PyResult<Scenario> {
     })
 }
 
-/// One of the paper's experiments: reference, duration, load step and the
-/// figures the paper published. `Scenario(name)`; see `pneu.scenarios()`.
+/// A scenario: reference, duration, settling window, loads, rig-truth
+/// changes, measurement delay, sensor faults, noise seed (the same data as
+/// the CLI's scenario files).
+///
+/// `Scenario("sine-0.25")` is a preset; `Scenario.from_file(path)` reads a JSON
+/// or TOML file, `Scenario.from_json(text)` / `from_dict(d)` parse one;
+/// `Scenario.build(name, reference, duration, **fields)` builds one from a
+/// `Trajectory` (or a preset's name) and the file's fields as keywords.
+/// `save(path)`, `to_json()`, `to_dict()` write it back.
 #[pyclass(module = "pneu._pneu", name = "Scenario", frozen)]
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub struct PyScenario {
     /// The Rust scenario.
     pub inner: Scenario,
 }
 
+fn json_error(what: &str, e: impl std::fmt::Display) -> PyErr {
+    value_error(format!("{what}: {e}"))
+}
+
 #[pymethods]
 impl PyScenario {
+    /// A preset by name.
     #[new]
     fn py_new(name: &str) -> PyResult<Self> {
         Ok(Self {
@@ -532,16 +347,125 @@ impl PyScenario {
         })
     }
 
-    /// Preset name.
-    #[getter]
-    fn name(&self) -> &'static str {
-        self.inner.name
+    /// A scenario from a reference and the file's fields as keywords:
+    /// `settle`, `loads` (list of dicts axis/force/start/end), `load_phase`
+    /// ([start, end]), `truth` (list of dicts at/axis/field/value), `delay`
+    /// (dict position/velocity/pressure/supply, periods), `faults` (list of
+    /// dicts axis/channel/kind/start/duration), `seed`, `description`.
+    #[staticmethod]
+    #[pyo3(signature = (name, reference, duration, **fields))]
+    fn build(
+        py: Python<'_>,
+        name: &str,
+        reference: &Bound<'_, PyAny>,
+        duration: f64,
+        fields: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let traj = if let Ok(t) = reference.cast::<PyTrajectory>() {
+            t.get().inner.clone()
+        } else if let Ok(n) = reference.extract::<String>() {
+            scenario_by_name(&n)?.reference
+        } else {
+            return Err(type_error(format!(
+                "Scenario.build: reference must be a Trajectory or a preset's name, got {}",
+                type_name(reference)
+            )));
+        };
+        let base = Scenario::new(name, traj, duration);
+        let mut v = serde_json::to_value(&base).map_err(|e| json_error("Scenario", e))?;
+        if let Some(f) = fields {
+            let extra: serde_json::Value = crate::convert::from_py(py, f.as_any())?;
+            if let (Some(obj), Some(add)) = (v.as_object_mut(), extra.as_object()) {
+                for (k, x) in add {
+                    obj.insert(k.clone(), x.clone());
+                }
+            }
+        }
+        let inner: Scenario = serde_json::from_value(v).map_err(|e| json_error("Scenario", e))?;
+        Ok(Self { inner })
     }
 
-    /// The reference in words.
+    /// Read a scenario file (JSON, or TOML for `.toml`).
+    #[staticmethod]
+    fn from_file(path: std::path::PathBuf) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scenario::load(&path).map_err(value_error)?,
+        })
+    }
+
+    /// Parse a scenario from JSON text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scenario::parse(text, false).map_err(|e| json_error("Scenario", e))?,
+        })
+    }
+
+    /// Parse a scenario from TOML text.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<Self> {
+        Ok(Self {
+            inner: Scenario::parse(text, true).map_err(|e| json_error("Scenario", e))?,
+        })
+    }
+
+    /// A scenario from a dict (the file's structure).
+    #[staticmethod]
+    fn from_dict(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let v: serde_json::Value = crate::convert::from_py(py, d)?;
+        Ok(Self {
+            inner: serde_json::from_value(v).map_err(|e| json_error("Scenario", e))?,
+        })
+    }
+
+    /// Write the scenario file (TOML for `.toml`, else JSON).
+    fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
+        self.inner.save(&path).map_err(value_error)
+    }
+
+    /// The scenario as JSON text.
+    fn to_json(&self) -> PyResult<String> {
+        self.inner.to_json().map_err(value_error)
+    }
+
+    /// The scenario as TOML text.
+    fn to_toml(&self) -> PyResult<String> {
+        self.inner.to_toml().map_err(value_error)
+    }
+
+    /// The scenario as a dict (the file's structure).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner)
+    }
+
+    /// A copy with fields replaced (the keywords of `build`, plus
+    /// `duration`, `name`).
+    #[pyo3(signature = (**fields))]
+    fn replace(&self, py: Python<'_>, fields: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let mut v = serde_json::to_value(&self.inner).map_err(|e| json_error("Scenario", e))?;
+        if let Some(f) = fields {
+            let extra: serde_json::Value = crate::convert::from_py(py, f.as_any())?;
+            if let (Some(obj), Some(add)) = (v.as_object_mut(), extra.as_object()) {
+                for (k, x) in add {
+                    obj.insert(k.clone(), x.clone());
+                }
+            }
+        }
+        Ok(Self {
+            inner: serde_json::from_value(v).map_err(|e| json_error("Scenario.replace", e))?,
+        })
+    }
+
+    /// The name.
     #[getter]
-    fn description(&self) -> &'static str {
-        self.inner.description
+    fn name(&self) -> String {
+        self.inner.name.clone()
+    }
+
+    /// What it is, in words.
+    #[getter]
+    fn description(&self) -> String {
+        self.inner.description.clone()
     }
 
     /// Run length, s.
@@ -550,29 +474,66 @@ impl PyScenario {
         self.inner.duration
     }
 
-    /// The reference as a Trajectory (callable: `sc.reference(t)`).
+    /// Settling window of the metrics, s.
+    #[getter]
+    fn settle(&self) -> f64 {
+        self.inner.settle
+    }
+
+    /// The reference trajectory.
     #[getter]
     fn reference(&self) -> PyTrajectory {
         PyTrajectory {
-            inner: Traj::Scenario(self.inner.reference),
+            inner: self.inner.reference.clone(),
         }
     }
 
-    /// The load step as a dict (axis, force N, start s, end s), or None.
+    /// The first load step (dict) or None.
     #[getter]
     fn load<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.inner.load)
+        to_py(py, &self.inner.loads.first())
     }
 
-    /// The paper's published figures (mm), as in the CLI's JSON.
+    /// Every load (list of dicts).
+    #[getter]
+    fn loads<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.loads)
+    }
+
+    /// The rig-truth changes (list of dicts).
+    #[getter]
+    fn truth<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.truth)
+    }
+
+    /// The measurement delay per signal kind, periods (dict).
+    #[getter]
+    fn delay<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.delay)
+    }
+
+    /// The sensor faults (list of dicts).
+    #[getter]
+    fn faults<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.inner.faults)
+    }
+
+    /// The noise seed the scenario fixes, or None.
+    #[getter]
+    fn seed(&self) -> Option<u64> {
+        self.inner.seed
+    }
+
+    /// The paper's figures (dict).
     #[getter]
     fn paper<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.inner.paper)
     }
 
-    /// The load force on each axis at time `t` (N).
-    fn load_at<'py>(&self, py: Python<'py>, t: f64) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.load_at(t))
+    /// The load force on each of `axes` axes at `t`, N.
+    #[pyo3(signature = (t, axes = 2))]
+    fn load_at<'py>(&self, py: Python<'py>, t: f64, axes: usize) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.load_at(t, axes))
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
@@ -582,8 +543,9 @@ impl PyScenario {
             .unwrap_or(false)
     }
 
-    fn __getnewargs__(&self) -> (&'static str,) {
-        (self.inner.name,)
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let cls = slf.getattr("from_json")?;
+        Ok((cls, (slf.get().to_json()?,)))
     }
 
     fn __repr__(&self) -> String {

@@ -262,7 +262,13 @@ pub const fn ring_pairs(n: usize) -> usize {
 /// N} (entries past [`ring_pairs`] are zero).
 pub fn ring_sigma<T: RealField + Copy, const N: usize>(e: &SVector<T, N>) -> SVector<T, N> {
     let p = ring_pairs(N);
-    SVector::from_fn(|i, _| if i < p { e[i] - e[(i + 1) % N] } else { T::zero() })
+    SVector::from_fn(|i, _| {
+        if i < p {
+            e[i] - e[(i + 1) % N]
+        } else {
+            T::zero()
+        }
+    })
 }
 
 /// The metrics, accumulated period by period.

@@ -10,8 +10,8 @@
 //! Allocation-free: the delay line is a fixed ring of
 //! [`MAX_DELAY`]` + 1` measurements, the faults a caller's slice.
 
-use pneu_model::Measurement;
 use nalgebra::RealField;
+use pneu_model::Measurement;
 
 /// Longest measurement delay, periods.
 pub const MAX_DELAY: usize = 8;

@@ -31,12 +31,22 @@ fn check_sane<T: Into<f64> + Copy + core::fmt::Debug>(
     for v in max {
         assert!(v < 3.0 * MM, "{name}: max {v} m");
     }
-    for (r, x) in rms.iter().zip(max.iter()) {
-        assert!(r <= x, "{name}: rms above max");
-    }
-    assert!(m.at_limit <= 2 * m.periods);
-    assert!(m.mean_abs_du.into().is_finite() && m.mean_abs_du.into() >= 0.0);
-    assert!(m.air.into() > 0.0 && m.air.into().is_finite());
+    // The paper's gains drive the valve bang-bang (the README's suite:
+    // 95.8 % of axis-periods at a limit, 1.39 V mean |du|, 24.3 g/s of air on
+    // the 20 s run): the same character over this run's window.
+    let window_axis_periods = 2 * m.samples;
+    let at_limit = m.at_limit as f64 / window_axis_periods as f64;
+    assert!(
+        (0.9..=0.99).contains(&at_limit),
+        "{name}: at limit {at_limit}"
+    );
+    let du: f64 = m.mean_abs_du.into();
+    assert!((1.0..=2.0).contains(&du), "{name}: mean |du| {du} V");
+    let air_g_s = m.air.into() * 1e3 / (m.samples as f64 * pneu_sim::TS);
+    assert!(
+        (20.0..=28.0).contains(&air_g_s),
+        "{name}: air {air_g_s} g/s"
+    );
 }
 
 #[test]

@@ -1,9 +1,12 @@
-//! Closed-loop runner and the SPEC 6 metrics shared by the tests.
+//! The closed loop of the tests: the engine's (`pneu_sim::run`) with its
+//! metrics, in the units of the assertions (m, V, kg).
 #![allow(dead_code)]
 
-use diarc::{Reference, SyncController, Trajectory};
-use nalgebra::{RealField, SVector};
+use diarc::{SyncController, Trajectory};
+use nalgebra::RealField;
 use pneu_model::Rig;
+use pneu_sim::metrics::{MetricsCore, MetricsSetup};
+use pneu_sim::{NoProbe, Plan};
 
 /// Metrics of one run (SPEC 6), over t >= settle.
 #[derive(Clone, Debug)]
@@ -12,11 +15,11 @@ pub struct Metrics<const N: usize> {
     pub max_e: [f64; N],
     pub l2_sigma: f64,
     pub max_sigma: f64,
-    /// Fraction of periods with some command at a limit (0 or 10 V).
+    /// Fraction of axis-periods with the command at a limit (0 or 10 V).
     pub at_limit: f64,
     /// Mean |u(k) - u(k-1)| over axes and periods, V.
     pub mean_du: f64,
-    /// Air taken from the supply, kg.
+    /// Air taken from the supply in the metrics window, kg.
     pub air: f64,
     pub finite: bool,
 }
@@ -54,7 +57,9 @@ pub fn to_f64<T: RealField + Copy>(v: T) -> f64 {
     nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN)
 }
 
-/// Run `ctrl` on `rig` following `traj` for `duration` s, metrics after `settle` s.
+/// Run `ctrl` on `rig` following `traj` for `duration` s, metrics after
+/// `settle` s: the engine's closed loop (`pneu_sim::run`) with its metrics
+/// core as the observer.
 pub fn run<T, C, Tr, const N: usize>(
     rig: &mut Rig<T, N>,
     ctrl: &mut C,
@@ -67,78 +72,35 @@ where
     C: SyncController<T, N> + ?Sized,
     Tr: Trajectory<T>,
 {
-    run_with(rig, ctrl, traj, duration, settle, |_, _, _| {})
-}
-
-/// As [`run`], calling `hook(k, rig, u)` after each period's command.
-pub fn run_with<T, C, Tr, F, const N: usize>(
-    rig: &mut Rig<T, N>,
-    ctrl: &mut C,
-    traj: &Tr,
-    duration: f64,
-    settle: f64,
-    mut hook: F,
-) -> Metrics<N>
-where
-    T: RealField + Copy,
-    C: SyncController<T, N> + ?Sized,
-    Tr: Trajectory<T>,
-    F: FnMut(usize, &mut Rig<T, N>, &SVector<T, N>),
-{
     let ts = to_f64(rig.config().ts);
     let steps = (duration / ts).round() as usize;
-    let mut sum_e2 = [0.0; N];
-    let mut max_e = [0.0f64; N];
-    let (mut sum_s2, mut max_s) = (0.0, 0.0f64);
-    let (mut n, mut lim, mut du_sum) = (0usize, 0usize, 0.0);
-    let mut u_prev: Option<SVector<T, N>> = None;
-    let mut finite = true;
-    let air0 = to_f64(rig.air_consumed());
-    for k in 0..steps {
-        let t = k as f64 * ts;
-        let m = rig.measure();
-        let r: Reference<T> = traj.at(nalgebra::convert(t));
-        let u = ctrl.step(&m, &r);
-        finite &= u.iter().all(|v| v.is_finite());
-        hook(k, rig, &u);
-        // Metrics on the true positions at the sampling instant.
-        if t >= settle - 1e-12 {
-            let truth = rig.truth();
-            let e: [f64; N] = core::array::from_fn(|i| to_f64(truth.x[i]) - to_f64(r.x));
-            for i in 0..N {
-                sum_e2[i] += e[i] * e[i];
-                max_e[i] = max_e[i].max(e[i].abs());
-            }
-            if N >= 2 {
-                let s = e[0] - e[1];
-                sum_s2 += s * s;
-                max_s = max_s.max(s.abs());
-            }
-            let at = u.iter().any(|v| {
-                let v = to_f64(*v);
-                v <= 0.0 || v >= 10.0
-            });
-            lim += at as usize;
-            if let Some(p) = u_prev {
-                du_sum += (0..N)
-                    .map(|i| (to_f64(u[i]) - to_f64(p[i])).abs())
-                    .sum::<f64>()
-                    / N as f64;
-            }
-            n += 1;
-        }
-        u_prev = Some(u);
-        rig.step(&u);
-    }
-    let nf = n.max(1) as f64;
+    let valve = rig.config().model.valve;
+    let setup = MetricsSetup {
+        ts,
+        settle,
+        load_window: None,
+        u_min: valve.command_min,
+        u_max: valve.command_max,
+    };
+    let mut core = MetricsCore::<T, N>::new(setup, &mut []);
+    let outcome = pneu_sim::run(
+        &Plan::plain(steps, ts),
+        |_, t| Ok::<_, core::convert::Infallible>(traj.at(nalgebra::convert(t))),
+        ctrl,
+        rig,
+        &mut core,
+        &mut NoProbe,
+    );
+    let finite = matches!(outcome, Ok(o) if o.completed());
+    let s = core.summary();
     Metrics {
-        l2_e: core::array::from_fn(|i| (sum_e2[i] / nf).sqrt()),
-        max_e,
-        l2_sigma: (sum_s2 / nf).sqrt(),
-        max_sigma: max_s,
-        at_limit: lim as f64 / nf,
-        mean_du: du_sum / nf,
-        air: to_f64(rig.air_consumed()) - air0,
+        l2_e: s.l2_e.map(to_f64),
+        max_e: s.max_e.map(to_f64),
+        l2_sigma: to_f64(s.l2_sigma[0]),
+        max_sigma: to_f64(s.max_sigma[0]),
+        at_limit: to_f64(s.at_limit_fraction),
+        mean_du: to_f64(s.mean_abs_du),
+        air: to_f64(s.air),
         finite,
     }
 }
