@@ -12,8 +12,9 @@
 //!   (SPEC 2.5), and the areas of the four flow paths.
 //! * [`pressure`]: the controller's load-pressure terms q_L and F_p (Eq. 4).
 //! * [`friction`]: the smooth Coulomb sign S_f and the Stribeck curve.
-//! * [`rig`]: the simulated multi-axis rig (SPEC 2.7), whose sensor output
-//!   [`Measurement`] is the seam between plant and controller.
+//! * [`rig`]: the simulated multi-axis rig (SPEC 2.7).
+//! * [`measurement`]: the rig's sensor output [`Measurement`], the seam
+//!   between plant and controller.
 //!
 //! `#![no_std]`, no allocator; every type is generic over the scalar
 //! (`T: RealField + Copy`), so firmware runs f32 and analysis f64 through the
@@ -55,6 +56,7 @@ pub mod cylinder;
 pub mod error;
 pub mod friction;
 pub mod gas;
+pub mod measurement;
 pub mod model;
 pub mod noise;
 mod num;
@@ -67,12 +69,11 @@ pub use cylinder::Cylinder;
 pub use error::Error;
 pub use friction::{smooth_sign, smooth_sign_derivative};
 pub use gas::{FlowLaw, Gas};
+pub use measurement::Measurement;
 pub use model::PlantModel;
 pub use num::{c as convert, clamp};
 pub use pressure::{known_pressure_term, load_flow, ChamberConditions, PathCoefficients};
-pub use rig::{
-    AxisSnapshot, AxisTruth, FrictionModel, Measurement, Rig, RigConfig, Sensors, Thermodynamics,
-};
+pub use rig::{AxisSnapshot, AxisTruth, FrictionModel, Rig, RigConfig, Sensors, Thermodynamics};
 pub use thermo::{chamber_pressure_rate, polytropic_temperature};
 pub use valve::{PortAreas, ValveMap};
 

@@ -49,29 +49,13 @@
 use crate::error::{check, Error};
 use crate::friction::{smooth_sign, stribeck_magnitude};
 use crate::gas::{FlowLaw, Gas};
+use crate::measurement::Measurement;
 use crate::model::PlantModel;
 use crate::noise::Noise;
 use crate::num::{c, clamp};
 use crate::thermo::{chamber_pressure_rate, polytropic_temperature};
 use crate::valve::ValveMap;
 use nalgebra::{RealField, SVector};
-
-/// What the sensors report in one period: the seam between plant and
-/// controller. Positions from mid-stroke (m), velocities (m/s), absolute
-/// chamber pressures (Pa) and the supply pressure (Pa).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct Measurement<T: RealField + Copy, const N: usize> {
-    /// Positions x_i, m.
-    pub x: SVector<T, N>,
-    /// Velocities xd_i, m/s.
-    pub xdot: SVector<T, N>,
-    /// Chamber a pressures p_a,i, Pa.
-    pub pa: SVector<T, N>,
-    /// Chamber b pressures p_b,i, Pa.
-    pub pb: SVector<T, N>,
-    /// Supply pressure p_s, Pa.
-    pub p_supply: T,
-}
 
 /// Friction law of one axis.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
