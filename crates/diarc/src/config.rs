@@ -1,5 +1,8 @@
 //! The controller's configuration: every gain of SPEC 7, the nominal plant
-//! model, the estimator and filter configurations and the sample period.
+//! model, the estimator and filter configurations, the sample period and
+//! the safeguards. This is the paper's law only; the options beyond the
+//! paper ([`crate::LawOptions`]) are passed separately
+//! ([`crate::Diarc::with_options`]), by [`crate::extended`].
 
 use crate::antiwindup::AntiWindup;
 use crate::coupling::Coupling;
@@ -70,34 +73,6 @@ pub struct DiarcConfig<T: RealField + Copy, const N: usize> {
     /// The synchronization supervisor of
     /// [`crate::Controller::update_tracking`] (see [`crate::supervisor`]).
     pub supervisor: SupervisorConfig<T>,
-    /// The velocity at which Step 1 evaluates the model compensation
-    /// `phi1^T theta1_hat` (paper: the measured velocity; see
-    /// [`CompensationVelocity`]).
-    pub compensation_velocity: CompensationVelocity,
-    /// Speed below which the theta1 estimator holds, m/s (`>= 0`; paper: 0,
-    /// always adapting). See [`crate::estimation::AxisEstimator::update_gated`].
-    pub estimation_min_speed: T,
-}
-
-/// The velocity in the regressor `phi1 = [-v, -S_f(v), 1]` of Step 1's
-/// model compensation (the estimator always regresses on the measured
-/// velocity: it identifies the physics).
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
-pub enum CompensationVelocity {
-    /// The paper (SPEC 4.1): the measured velocity `xd`. The calculable
-    /// derivative then contains `theta1_2 S_f'(xd) xdd_hat`, a model
-    /// acceleration that is wrong whenever the piston sticks.
-    #[default]
-    Measured,
-    /// Desired compensation (Yao's DCARC): the reference velocity `xd_d`,
-    /// so the friction feed-forward follows the reference (it is zero while
-    /// the reference rests and points the way the reference moves at a
-    /// start) and its derivative `theta1_2 S_f'(xd_d) xdd_d` is known exactly.
-    /// While the reference rests, the model acceleration `xdd_hat` of
-    /// SPEC 4.3 leaves the Coulomb term out as well (a piston held by static
-    /// friction). See [`crate::extended`] for why and for the stability
-    /// argument.
-    Desired,
 }
 
 impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
@@ -159,8 +134,6 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
             fault_policy: FaultPolicy::centred(PlantModel::<T>::paper().valve.centre),
             anti_windup: AntiWindup::paper(),
             supervisor: SupervisorConfig::paper(),
-            compensation_velocity: CompensationVelocity::Measured,
-            estimation_min_speed: T::zero(),
         }
     }
 
@@ -220,7 +193,6 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
         check::all_positive(&self.dc1_max, "dc1_max")?;
         check::all_positive(&self.gamma_c2, "gamma_c2")?;
         check::all_positive(&self.dc2_max, "dc2_max")?;
-        check::non_negative(self.estimation_min_speed, "estimation_min_speed")?;
         // Derived gains must be finite too (e.g. h1 = 1e200).
         for i in 0..N {
             let four: T = c(4.0);

@@ -8,8 +8,9 @@ use crate::config::DiarcConfig;
 use crate::error::Error;
 use crate::estimation::{AxisEstimator, EstimationReport, EstimatorInput};
 use crate::fault::{Bounds, FaultKind, MeasurementFault, Resume};
-use crate::law::{LoadFlowTerms, LoadPressureTerms, ValveDirection};
+use crate::options::LawOptions;
 use crate::supervisor::{SupervisorStatus, SyncSupervisor};
+use crate::terms::{LoadFlowTerms, LoadPressureTerms, ValveDirection};
 use crate::trajectory::{Reference, Trajectory};
 use nalgebra::{RealField, SVector, Vector3};
 use pneu_model::{
@@ -221,6 +222,8 @@ pub struct Output<T: RealField + Copy, const N: usize> {
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct Diarc<T: RealField + Copy, const N: usize> {
     pub(crate) cfg: DiarcConfig<T, N>,
+    /// The options beyond the paper ([`LawOptions::paper`] for [`Diarc::new`]).
+    pub(crate) opts: LawOptions<T>,
     pub(crate) filter: RegressorFilter<T>,
     rls1: Rls<T, 3>,
     rls2: Rls<T, 1>,
@@ -338,9 +341,17 @@ impl<T: RealField + Copy, const N: usize> DiarcState<T, N> {
 }
 
 impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
-    /// Validate `cfg` and precompute.
+    /// Validate `cfg` and precompute: the paper's law
+    /// ([`LawOptions::paper`]).
     pub fn new(cfg: DiarcConfig<T, N>) -> Result<Self, Error> {
+        Self::with_options(cfg, LawOptions::paper())
+    }
+
+    /// Validate `cfg` and `opts` and precompute: the law with the options
+    /// beyond the paper (as [`crate::extended`] runs it).
+    pub fn with_options(cfg: DiarcConfig<T, N>, opts: LawOptions<T>) -> Result<Self, Error> {
         cfg.validate()?;
+        opts.validate()?;
         let (c1, c2) = cfg.estimator_configs();
         let est = |config, error| Error::Estimator { config, error };
         let rls1 = Rls::new(c1).map_err(|e| est("theta1", e))?;
@@ -351,6 +362,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let robust2 = SVector::from_fn(|i, _| cfg.h2[i] * cfg.h2[i] / (four * cfg.eta2[i]));
         Ok(Self {
             cfg,
+            opts,
             filter,
             rls1,
             rls2,
@@ -377,6 +389,12 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     /// The validated configuration.
     pub fn config(&self) -> &DiarcConfig<T, N> {
         &self.cfg
+    }
+
+    /// The options of the law beyond the paper ([`LawOptions::paper`]
+    /// unless built with [`Diarc::with_options`]).
+    pub fn options(&self) -> &LawOptions<T> {
+        &self.opts
     }
 
     /// The discretized regressor filter.
@@ -581,9 +599,13 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let a = model.cylinder.area;
         let estimation: [EstimationReport<T>; N] =
             core::array::from_fn(|i| match (state.estimators.get_mut(i), inputs.get(i)) {
-                (Some(e), Some(inp)) => {
-                    e.update_gated(&self.filter, model.mass, a, inp, cfg.estimation_min_speed)
-                }
+                (Some(e), Some(inp)) => e.update_gated(
+                    &self.filter,
+                    model.mass,
+                    a,
+                    inp,
+                    self.opts.estimation_min_speed,
+                ),
                 _ => EstimationReport::held(),
             });
         state.u_prev = u;
@@ -712,9 +734,15 @@ pub struct Controller<T: RealField + Copy, const N: usize> {
 }
 
 impl<T: RealField + Copy, const N: usize> Controller<T, N> {
-    /// Validate `cfg` and start from the initial state.
+    /// Validate `cfg` and start from the initial state (the paper's law).
     pub fn new(cfg: DiarcConfig<T, N>) -> Result<Self, Error> {
         Ok(Self::from_diarc(Diarc::new(cfg)?))
+    }
+
+    /// Validate `cfg` and `opts` and start from the initial state (see
+    /// [`Diarc::with_options`]).
+    pub fn with_options(cfg: DiarcConfig<T, N>, opts: LawOptions<T>) -> Result<Self, Error> {
+        Ok(Self::from_diarc(Diarc::with_options(cfg, opts)?))
     }
 
     /// The paper's configuration ([`DiarcConfig::paper`]).

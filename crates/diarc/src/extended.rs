@@ -2,8 +2,8 @@
 //! (beyond the paper; the paper-faithful law stays [`DiarcConfig::paper`]
 //! and [`crate::Controller`]).
 //!
-//! [`Extended`] wraps a [`Controller`] whose configuration switches on two
-//! options of the inner law (sections 1, 2), adds integral action around it
+//! [`Extended`] wraps a [`Controller`] built with two options of the inner
+//! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds integral action around it
 //! (3), breakaway preloads (4) and a second instance of the law for moves
 //! from rest (5). Nothing changes the rig, the scenarios or the gains of
 //! SPEC 7.
@@ -145,9 +145,10 @@
 //! give the inner safe command, and a fault latched in either instance
 //! (`Resume::Rearm`) holds both until [`Extended::rearm`].
 
-use crate::config::{CompensationVelocity, DiarcConfig};
+use crate::config::DiarcConfig;
 use crate::controller::{Controller, Output, SyncController};
 use crate::error::{check, Error};
+use crate::options::{CompensationVelocity, LawOptions};
 use crate::trajectory::Reference;
 use nalgebra::{RealField, SVector};
 use pneu_model::{clamp, convert as c, Measurement};
@@ -219,6 +220,9 @@ impl<T: RealField + Copy> Breakaway<T> {
 pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     /// The inner DIARC law (gains, model, estimators, safeguards).
     pub inner: DiarcConfig<T, N>,
+    /// The inner law's options beyond the paper (sections 1 and 2):
+    /// desired compensation and the speed gate of the theta1 estimator.
+    pub law: LawOptions<T>,
     /// Integral gain of the reference shift while the reference moves, 1/s
     /// (`>= 0`; 0 disables).
     pub k_i: SVector<T, N>,
@@ -249,6 +253,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     pub fn paper() -> Self {
         Self {
             inner: DiarcConfig::paper(),
+            law: LawOptions::paper(),
             k_i: SVector::zeros(),
             k_i_rest: SVector::zeros(),
             shift_max: SVector::repeat(c(5e-3)),
@@ -269,11 +274,11 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// shift cleared when the reference starts to move;
     /// [`Breakaway::paper_like`]; a state per regime.
     pub fn paper_like() -> Self {
-        let mut inner = DiarcConfig::paper();
-        inner.compensation_velocity = CompensationVelocity::Desired;
-        inner.estimation_min_speed = c(0.01);
         Self {
-            inner,
+            law: LawOptions {
+                compensation_velocity: CompensationVelocity::Desired,
+                estimation_min_speed: c(0.01),
+            },
             k_i: SVector::repeat(c(10.0)),
             k_i_rest: SVector::repeat(c(40.0)),
             hold_band: c(2e-5),
@@ -288,6 +293,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// Check every field; the error names the first offending one.
     pub fn validate(&self) -> Result<(), Error> {
         self.inner.validate()?;
+        self.law.validate()?;
         check::all_non_negative(&self.k_i, "k_i")?;
         check::all_non_negative(&self.k_i_rest, "k_i_rest")?;
         check::all_positive(&self.shift_max, "shift_max")?;
@@ -386,7 +392,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
     /// state in both instances).
     pub fn new(cfg: ExtendedConfig<T, N>) -> Result<Self, Error> {
         cfg.validate()?;
-        let inner = Controller::new(cfg.inner)?;
+        let inner = Controller::with_options(cfg.inner, cfg.law)?;
         Ok(Self {
             cfg,
             inner,

@@ -4,138 +4,16 @@
 //!
 //! Products of diagonal gains with vectors are written `k∘v` (per axis).
 
-use crate::config::CompensationVelocity;
 use crate::controller::Diarc;
+use crate::options::CompensationVelocity;
 use crate::trajectory::Reference;
 use nalgebra::{RealField, SVector, Vector3};
+
+pub use crate::terms::{
+    LoadFlowDemand, LoadFlowTerms, LoadPressureDemand, LoadPressureRate, LoadPressureTerms,
+    SyncErrors, ValveDemand, ValveDirection,
+};
 use pneu_model::{smooth_sign, smooth_sign_derivative, PathCoefficients};
-
-/// The errors of SPEC 3 (Eqs. 12-15).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct SyncErrors<T: RealField + Copy, const N: usize> {
-    /// Tracking error e = x - x_d.
-    pub e: SVector<T, N>,
-    /// Velocity error ed = xd - xd_d.
-    pub e_dot: SVector<T, N>,
-    /// Synchronization error sigma = T e.
-    pub sigma: SVector<T, N>,
-    /// Coupled position error E = e + beta∘(T^T Z).
-    pub e_c: SVector<T, N>,
-    /// Its derivative Ed = ed + beta∘(T^T sigma).
-    pub e_c_dot: SVector<T, N>,
-    /// Sliding variable r = Ed + Lambda∘E.
-    pub r: SVector<T, N>,
-}
-
-/// The four parts of p_Ld (Eqs. 19, 23, 28), Pa; they sum to p_Ld.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct LoadPressureTerms<T: RealField + Copy, const N: usize> {
-    /// p_Lda1 = [-phi1^T theta1_hat + M (xdd_d - beta∘(G ed) - Lambda∘Ed)
-    /// - K_sigma∘(T^T sigma)] / A: adaptive model compensation.
-    pub model: SVector<T, N>,
-    /// p_Lda2 = -dc1_hat / A: fast dynamic compensation.
-    pub compensation: SVector<T, N>,
-    /// p_Lds1 = -K_p∘r / A: linear feedback (E7).
-    pub feedback: SVector<T, N>,
-    /// p_Lds2 = -(h1^2 / (4 eta1))∘r / A: nonlinear robust feedback.
-    pub robust: SVector<T, N>,
-}
-
-impl<T: RealField + Copy, const N: usize> LoadPressureTerms<T, N> {
-    /// p_Ld, the sum of the terms.
-    pub fn total(&self) -> SVector<T, N> {
-        self.model + self.compensation + self.feedback + self.robust
-    }
-}
-
-/// Step 1: the desired load pressure p_Ld and the errors it was built from.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct LoadPressureDemand<T: RealField + Copy, const N: usize> {
-    /// e, sigma, E, Ed, r.
-    pub errors: SyncErrors<T, N>,
-    /// p_Ld, Pa.
-    pub p_ld: SVector<T, N>,
-    /// Its parts.
-    pub terms: LoadPressureTerms<T, N>,
-}
-
-/// The calculable derivative of p_Ld (SPEC 4.3).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct LoadPressureRate<T: RealField + Copy, const N: usize> {
-    /// pdot_Ldc, Pa/s.
-    pub pdot_ldc: SVector<T, N>,
-    /// The model acceleration xdd_hat = (A pL + phi1^T theta1_hat) / M, m/s^2.
-    pub xddot_hat: SVector<T, N>,
-}
-
-/// The seven parts of q_Ld (Eqs. 30, 33, 36, 37), Pa/s; they sum to q_Ld.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct LoadFlowTerms<T: RealField + Copy, const N: usize> {
-    /// -A r: the coupling term of the backstepping (cancels r^T A e_p).
-    pub coupling: SVector<T, N>,
-    /// -F_p: the known compression and heat-transfer term.
-    pub known: SVector<T, N>,
-    /// -phi2^T theta2_hat = -theta2_hat: the estimated offset.
-    pub offset: SVector<T, N>,
-    /// +pdot_Ldc: the calculable derivative of p_Ld.
-    pub feedforward: SVector<T, N>,
-    /// -K_q∘e_p: linear pressure feedback.
-    pub feedback: SVector<T, N>,
-    /// -dc2_hat: fast dynamic compensation.
-    pub compensation: SVector<T, N>,
-    /// -(h2^2 / (4 eta2))∘e_p: nonlinear robust feedback.
-    pub robust: SVector<T, N>,
-}
-
-impl<T: RealField + Copy, const N: usize> LoadFlowTerms<T, N> {
-    /// q_Ld, the sum of the terms.
-    pub fn total(&self) -> SVector<T, N> {
-        self.coupling
-            + self.known
-            + self.offset
-            + self.feedforward
-            + self.feedback
-            + self.compensation
-            + self.robust
-    }
-}
-
-/// Step 2: the desired load flow q_Ld.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct LoadFlowDemand<T: RealField + Copy, const N: usize> {
-    /// Pressure error e_p = pL - p_Ld, Pa.
-    pub e_p: SVector<T, N>,
-    /// q_Ld, Pa/s.
-    pub q_ld: SVector<T, N>,
-    /// Its parts.
-    pub terms: LoadFlowTerms<T, N>,
-}
-
-/// Which pair of valve paths Step 3 opens.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum ValveDirection {
-    /// q_Ld >= 0: supply -> a and b -> exhaust (u >= u0).
-    TowardsA,
-    /// q_Ld < 0: a -> exhaust and supply -> b (u < u0).
-    TowardsB,
-}
-
-/// Step 3: the valve command.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct ValveDemand<T: RealField + Copy, const N: usize> {
-    /// Command u, V, clamped to the valve's range ([0, 10] V).
-    pub u: SVector<T, N>,
-    /// Effective area demanded of the open paths, m^2, before the valve map
-    /// and the clamp (it can exceed the full opening). A demand the model
-    /// cannot size (zero or non-finite denominator) is reported as the full
-    /// opening; a negative denominator (the open paths would move pL the
-    /// wrong way, only possible with pa or pb above supply) as 0.
-    pub area: SVector<T, N>,
-    /// The direction chosen by the sign of q_Ld.
-    pub direction: [ValveDirection; N],
-    /// Per axis: q_Ld was not finite and the valve was centred.
-    pub invalid: [bool; N],
-}
 
 impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     /// The errors of SPEC 3 from the measured `x`, `xdot`, the integral
@@ -183,7 +61,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         theta1: &[Vector3<T>; N],
         reference: &Reference<T>,
     ) -> SVector<T, N> {
-        if self.cfg.compensation_velocity == CompensationVelocity::Desired && reference.is_rest() {
+        if self.opts.compensation_velocity == CompensationVelocity::Desired && reference.is_rest() {
             SVector::from_fn(|i, _| {
                 let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
                 -xdot[i] * th.x + th.z
@@ -200,7 +78,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         xdot: &SVector<T, N>,
         reference: &Reference<T>,
     ) -> SVector<T, N> {
-        match self.cfg.compensation_velocity {
+        match self.opts.compensation_velocity {
             CompensationVelocity::Measured => *xdot,
             CompensationVelocity::Desired => SVector::repeat(reference.xdot),
         }
@@ -291,7 +169,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         // with the model acceleration xdd_hat, or xd_d with the known
         // xdd_d), and phi1^T thetadot1_hat.
         let v_comp = self.compensation_velocity(xdot, reference);
-        let measured = self.cfg.compensation_velocity == CompensationVelocity::Measured;
+        let measured = self.opts.compensation_velocity == CompensationVelocity::Measured;
         let phi_dot_theta = SVector::<T, N>::from_fn(|i, _| {
             let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
             let accel = if measured {

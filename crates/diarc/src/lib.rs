@@ -18,9 +18,10 @@
 //! | module | paper | content |
 //! |---|---|---|
 //! | [`config`] | Sec. 5 (gains) | [`DiarcConfig`]: every gain, the nominal [`pneu_model::PlantModel`], the estimator and filter configs, Ts; `paper()` defaults, `validate()` |
+//! | [`options`] | beyond the paper | [`LawOptions`] ([`CompensationVelocity`], the estimator's speed gate): passed next to a `DiarcConfig` by [`Diarc::with_options`]; [`LawOptions::paper`] is the paper's law |
 //! | [`error`] | | [`Error`]: typed, `Copy`, names the field |
 //! | [`coupling`] | Eqs. 12-15 | [`Coupling`]: `T` (ring form), `T^T`, `T^T T` |
-//! | [`law`] | Eqs. 16-40, Step 1-3 | errors, p_Ld, pdot_Ldc, q_Ld, the valve command: pure functions |
+//! | [`law`] | Eqs. 16-40, Step 1-3 | errors, p_Ld, pdot_Ldc, q_Ld, the valve command: pure functions (their result types in [`terms`]) |
 //! | [`compensation`] | Eqs. 24, 40 | dc1/dc2 projection and its discretization |
 //! | [`estimation`] | Eqs. 44-54 | per-axis H_f filters and the two RLS estimators |
 //! | [`controller`] | | [`Diarc`] (config + precomputed), [`DiarcState`], [`Controller`] (both), [`SyncController`], [`Fault`] |
@@ -29,7 +30,7 @@
 //! | [`supervisor`] | | [`SyncSupervisor`]: the reference waits for an axis that falls behind |
 //! | [`pid`] | Sec. 6 baseline | [`Pid`]: PID + feed-forward + cross-coupled PI |
 //! | [`tuned`] | | gains tuned for the simulated rigs ([`DiarcConfig::tuned`], `tuned_harsh`) |
-//! | [`extended`] | beyond the paper | [`extended::Extended`]: desired compensation ([`CompensationVelocity::Desired`]), speed-gated estimation (`DiarcConfig::estimation_min_speed`), integral action with anti-windup, breakaway preloads ([`extended::Breakaway`]) and a second law instance for moves from rest, for stick-slip friction and load steps; `ExtendedConfig::paper()` is the paper-faithful law bit for bit |
+//! | [`extended`] | beyond the paper | [`extended::Extended`]: desired compensation ([`CompensationVelocity::Desired`]), speed-gated estimation ([`LawOptions::estimation_min_speed`]; the [`LawOptions`] of [`options`] are passed next to the `DiarcConfig` by [`Diarc::with_options`]), integral action with anti-windup, breakaway preloads ([`extended::Breakaway`]) and a second law instance for moves from rest, for stick-slip friction and load steps; `ExtendedConfig::paper()` is the paper-faithful law bit for bit |
 //! | [`trajectory`] | Sec. 6 | [`Reference`], [`Trajectory`], sines, smooth steps, combinators |
 //!
 //! Configuration is separate from state (the style of quartiq/idsp):
@@ -79,7 +80,7 @@
 //!    [`pneu_model::ValveMap::open_port_areas`] that Step 3 inverts; then
 //!    each RLS (forward Euler inside [`rlse::Rls`]) gives theta_{k+1} and
 //!    the rate used in step 4 of the next period (theta1 holds while the
-//!    axis is slower than `DiarcConfig::estimation_min_speed`, 0 in the
+//!    axis is slower than [`LawOptions::estimation_min_speed`], 0 in the
 //!    paper).
 //! 9. Remember u_k as the applied command (and count the periods at a
 //!    command limit for the anti-windup).
@@ -246,23 +247,26 @@ pub mod estimation;
 pub mod extended;
 pub mod fault;
 pub mod law;
+pub mod options;
 pub mod pid;
 pub mod supervisor;
+pub mod terms;
 pub mod trajectory;
 pub mod tuned;
 
 pub use antiwindup::{AntiWindup, WindupReport};
-pub use config::{CompensationVelocity, DiarcConfig};
+pub use config::DiarcConfig;
 pub use controller::{
     Controller, Diagnostics, Diarc, DiarcState, Fault, Output, SyncController, Tracking,
 };
 pub use coupling::Coupling;
 pub use error::Error;
 pub use fault::{FaultKind, FaultPolicy, MeasurementFault, MeasurementLimits, Resume, Signal};
-pub use law::{
+pub use options::{CompensationVelocity, LawOptions};
+pub use pid::{Pid, PidConfig, PidTerms};
+pub use supervisor::{SupervisorConfig, SupervisorMode, SupervisorStatus, SyncSupervisor};
+pub use terms::{
     LoadFlowDemand, LoadFlowTerms, LoadPressureDemand, LoadPressureRate, LoadPressureTerms,
     SyncErrors, ValveDemand, ValveDirection,
 };
-pub use pid::{Pid, PidConfig, PidTerms};
-pub use supervisor::{SupervisorConfig, SupervisorMode, SupervisorStatus, SyncSupervisor};
 pub use trajectory::{Reference, Trajectory};

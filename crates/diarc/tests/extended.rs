@@ -184,9 +184,11 @@ fn blocked_cylinder_2_the_extension_stays_bounded_and_resynchronizes() {
 #[test]
 fn theta1_holds_while_the_piston_sticks() {
     let run = |min_speed: f64| {
-        let mut cfg = diarc::DiarcConfig::<f64, 2>::paper();
-        cfg.estimation_min_speed = min_speed;
-        let mut ctrl = Controller::new(cfg).unwrap();
+        let opts = diarc::LawOptions {
+            estimation_min_speed: min_speed,
+            ..diarc::LawOptions::paper()
+        };
+        let mut ctrl = Controller::with_options(diarc::DiarcConfig::paper(), opts).unwrap();
         let r = diarc::Reference::hold(0.0);
         for k in 0..500 {
             let s = (k as f64 * 0.05).sin();
@@ -212,9 +214,13 @@ fn theta1_holds_while_the_piston_sticks() {
             "{held2} {free2}"
         );
     }
-    let mut cfg = diarc::DiarcConfig::<f64, 2>::paper();
-    cfg.estimation_min_speed = -1.0;
+    let mut cfg = ExtendedConfig::<f64, 2>::paper_like();
+    cfg.law.estimation_min_speed = -1.0;
     assert_eq!(cfg.validate(), Err(Error::Negative("estimation_min_speed")));
+    assert_eq!(
+        Controller::with_options(diarc::DiarcConfig::<f64, 2>::paper(), cfg.law).err(),
+        Some(Error::Negative("estimation_min_speed"))
+    );
 }
 
 /// The extension is generic over the scalar: in f32 (firmware) the 0.5 Hz

@@ -4,7 +4,8 @@
 
 use diarc::trajectory::Sine;
 use diarc::{
-    CompensationVelocity, Controller, Coupling, Diarc, DiarcConfig, SyncController, Trajectory,
+    CompensationVelocity, Controller, Coupling, Diarc, DiarcConfig, LawOptions, SyncController,
+    Trajectory,
 };
 use nalgebra::{SVector, Vector2, Vector3};
 use pneu_model::{smooth_sign, ChamberConditions, Measurement, PathCoefficients, Rig};
@@ -91,14 +92,16 @@ fn pdot_ldc_matches_finite_difference_of_p_ld() {
         CompensationVelocity::Measured,
         CompensationVelocity::Desired,
     ] {
-        let mut cfg = DiarcConfig::<f64, 2>::paper();
-        cfg.compensation_velocity = v;
-        check_pdot_ldc(cfg);
+        let opts = LawOptions {
+            compensation_velocity: v,
+            ..LawOptions::paper()
+        };
+        check_pdot_ldc(DiarcConfig::<f64, 2>::paper(), opts);
     }
 }
 
-fn check_pdot_ldc(cfg: DiarcConfig<f64, 2>) {
-    let d = Diarc::new(cfg).unwrap();
+fn check_pdot_ldc(cfg: DiarcConfig<f64, 2>, opts: LawOptions<f64>) {
+    let d = Diarc::with_options(cfg, opts).unwrap();
     let tr = Sine {
         amplitude: 0.05,
         frequency_hz: 0.6,
@@ -145,7 +148,7 @@ fn check_pdot_ldc(cfg: DiarcConfig<f64, 2>) {
             assert!(
                 (a - b).abs() <= tol,
                 "{:?} t0={t0} axis {i}: pdot_Ldc {a:e} vs finite difference {b:e}",
-                cfg.compensation_velocity
+                opts.compensation_velocity
             );
             min_speed = min_speed.min(m[i].1.abs());
         }

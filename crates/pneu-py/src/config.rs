@@ -183,6 +183,25 @@ impl Config for ExtCfg {
 
     fn fields() -> Vec<Field<Self>> {
         vec![
+            Field {
+                name: "compensation_velocity",
+                doc: "velocity of Step 1's model compensation phi1^T theta1_hat: 'measured' (the paper) or 'desired' (the reference velocity; desired compensation, diarc::extended)",
+                kind: Kind::Choice(
+                    COMPENSATION,
+                    |c| match c.law.compensation_velocity {
+                        CompensationVelocity::Measured => 0,
+                        CompensationVelocity::Desired => 1,
+                    },
+                    |c, i| {
+                        c.law.compensation_velocity = if i == 1 {
+                            CompensationVelocity::Desired
+                        } else {
+                            CompensationVelocity::Measured
+                        }
+                    },
+                ),
+            },
+            scalar!("estimation_min_speed", "speed below which the theta1 estimator holds, m/s (>= 0; the paper: 0)", law.estimation_min_speed),
             per_axis!("k_i", "integral gain of the position shift while the reference moves, 1/s (>= 0)", k_i),
             per_axis!("k_i_rest", "integral gain while the reference rests, 1/s (>= 0)", k_i_rest),
             per_axis!("shift_max", "bound of the integral shift |z|, m (> 0)", shift_max),
@@ -283,25 +302,6 @@ impl Config for DiarcCfg {
             scalar!("filter.natural_frequency", "regressor filter: natural frequency w_f, rad/s (> 0)", filter.natural_frequency),
             scalar!("filter.damping", "regressor filter: damping zeta (> 0)", filter.damping),
             scalar!("model.mass", "nominal moving mass M, kg (> 0)", model.mass),
-            Field {
-                name: "compensation_velocity",
-                doc: "velocity of Step 1's model compensation phi1^T theta1_hat: 'measured' (the paper) or 'desired' (the reference velocity; desired compensation, diarc::extended)",
-                kind: Kind::Choice(
-                    COMPENSATION,
-                    |c| match c.compensation_velocity {
-                        CompensationVelocity::Measured => 0,
-                        CompensationVelocity::Desired => 1,
-                    },
-                    |c, i| {
-                        c.compensation_velocity = if i == 1 {
-                            CompensationVelocity::Desired
-                        } else {
-                            CompensationVelocity::Measured
-                        }
-                    },
-                ),
-            },
-            scalar!("estimation_min_speed", "speed below which the theta1 estimator holds, m/s (>= 0; the paper: 0)", estimation_min_speed),
             Field {
                 name: "fault_policy.resume",
                 doc: "after a measurement fault: 'automatic' (the first valid period resumes, bumpless) or 'rearm' (the safe command latches until Controller.rearm())",
@@ -1082,6 +1082,9 @@ macro_rules! config_class {
 
 fn diarc_preset(name: &str) -> PyResult<DiarcCfg> {
     match name {
+        // The extended controller's inner law: the paper's gains (its options
+        // beyond the paper, compensation_velocity and estimation_min_speed,
+        // are fields of ExtendedConfig).
         "extended" | "diarc-extended" => Ok(diarc::extended::ExtendedConfig::paper_like().inner),
         "paper" | "diarc" => Ok(DiarcCfg::paper()),
         "uncoupled" | "diarc-uncoupled" => Ok(DiarcCfg::paper().uncoupled()),

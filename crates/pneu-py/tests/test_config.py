@@ -173,23 +173,29 @@ def test_copies_from_rig_and_controller_are_read_only():
 
 
 def test_compensation_velocity_and_estimation_gate():
+    # The options beyond the paper belong to the extended controller's
+    # configuration; DiarcConfig is the paper's law only.
     paper = pneu.DiarcConfig()
-    assert paper.compensation_velocity == "measured"
-    assert paper.estimation_min_speed == 0.0
-    ext = pneu.DiarcConfig("extended")
+    for name in ("compensation_velocity", "estimation_min_speed"):
+        with pytest.raises(AttributeError):
+            getattr(paper, name)
+    ext = pneu.ExtendedConfig()
     assert ext.compensation_velocity == "desired"
     assert ext.estimation_min_speed == 0.01
+    off = pneu.ExtendedConfig.paper()
+    assert off.compensation_velocity == "measured"
+    assert off.estimation_min_speed == 0.0
+    inner = pneu.DiarcConfig("extended")
     for k, v in PAPER.items():
-        assert getattr(ext, k).tolist() == v, k
-    cfg = pneu.DiarcConfig(compensation_velocity="desired")
-    assert cfg.compensation_velocity == "desired"
+        assert getattr(inner, k).tolist() == v, k
+    cfg = pneu.ExtendedConfig(compensation_velocity="measured")
+    assert cfg.compensation_velocity == "measured"
     with pytest.raises(ValueError):
         cfg.compensation_velocity = "predicted"
     with pytest.raises(ValueError, match="estimation_min_speed"):
         cfg.estimation_min_speed = -1.0
-    # The desired compensation is a different law: same first command at
-    # rest (S_f(0) = 0 either way), different runs in motion.
-    a = pneu.simulate("sine-0.5", controller=paper, duration=2.0)
+    # The desired compensation is a different law: different runs in motion.
+    a = pneu.simulate("sine-0.5", controller=cfg, duration=2.0)
     b = pneu.simulate("sine-0.5", controller=ext, duration=2.0)
     assert not np.array_equal(a.u, b.u)
 

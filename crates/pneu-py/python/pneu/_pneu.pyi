@@ -138,9 +138,6 @@ class DiarcConfig(_Config):
     gamma_c2: FloatArray
     dc2_max: FloatArray
     ts: float
-    #: "measured" (the paper) or "desired" (desired compensation).
-    compensation_velocity: str
-    estimation_min_speed: float
     fault_policy: _FaultPolicySection
     anti_windup: _AntiWindupSection
     supervisor: _SupervisorSection
@@ -197,6 +194,10 @@ class ExtendedConfig(_Config):
     moves from rest; paper-like defaults. Every change is validated
     (ValueError naming the field)."""
 
+    #: "measured" (the paper) or "desired" (desired compensation).
+    compensation_velocity: str
+    #: Speed below which the theta1 estimator holds, m/s (the paper: 0).
+    estimation_min_speed: float
     k_i: FloatArray
     k_i_rest: FloatArray
     shift_max: FloatArray
