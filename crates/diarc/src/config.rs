@@ -77,7 +77,9 @@ pub struct DiarcConfig<T: RealField + Copy, const N: usize> {
 
 impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
     /// The paper's values (SPEC 7): beta 0.3, Lambda 100, K_sigma 45,
-    /// K_p 30 (axis 1) / 40 (axis 2) alternating for N > 2, K_q 400,
+    /// K_p 30 (axis 1) / 40 (axis 2), alternating for N > 2 (30 on axes
+    /// 1, 3, 5, ..., 40 on axes 2, 4, 6, ...: the gains do not follow the
+    /// rig's per-axis table, they are the paper's two values), K_q 400,
     /// h1 100, eta1 4, gamma_c1 150, dc1M 10, h2 400, eta2 10, gamma_c2 10,
     /// dc2M 10; Gamma1(0) = diag(100), Gamma2(0) = 10, alpha 0.1, nu 0.1,
     /// thetadot1_M = [10, 10, 10], thetadot2_M = 5, rho1_M 1000, rho2_M 100,

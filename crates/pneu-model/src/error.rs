@@ -19,6 +19,16 @@ pub enum Error {
     OutOfRange(&'static str),
     /// A table has too few or too many points.
     TableSize(&'static str),
+    /// Two fields are inconsistent: `field` must not exceed `bound` (e.g.
+    /// `Inconsistent { field: "coulomb", bound: "stiction" }`: the Coulomb
+    /// friction above the static friction). Either field may be the one
+    /// to change.
+    Inconsistent {
+        /// The field that must not exceed `bound`.
+        field: &'static str,
+        /// The field that bounds it.
+        bound: &'static str,
+    },
 }
 
 impl fmt::Display for Error {
@@ -30,6 +40,9 @@ impl fmt::Display for Error {
             Error::NotMonotone(n) => write!(f, "`{n}` must be monotone"),
             Error::OutOfRange(n) => write!(f, "`{n}` is out of range"),
             Error::TableSize(n) => write!(f, "`{n}` has a bad number of points"),
+            Error::Inconsistent { field, bound } => {
+                write!(f, "`{field}` must not exceed `{bound}`")
+            }
         }
     }
 }

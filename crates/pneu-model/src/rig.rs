@@ -18,6 +18,15 @@
 //!   pushing outward is zeroed, so volumes never fall below the dead volumes.
 //! * **Sensors**: position quantization and noise, velocity noise, pressure
 //!   noise, all seeded and deterministic ([`crate::noise`]).
+//! * **Supply**: one supply pressure for all axes (the configuration's
+//!   `model.supply_pressure`), changeable on the running rig with
+//!   [`Rig::set_supply_pressure`].
+//!
+//! # Axes of the presets
+//! [`RigConfig::paper_like`] gives every axis its own mass, friction and
+//! valve gain from the table [`PAPER_AXES`]: axes 1 and 2 are SPEC 2.7's,
+//! axes 3 and 4 lie inside their spread, so rigs of up to four axes have
+//! distinct axes; beyond four the table repeats.
 //!
 //! # Integration
 //! Classical RK4 with a fixed sub-step (`RigConfig::max_substep`, default
@@ -116,7 +125,10 @@ impl<T: RealField + Copy> AxisTruth<T> {
         check::non_negative(self.coulomb, "coulomb")?;
         check::non_negative(self.stiction, "stiction")?;
         if self.friction == FrictionModel::Stribeck && self.stiction < self.coulomb {
-            return Err(Error::OutOfRange("stiction"));
+            return Err(Error::Inconsistent {
+                field: "coulomb",
+                bound: "stiction",
+            });
         }
         check::positive(self.stribeck_velocity, "stribeck_velocity")?;
         check::non_negative(self.valve_gain, "valve_gain")?;
@@ -198,18 +210,41 @@ pub struct RigConfig<T: RealField + Copy, const N: usize> {
     pub max_substep: T,
 }
 
+/// The true parameters that differ between the axes of
+/// [`RigConfig::paper_like`], one row per axis: moving mass (kg), viscous
+/// friction b (N s/m), Coulomb friction F_c (N), static friction F_s (N),
+/// valve flow gain.
+///
+/// | axis | mass | b | F_c | F_s | valve gain |
+/// |---|---|---|---|---|---|
+/// | 1 | 2.6 * 1.03 | 80 | 60 | 90 | 1.05 |
+/// | 2 | 2.6 * 0.97 | 120 | 75 | 110 | 0.95 |
+/// | 3 | 2.6 * 1.01 | 100 | 68 | 100 | 1.02 |
+/// | 4 | 2.6 * 0.99 | 90 | 72 | 105 | 0.98 |
+///
+/// Axes 1 and 2 are SPEC 2.7's. Axes 3 and 4 are not in the paper: chosen
+/// inside the spread of the two paper axes (each value between axis 1's and
+/// axis 2's), so that every axis of a 3- or 4-axis rig is a distinct
+/// cylinder and valve. Axis 5 and beyond repeat the table (axis k takes row
+/// `(k - 1) mod 4`): a rig of more than four axes has repeated axes.
+pub const PAPER_AXES: [[f64; 5]; 4] = [
+    [2.6 * 1.03, 80.0, 60.0, 90.0, 1.05],
+    [2.6 * 0.97, 120.0, 75.0, 110.0, 0.95],
+    [2.6 * 1.01, 100.0, 68.0, 100.0, 1.02],
+    [2.6 * 0.99, 90.0, 72.0, 105.0, 0.98],
+];
+
 fn paper_axis<T: RealField + Copy>(i: usize) -> AxisTruth<T> {
-    // Axis 1 and 2 of SPEC 2.7; further axes alternate the two.
-    let first = i % 2 == 0;
-    let pick = |a: f64, b: f64| -> T { c(if first { a } else { b }) };
+    // Row i of the table; beyond four axes the table repeats.
+    let [mass, viscous, coulomb, stiction, valve_gain] = PAPER_AXES[i % PAPER_AXES.len()];
     AxisTruth {
-        mass: pick(2.6 * 1.03, 2.6 * 0.97),
-        viscous: pick(80.0, 120.0),
-        coulomb: pick(60.0, 75.0),
-        stiction: pick(90.0, 110.0),
+        mass: c(mass),
+        viscous: c(viscous),
+        coulomb: c(coulomb),
+        stiction: c(stiction),
         stribeck_velocity: c(0.01),
         friction: FrictionModel::Stribeck,
-        valve_gain: pick(1.05, 0.95),
+        valve_gain: c(valve_gain),
         spool_dynamics: true,
         valve_frequency: c(150.0),
         valve_damping: c(0.7),
@@ -218,7 +253,12 @@ fn paper_axis<T: RealField + Copy>(i: usize) -> AxisTruth<T> {
 }
 
 impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
-    /// SPEC 2.7's default non-idealities (`Rig::paper_like()`).
+    /// SPEC 2.7's default non-idealities (`Rig::paper_like()`): per axis
+    /// the mass, friction and valve gain of [`PAPER_AXES`] (axes 1 and 2
+    /// are SPEC 2.7's, axes 3 and 4 lie within their spread, further axes
+    /// repeat the table), a 150 Hz spool with damping 0.7, Stribeck
+    /// velocity 10 mm/s; [`Sensors::paper_like`], ideal-gas chambers,
+    /// leaking valves, 1 ms period in 0.2 ms sub-steps.
     pub fn paper_like() -> Self {
         Self {
             model: PlantModel::paper(),
@@ -508,6 +548,20 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         cfg.validate()?;
         self.config = cfg;
         self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        Ok(())
+    }
+
+    /// Change the true supply pressure p_s (Pa absolute) on the running
+    /// rig (a regulator set-point change, a failing compressor): the state
+    /// (positions, velocities, chamber masses and pressures, spool, time,
+    /// noise) is kept; the next sub-step flows from the new supply. The
+    /// value must be finite and above the exhaust pressure; otherwise it
+    /// is refused (an error naming `supply_pressure`) and nothing changes.
+    pub fn set_supply_pressure(&mut self, p: T) -> Result<(), Error> {
+        let mut cfg = self.config;
+        cfg.model.supply_pressure = p;
+        cfg.validate()?;
+        self.config = cfg;
         Ok(())
     }
 

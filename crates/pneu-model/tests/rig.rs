@@ -255,7 +255,10 @@ fn axis_truth_changes_live_and_keeps_the_state() {
     bad[1].stiction = 1.0; // below Coulomb friction
     assert_eq!(
         rig.set_axis_truth(bad).err(),
-        Some(pneu_model::Error::OutOfRange("stiction"))
+        Some(pneu_model::Error::Inconsistent {
+            field: "coulomb",
+            bound: "stiction"
+        })
     );
     assert_eq!(rig.config().axes, axes);
     // The same run continued with and without the change differs.
@@ -266,4 +269,120 @@ fn axis_truth_changes_live_and_keeps_the_state() {
         same.step(&u);
     }
     assert!((rig.truth().x - same.truth().x).amax() > 1e-4);
+}
+
+/// Coulomb friction above the static friction names both fields, whichever
+/// was changed.
+#[test]
+fn coulomb_above_stiction_names_both_fields() {
+    let want = Some(pneu_model::Error::Inconsistent {
+        field: "coulomb",
+        bound: "stiction",
+    });
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let mut axes = rig.config().axes;
+    axes[0].coulomb = 200.0; // only Coulomb changed
+    assert_eq!(rig.set_axis_truth(axes).err(), want);
+    let mut cfg = RigConfig::<f64, 2>::paper_like();
+    cfg.axes[1].stiction = 10.0; // only stiction changed
+    assert_eq!(cfg.validate().err(), want);
+    let msg = want.map(|e| e.to_string()).unwrap_or_default();
+    assert_eq!(msg, "`coulomb` must not exceed `stiction`");
+    // The smooth friction has no static friction: no constraint.
+    cfg.axes[1].friction = pneu_model::FrictionModel::Smooth;
+    assert_eq!(cfg.validate(), Ok(()));
+}
+
+/// The supply pressure changes live: the state is kept, the measured supply
+/// follows, the physics change; invalid values are refused naming
+/// `supply_pressure` and change nothing.
+#[test]
+fn supply_pressure_changes_live_and_keeps_the_state() {
+    let mut rig = run_open_loop(RigConfig::paper_like(), 0.5);
+    let before = rig.truth();
+    let steps = rig.steps();
+    rig.set_supply_pressure(5e5).unwrap();
+    assert_eq!(rig.config().model.supply_pressure, 5e5);
+    assert_eq!(rig.steps(), steps);
+    let after = rig.truth();
+    assert_eq!(
+        (after.x, after.pa, after.pb),
+        (before.x, before.pa, before.pb)
+    );
+    assert_eq!(after.p_supply, 5e5);
+    for bad in [f64::NAN, -1.0, 0.0, 1e5, 0.5e5, f64::INFINITY] {
+        let e = rig.set_supply_pressure(bad).err();
+        let named = matches!(
+            e,
+            Some(
+                pneu_model::Error::NonFinite("supply_pressure")
+                    | pneu_model::Error::NonPositive("supply_pressure")
+                    | pneu_model::Error::OutOfRange("supply_pressure")
+            )
+        );
+        assert!(named, "{bad}: {e:?}");
+        assert_eq!(rig.config().model.supply_pressure, 5e5);
+    }
+    // The same run continued at the nominal supply differs (less force at
+    // 5 bar).
+    let mut same = run_open_loop(RigConfig::paper_like(), 0.5);
+    for k in 0..300 {
+        let u = open_loop_command(0.5 + k as f64 * 1e-3);
+        rig.step(&u);
+        same.step(&u);
+    }
+    assert!((rig.truth().pa - same.truth().pa).amax() > 1e3);
+    // Reset keeps the changed supply (it is part of the configuration).
+    rig.reset();
+    assert_eq!(rig.config().model.supply_pressure, 5e5);
+}
+
+fn assert_distinct_axes<const N: usize>() {
+    let cfg = RigConfig::<f64, N>::paper_like();
+    for i in 0..N {
+        for j in 0..i {
+            let (a, b) = (&cfg.axes[i], &cfg.axes[j]);
+            let differ = [
+                (a.mass, b.mass),
+                (a.viscous, b.viscous),
+                (a.coulomb, b.coulomb),
+                (a.stiction, b.stiction),
+                (a.valve_gain, b.valve_gain),
+            ]
+            .iter()
+            .all(|(x, y)| x != y);
+            assert!(differ, "N = {N}: axes {j} and {i} share a value");
+        }
+    }
+    assert!(cfg.validate().is_ok());
+    assert!(Rig::new(cfg, 1).is_ok());
+}
+
+/// Every axis of a 3- and a 4-axis paper-like rig is its own cylinder and
+/// valve (mass, friction, valve gain all different), within the two paper
+/// axes' spread; axes 1 and 2 are SPEC 2.7's whatever N is; beyond four
+/// axes the table repeats.
+#[test]
+fn paper_like_axes_are_distinct_up_to_four() {
+    assert_distinct_axes::<2>();
+    assert_distinct_axes::<3>();
+    assert_distinct_axes::<4>();
+    let two = RigConfig::<f64, 2>::paper_like();
+    let four = RigConfig::<f64, 4>::paper_like();
+    assert_eq!(four.axes[..2], two.axes[..]);
+    assert_eq!(two.axes[0].mass, 2.6 * 1.03);
+    assert_eq!(two.axes[1].coulomb, 75.0);
+    let (lo, hi) = (&two.axes[0], &two.axes[1]);
+    let inside = |v: f64, a: f64, b: f64| v >= a.min(b) && v <= a.max(b);
+    for a in &four.axes[2..] {
+        assert!(inside(a.mass, lo.mass, hi.mass));
+        assert!(inside(a.viscous, lo.viscous, hi.viscous));
+        assert!(inside(a.coulomb, lo.coulomb, hi.coulomb));
+        assert!(inside(a.stiction, lo.stiction, hi.stiction));
+        assert!(inside(a.valve_gain, lo.valve_gain, hi.valve_gain));
+        assert!(a.stiction >= a.coulomb);
+    }
+    let six = RigConfig::<f64, 6>::paper_like();
+    assert_eq!(six.axes[4], six.axes[0]);
+    assert_eq!(six.axes[5], six.axes[1]);
 }

@@ -498,6 +498,7 @@ impl Config for RigCfg {
                 doc: "whether closed valve paths leak (the table's centre area)",
                 kind: Kind::Flag(|c| c.valve_leakage, |c, v| c.valve_leakage = v),
             },
+            scalar!("supply_pressure", "true supply pressure p_s, Pa absolute (> p_exhaust; the same value as model.supply_pressure; Rig.set_truth changes it on a running rig)", model.supply_pressure),
             scalar!("ts", "period of one step, s (> 0; simulate() replaces it by the run's ts)", ts),
             scalar!("max_substep", "longest RK4 sub-step, s (> 0; each period is split into ceil(ts / max_substep) steps)", max_substep),
         ];

@@ -289,11 +289,13 @@ impl PyRig {
         Ok(())
     }
 
-    /// Change the true per-axis parameters of the running rig without a
-    /// reset (`rig.set_truth(coulomb=[80, 90], mass=3.0)`): the same field
-    /// names as `RigConfig`, validated (ValueError naming the field); only
-    /// per-axis truth fields (mass, friction, valve gain and dynamics,
-    /// initial position) can change on a running rig.
+    /// Change the true per-axis parameters or the supply pressure of the
+    /// running rig without a reset (`rig.set_truth(coulomb=[80, 90],
+    /// mass=3.0, supply_pressure=6e5)`): the same field names as
+    /// `RigConfig`, validated (ValueError naming the field; a rejected set
+    /// changes nothing); only per-axis truth fields (mass, friction, valve
+    /// gain and dynamics, initial position) and `supply_pressure` (Pa
+    /// absolute) can change on a running rig.
     #[pyo3(signature = (**kwargs))]
     fn set_truth(&mut self, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
         let Some(kw) = kwargs else {
@@ -307,14 +309,19 @@ impl PyRig {
         )?;
         let mut rest = new;
         rest.axes = old.axes;
+        rest.model.supply_pressure = old.model.supply_pressure;
         if rest != old {
             return Err(value_error(
-                "set_truth changes per-axis truth fields only (mass, viscous, coulomb, stiction, stribeck_velocity, friction, valve_gain, spool_dynamics, valve_frequency, valve_damping, initial_position); build a new pneu.Rig for the others",
+                "set_truth changes per-axis truth fields and supply_pressure only (mass, viscous, coulomb, stiction, stribeck_velocity, friction, valve_gain, spool_dynamics, valve_frequency, valve_damping, initial_position, supply_pressure); build a new pneu.Rig for the others",
             ));
         }
-        self.rig
-            .set_axis_truth(new.axes)
-            .map_err(|e| value_error(format!("RigConfig: {e}")))
+        // Both changes or neither.
+        let mut next = self.rig.clone();
+        next.set_supply_pressure(new.model.supply_pressure)
+            .and_then(|()| next.set_axis_truth(new.axes))
+            .map_err(|e| value_error(format!("RigConfig: {e}")))?;
+        self.rig = next;
+        Ok(())
     }
 
     /// Hold axis `axis` (0 or 1) where it is (an obstacle) until released.

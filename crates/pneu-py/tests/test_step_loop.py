@@ -142,3 +142,44 @@ def test_rig_truth_changes_live_without_a_reset():
         assert np.all((u >= 0.0) & (u <= 10.0))
         rig.step(u)
     assert abs(rig.truth().x[0]) < 0.01
+
+
+def test_set_truth_coulomb_above_stiction_names_coulomb():
+    rig = pneu.Rig("paper-like", seed=1)
+    with pytest.raises(ValueError, match="coulomb") as info:
+        rig.set_truth(coulomb=[200.0, 200.0])  # above the static friction
+    assert "stiction" in str(info.value)
+    assert rig.config.coulomb.tolist() == [60.0, 75.0]
+
+
+def test_supply_pressure_changes_live_without_a_reset():
+    cfg = pneu.RigConfig()
+    assert cfg.supply_pressure == 7e5 == cfg.model.supply_pressure
+    low = cfg.replace(supply_pressure=6e5)
+    assert low.supply_pressure == 6e5 and low.model.supply_pressure == 6e5
+    with pytest.raises(ValueError, match="supply_pressure"):
+        cfg.supply_pressure = 0.5e5  # below the exhaust pressure
+
+    rig = pneu.Rig("paper-like", seed=2)
+    ctrl = pneu.Controller("diarc")
+    for _ in range(300):
+        rig.step(ctrl.step(rig.measure(), 0.0))
+    before = rig.truth()
+    t0 = rig.time
+    rig.set_truth(supply_pressure=5e5)
+    after = rig.truth()
+    assert rig.time == t0
+    assert list(after.x) == list(before.x) and list(after.pa) == list(before.pa)
+    assert after.p_supply == 5e5 and rig.config.supply_pressure == 5e5
+    # A rejected set changes nothing (neither the supply nor the axes).
+    with pytest.raises(ValueError, match="supply_pressure"):
+        rig.set_truth(supply_pressure=-1.0, mass=3.0)
+    assert rig.config.supply_pressure == 5e5
+    assert rig.config.mass.tolist() != [3.0, 3.0]
+    # Both at once.
+    rig.set_truth(supply_pressure=6e5, mass=3.0)
+    assert rig.config.supply_pressure == 6e5 and rig.config.mass.tolist() == [3.0, 3.0]
+    for _ in range(300):
+        u = ctrl.step(rig.measure(), 0.0)
+        assert np.all((u >= 0.0) & (u <= 10.0))
+        rig.step(u)

@@ -236,6 +236,8 @@ class RigConfig(_Config):
     supply_noise: float
     thermodynamics: str
     valve_leakage: bool
+    #: True supply pressure p_s, Pa absolute (= model.supply_pressure).
+    supply_pressure: float
     ts: float
     max_substep: float
     model: _ModelSection
