@@ -55,6 +55,8 @@ use pneu_model::convert as c;
 
 /// Anti-windup configuration (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct AntiWindup<T: RealField + Copy, const N: usize> {
     /// Whether the conditional integration and the Z clamp are active.
     pub enabled: bool,

@@ -18,6 +18,8 @@ use rlse::{FilterConfig, RegressorFilter, RlsConfig};
 /// Per-axis gains are vectors (the paper's diagonal matrices). Validate with
 /// [`DiarcConfig::validate`]; [`crate::Diarc::new`] does it for you.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct DiarcConfig<T: RealField + Copy, const N: usize> {
     /// Coupling gain beta (Eq. 14), `>= 0`; 0 removes the integral coupling
     /// of `E` and `Ed`.

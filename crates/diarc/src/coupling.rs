@@ -8,6 +8,10 @@ use nalgebra::{RealField, SMatrix, SVector};
 /// The synchronization transform `T` (paper Eq. 13) with the products the
 /// control law needs, `T^T` and `G = T^T T`, computed once.
 ///
+/// With the `serde` feature it is written as the rows of `T` (`[[1, -1],
+/// [-1, 1]]` for the ring form of N = 2) and read through
+/// [`Coupling::from_matrix`].
+///
 /// [`Coupling::ring`] is the default: `sigma_i = e_i - e_(i+1 mod N)`, which
 /// for N = 2 is the paper's `T = [[1, -1], [-1, 1]]` and for N = 1 is `T = 0`
 /// (a single axis has nothing to synchronize with).
@@ -91,5 +95,33 @@ impl<T: RealField + Copy, const N: usize> Coupling<T, N> {
 impl<T: RealField + Copy, const N: usize> Default for Coupling<T, N> {
     fn default() -> Self {
         Self::ring()
+    }
+}
+
+#[cfg(feature = "serde")]
+mod serde_impl {
+    use super::Coupling;
+    use nalgebra::{RealField, SMatrix};
+    use pneu_model::serde_array::Array;
+    use serde::de::{self, Deserialize, Deserializer};
+    use serde::ser::{Serialize, Serializer};
+
+    impl<T: RealField + Copy + Serialize, const N: usize> Serialize for Coupling<T, N> {
+        fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            let t = self.matrix();
+            let rows: [Array<T, N>; N] =
+                core::array::from_fn(|i| Array(core::array::from_fn(|j| t[(i, j)])));
+            Array(rows).serialize(serializer)
+        }
+    }
+
+    impl<'de, T: RealField + Copy + Deserialize<'de>, const N: usize> Deserialize<'de>
+        for Coupling<T, N>
+    {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            let Array(rows) = Array::<Array<T, N>, N>::deserialize(deserializer)?;
+            let t = SMatrix::<T, N, N>::from_fn(|i, j| rows[i].0[j]);
+            Coupling::from_matrix(t).map_err(de::Error::custom)
+        }
     }
 }

@@ -155,6 +155,8 @@ use pneu_model::{clamp, convert as c, Measurement};
 
 /// Breakaway preloads of [`Extended`] (module docs, section 4).
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Breakaway<T> {
     /// Net force every axis is preloaded to, in the direction of the move,
     /// when the reference starts, N (`>= 0`; below the smallest breakaway
@@ -217,6 +219,8 @@ impl<T: RealField + Copy> Breakaway<T> {
 
 /// Configuration of [`Extended`] (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     /// The inner DIARC law (gains, model, estimators, safeguards).
     pub inner: DiarcConfig<T, N>,

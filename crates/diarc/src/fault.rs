@@ -71,6 +71,8 @@ pub struct MeasurementFault {
 /// Plausibility limits of the measurement (see the module docs). An
 /// infinite limit disables that check; finiteness is always checked.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct MeasurementLimits<T> {
     /// How far beyond the end stops `+-L/2` a measured position may lie, m
     /// (default 5 mm; `>= 0`).
@@ -159,6 +161,8 @@ fn non_nan_at_least<T: RealField + Copy>(
 
 /// When the controller leaves a fault response.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Resume {
     /// On the first period whose measurement is valid again.
     Automatic,
@@ -170,6 +174,8 @@ pub enum Resume {
 
 /// What a fault period commands and how the controller resumes.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct FaultPolicy<T: RealField + Copy, const N: usize> {
     /// Resume automatically or after an explicit re-arm.
     pub resume: Resume,

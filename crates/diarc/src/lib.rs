@@ -231,6 +231,15 @@
 //! }
 //! # Ok::<(), diarc::Error>(())
 //! ```
+//!
+//! ## Feature `serde`
+//! Optional (off by default; no_std and no allocator either way):
+//! `Serialize` and `Deserialize` for every configuration type (the coupling as the
+//! rows of `T`; it enables the feature of `pneu-model` and `rlse`).
+//! Files use the Rust field names; enum values are snake_case
+//! (`"stribeck"`, `"ideal_gas"`, `"desired"`); an unknown (e.g. misspelt)
+//! field is an error naming it. Values are read as written: check them with
+//! the type's `validate()` (the constructors do).
 #![no_std]
 #![cfg_attr(
     not(test),

@@ -11,6 +11,8 @@ use nalgebra::RealField;
 /// model compensation (the estimator always regresses on the measured
 /// velocity: it identifies the physics).
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum CompensationVelocity {
     /// The paper (SPEC 4.1): the measured velocity `xd`. The calculable
     /// derivative then contains `theta1_2 S_f'(xd) xdd_hat`, a model
@@ -31,6 +33,8 @@ pub enum CompensationVelocity {
 /// The options of the inner law that the paper does not have (see
 /// [`crate::extended`], sections 1 and 2).
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct LawOptions<T> {
     /// The velocity at which Step 1 evaluates the model compensation
     /// `phi1^T theta1_hat` (paper: the measured velocity; see

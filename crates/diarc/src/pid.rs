@@ -63,6 +63,8 @@ use pneu_model::{clamp, convert as c, Measurement, ValveMap};
 
 /// Gains of the PID baseline (per axis; volts per SI unit).
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct PidConfig<T: RealField + Copy, const N: usize> {
     /// K_P, V/m.
     pub kp: SVector<T, N>,

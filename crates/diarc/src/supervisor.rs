@@ -57,6 +57,8 @@ use pneu_model::convert as c;
 
 /// Configuration of the [`SyncSupervisor`].
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct SupervisorConfig<T> {
     /// Whether the supervisor holds at all (false: tau = t always).
     pub enabled: bool,

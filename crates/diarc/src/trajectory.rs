@@ -130,6 +130,7 @@ impl<T: RealField + Copy, Tr: Trajectory<T> + ?Sized> Trajectory<T> for &Tr {
 
 /// A constant position.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Constant<T>(pub T);
 
 impl<T: RealField + Copy> Trajectory<T> for Constant<T> {
@@ -140,6 +141,8 @@ impl<T: RealField + Copy> Trajectory<T> for Constant<T> {
 
 /// `offset + amplitude * sin(2 pi frequency_hz t + phase)`.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Sine<T> {
     /// Amplitude, m.
     pub amplitude: T,
@@ -555,6 +558,56 @@ impl<T: RealField + Copy, Tr: Trajectory<T>> Trajectory<T> for Hold<Tr, T> {
             Reference::hold(self.inner.at(self.duration).x)
         } else {
             self.inner.at(t)
+        }
+    }
+}
+
+/// A [`MultiSine`] is written as the list of its components (at most
+/// [`MAX_SINES`]) and read through [`MultiSine::new`] (validated).
+#[cfg(feature = "serde")]
+mod serde_impl {
+    use super::{MultiSine, Sine, MAX_SINES};
+    use core::fmt;
+    use core::marker::PhantomData;
+    use nalgebra::RealField;
+    use serde::de::{self, Deserialize, Deserializer, IgnoredAny, SeqAccess, Visitor};
+    use serde::ser::{Serialize, Serializer};
+
+    impl<T: RealField + Copy + Serialize> Serialize for MultiSine<T> {
+        fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            serializer.collect_seq(self.components())
+        }
+    }
+
+    struct SinesVisitor<T>(PhantomData<T>);
+
+    impl<'de, T: RealField + Copy + Deserialize<'de>> Visitor<'de> for SinesVisitor<T> {
+        type Value = MultiSine<T>;
+
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "a list of at most {MAX_SINES} sines")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+            let mut m = MultiSine::new(&[]).map_err(de::Error::custom)?;
+            let mut n = 0usize;
+            while let Some(s) = seq.next_element::<Sine<T>>()? {
+                n += 1;
+                if n > MAX_SINES {
+                    while seq.next_element::<IgnoredAny>()?.is_some() {
+                        n += 1;
+                    }
+                    return Err(de::Error::invalid_length(n, &self));
+                }
+                m.push(s).map_err(de::Error::custom)?;
+            }
+            Ok(m)
+        }
+    }
+
+    impl<'de, T: RealField + Copy + Deserialize<'de>> Deserialize<'de> for MultiSine<T> {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            deserializer.deserialize_seq(SinesVisitor(PhantomData))
         }
     }
 }

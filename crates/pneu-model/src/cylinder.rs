@@ -6,6 +6,8 @@ use nalgebra::RealField;
 
 /// A rodless double-acting cylinder. Positions are measured from mid-stroke.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Cylinder<T> {
     /// Piston area A, m^2 (both sides: rodless).
     pub area: T,

@@ -11,6 +11,8 @@ use nalgebra::RealField;
 /// straight line to zero at equal pressures, so the flow is continuous and its
 /// slope finite at zero pressure difference.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Gas<T> {
     /// Ratio of specific heats, gamma (1.4 for air).
     pub gamma: T,

@@ -46,6 +46,15 @@
 //! let m: Measurement<f64, 2> = rig.measure();
 //! assert!(m.x[0] > 0.0 && m.x[1] > 0.0);
 //! ```
+//!
+//! ## Feature `serde`
+//! Optional (off by default; no_std and no allocator either way):
+//! `Serialize` and `Deserialize` for every configuration type (the module `serde_array`
+//! writes the per-axis arrays `[X; N]`).
+//! Files use the Rust field names; enum values are snake_case
+//! (`"stribeck"`, `"ideal_gas"`, `"desired"`); an unknown (e.g. misspelt)
+//! field is an error naming it. Values are read as written: check them with
+//! the type's `validate()` (the constructors do).
 #![no_std]
 #![cfg_attr(
     not(test),
@@ -62,6 +71,8 @@ pub mod noise;
 mod num;
 pub mod pressure;
 pub mod rig;
+#[cfg(feature = "serde")]
+pub mod serde_array;
 pub mod thermo;
 pub mod valve;
 

@@ -10,6 +10,17 @@ use nalgebra::RealField;
 
 /// Physical parameters of one pneumatic axis at their nominal values.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        deny_unknown_fields,
+        bound(
+            serialize = "T: RealField + Copy + serde::Serialize",
+            deserialize = "T: RealField + Copy + serde::Deserialize<'de>"
+        )
+    )
+)]
 pub struct PlantModel<T> {
     /// Moving mass M, kg.
     pub mass: T,

@@ -68,6 +68,8 @@ use nalgebra::{RealField, SVector};
 
 /// Friction law of one axis.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum FrictionModel {
     /// Viscous + Stribeck with exact stick-slip (the truth of SPEC 2.7).
     Stribeck,
@@ -83,6 +85,8 @@ pub enum FrictionModel {
 
 /// How the rig computes chamber temperatures.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Thermodynamics {
     /// Mass and pressure states, T = p V / (m R) (the truth).
     IdealGas,
@@ -92,6 +96,8 @@ pub enum Thermodynamics {
 
 /// The true parameters of one axis.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct AxisTruth<T> {
     /// Moving mass M, kg.
     pub mass: T,
@@ -141,6 +147,8 @@ impl<T: RealField + Copy> AxisTruth<T> {
 
 /// Sensor non-idealities (standard deviations of white Gaussian noise).
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Sensors<T> {
     /// Position quantum, m (0: none).
     pub position_resolution: T,
@@ -191,11 +199,14 @@ impl<T: RealField + Copy> Sensors<T> {
 
 /// Everything that defines a simulated rig.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct RigConfig<T: RealField + Copy, const N: usize> {
     /// Geometry, gas, heat transfer, supply pressure and the nominal valve
     /// table (its `mass` is not used: each axis has its own).
     pub model: PlantModel<T>,
     /// The true parameters per axis.
+    #[cfg_attr(feature = "serde", serde(with = "crate::serde_array"))]
     pub axes: [AxisTruth<T>; N],
     /// Sensor models.
     pub sensors: Sensors<T>,

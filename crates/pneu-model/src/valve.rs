@@ -12,6 +12,10 @@ pub const MAX_POINTS: usize = 16;
 /// piecewise-linear table (data, not code: a user with a measured valve
 /// replaces it). The first point is the centre (offset 0) and its area is
 /// the leakage area that every closed path keeps.
+///
+/// With the `serde` feature it is written as `{ offsets, areas, centre,
+/// command_min, command_max }` (the table's points only) and read through
+/// [`ValveMap::new`], so a table read from a file is validated.
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct ValveMap<T> {
     offsets: [T; MAX_POINTS],
@@ -274,6 +278,101 @@ impl<T: RealField + Copy> PortAreas<T> {
             a_exhaust: self.a_exhaust * k,
             supply_b: self.supply_b * k,
             b_exhaust: self.b_exhaust * k,
+        }
+    }
+}
+
+#[cfg(feature = "serde")]
+mod serde_impl {
+    use super::{ValveMap, MAX_POINTS};
+    use core::fmt;
+    use core::marker::PhantomData;
+    use nalgebra::RealField;
+    use serde::de::{self, Deserialize, Deserializer, IgnoredAny, SeqAccess, Visitor};
+    use serde::ser::{Serialize, SerializeStruct, Serializer};
+
+    impl<T: RealField + Copy + Serialize> Serialize for ValveMap<T> {
+        fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+            let mut st = serializer.serialize_struct("ValveMap", 5)?;
+            st.serialize_field("offsets", self.offsets())?;
+            st.serialize_field("areas", self.areas())?;
+            st.serialize_field("centre", &self.centre)?;
+            st.serialize_field("command_min", &self.command_min)?;
+            st.serialize_field("command_max", &self.command_max)?;
+            st.end()
+        }
+    }
+
+    /// Up to `MAX_POINTS` values and how many there are.
+    #[derive(Copy, Clone)]
+    struct Points<T> {
+        values: [T; MAX_POINTS],
+        len: usize,
+    }
+
+    struct PointsVisitor<T>(PhantomData<T>);
+
+    impl<'de, T: RealField + Copy + Deserialize<'de>> Visitor<'de> for PointsVisitor<T> {
+        type Value = Points<T>;
+
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "a list of at most {MAX_POINTS} numbers")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+            let mut p = Points {
+                values: [T::zero(); MAX_POINTS],
+                len: 0,
+            };
+            while p.len < MAX_POINTS {
+                match seq.next_element::<T>()? {
+                    Some(v) => {
+                        if let Some(slot) = p.values.get_mut(p.len) {
+                            *slot = v;
+                        }
+                        p.len += 1;
+                    }
+                    None => return Ok(p),
+                }
+            }
+            let mut extra = 0usize;
+            while seq.next_element::<IgnoredAny>()?.is_some() {
+                extra += 1;
+            }
+            if extra > 0 {
+                return Err(de::Error::invalid_length(MAX_POINTS + extra, &self));
+            }
+            Ok(p)
+        }
+    }
+
+    impl<'de, T: RealField + Copy + Deserialize<'de>> Deserialize<'de> for Points<T> {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            deserializer.deserialize_seq(PointsVisitor(PhantomData))
+        }
+    }
+
+    #[derive(serde::Deserialize)]
+    #[serde(
+        deny_unknown_fields,
+        rename = "ValveMap",
+        bound(deserialize = "T: RealField + Copy + Deserialize<'de>")
+    )]
+    struct Raw<T> {
+        offsets: Points<T>,
+        areas: Points<T>,
+        centre: T,
+        command_min: T,
+        command_max: T,
+    }
+
+    impl<'de, T: RealField + Copy + Deserialize<'de>> Deserialize<'de> for ValveMap<T> {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            let r = Raw::<T>::deserialize(deserializer)?;
+            let offsets = r.offsets.values.get(..r.offsets.len).unwrap_or(&[]);
+            let areas = r.areas.values.get(..r.areas.len).unwrap_or(&[]);
+            ValveMap::new(offsets, areas, r.centre, r.command_min, r.command_max)
+                .map_err(de::Error::custom)
         }
     }
 }

@@ -18,6 +18,17 @@ const FLOOR_EPS: f64 = 128.0;
 /// All vectors are per parameter. The configuration is validated by
 /// [`RlsConfig::validate`] (called by [`Rls::new`]) and is immutable afterwards.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(
+        deny_unknown_fields,
+        bound(
+            serialize = "T: nalgebra::Scalar + serde::Serialize",
+            deserialize = "T: nalgebra::Scalar + serde::Deserialize<'de>"
+        )
+    )
+)]
 pub struct RlsConfig<T, const P: usize> {
     /// Diagonal of the initial covariance (adaptation gain) Gamma(0); each `> 0`.
     pub gamma0: SVector<T, P>,

@@ -51,6 +51,8 @@ use crate::expm::expm_minus_identity;
 
 /// Continuous-time parameters of the regressor filter H_f.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct FilterConfig<T> {
     /// Real pole p_f in rad/s (`> 0`).
     pub pole: T,

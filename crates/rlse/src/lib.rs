@@ -137,6 +137,13 @@
 //! }
 //! # Ok::<(), rlse::Error>(())
 //! ```
+//!
+//! ## Feature `serde`
+//! Optional (off by default; no_std and no allocator either way):
+//! `Serialize` and `Deserialize` for [`RlsConfig`] and [`FilterConfig`].
+//! Files use the Rust field names, vectors are lists; an unknown (e.g.
+//! misspelt) field is an error naming it. Values are read as written: check them with
+//! the type's `validate()` (the constructors do).
 #![no_std]
 #![cfg_attr(
     not(test),
