@@ -16,6 +16,7 @@
 //! * [`maps`]: robustness maps over valve bandwidth and friction.
 
 pub mod controllers;
+pub mod files;
 pub mod maps;
 pub mod metrics;
 pub mod record;

@@ -11,7 +11,7 @@
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use pneu::controllers::ControllerKind;
-use pneu::runner::{self, RigPreset, RigSpec, RunOptions, RunResult};
+use pneu::runner::{self, ControllerSpec, RigPreset, RigSpec, RunOptions, RunResult};
 use pneu::scenario::{Scenario, NAMES};
 use pneu::table;
 use std::path::PathBuf;
@@ -26,7 +26,13 @@ enum Format {
 /// Reproduce the experiments of Meng, Tao et al. (DIARC with cross-coupling
 /// for dual-cylinder pneumatic synchronization) on the simulated rig.
 #[derive(Parser, Debug)]
-#[command(name = "pneu", version, about, args_conflicts_with_subcommands = true)]
+#[command(
+    name = "pneu",
+    version,
+    about,
+    args_conflicts_with_subcommands = true,
+    allow_negative_numbers = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -42,6 +48,31 @@ enum Command {
     /// Robustness maps: configurations over a grid of valve natural
     /// frequency x Coulomb-friction scale.
     Map(MapArgs),
+    /// Print (or write) the file of a named controller, a rig preset or a
+    /// preset scenario: the starting point of a `--config`, `--rig-file` or
+    /// `--scenario-file` of your own.
+    Config(ConfigArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+struct ConfigArgs {
+    /// A controller name (diarc, diarc-tuned, diarc-tuned-harsh,
+    /// diarc-uncoupled, pid, diarc-extended).
+    #[arg(value_enum, conflicts_with_all = ["rig", "scenario"])]
+    controller: Option<ControllerKind>,
+    /// A rig preset instead.
+    #[arg(long, value_enum)]
+    rig: Option<RigPreset>,
+    /// A preset scenario instead.
+    #[arg(long)]
+    scenario: Option<String>,
+    /// Number of axes (2..=4).
+    #[arg(long, default_value_t = 2, value_parser = parse_axes)]
+    axes: usize,
+    /// Write to this file (JSON, or TOML for .toml) instead of printing.
+    #[arg(long, short)]
+    output: Option<PathBuf>,
 }
 
 /// Where the tuner starts.
@@ -58,19 +89,21 @@ enum Start {
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct TuneArgs {
     /// Rig preset.
     #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
     rig: RigPreset,
-    /// Scenarios of every evaluation (default: sine-0.25, sine-0.5,
-    /// multisine).
-    #[arg(short, long = "scenario", value_name = "NAME")]
+    /// Scenarios of every evaluation (repeatable or comma-separated;
+    /// default: sine-0.25, sine-0.5, multisine).
+    #[arg(short, long = "scenario", value_name = "NAME", value_delimiter = ',')]
     scenarios: Vec<String>,
-    /// Sensor-noise seeds of every evaluation (repeatable; default 1).
-    #[arg(long = "noise-seed", value_name = "N")]
+    /// Sensor-noise seeds of every evaluation (repeatable or
+    /// comma-separated; default 1).
+    #[arg(long = "noise-seed", value_name = "N", value_delimiter = ',', value_parser = parse_seed)]
     noise_seeds: Vec<u64>,
     /// Seed of the initial simplex.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
     seed: u64,
     /// Nelder-Mead iterations.
     #[arg(long, default_value_t = 80)]
@@ -80,11 +113,11 @@ struct TuneArgs {
     /// max(max|e1|, max|e2|, max|sigma|), V of mean |du|).
     #[arg(long)]
     weights: Option<String>,
-    /// Gains searched, comma-separated (k_r, k_r_ratio, k_pl, lambda,
-    /// k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max; default all; see
-    /// `pneu::tune::Param`).
-    #[arg(long)]
-    params: Option<String>,
+    /// Gains searched, repeatable or comma-separated (k_r, k_r_ratio, k_pl,
+    /// lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max; default
+    /// all; see `pneu::tune::Param`).
+    #[arg(long = "param", visible_alias = "params", value_delimiter = ',')]
+    params: Vec<String>,
     /// Size of the initial simplex (natural log).
     #[arg(long, default_value_t = 0.5)]
     spread: f64,
@@ -104,24 +137,38 @@ struct TuneArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
+    /// Write the tuned configuration as a controller file (JSON, or TOML
+    /// for .toml) that `pneu --config` and Python's
+    /// `pneu.load_controller_config` load unchanged.
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
 struct MapArgs {
     /// Scenario of every cell.
     #[arg(short, long = "scenario", default_value = "sine-0.25")]
     scenario: String,
-    /// Valve natural frequencies, Hz, comma-separated.
+    /// Valve natural frequencies, Hz (repeatable or comma-separated).
     #[arg(long, default_value = "60,100,150,200,250", value_delimiter = ',')]
     valve_hz: Vec<f64>,
-    /// Coulomb-friction scales (F_c and F_s of paper_like), comma-separated.
+    /// Coulomb-friction scales (F_c and F_s of paper_like; repeatable or
+    /// comma-separated).
     #[arg(long, default_value = "0.5,1,1.5,2", value_delimiter = ',')]
     friction: Vec<f64>,
-    /// Configurations (default: faithful, tuned, tuned-harsh).
-    #[arg(short, long = "config", value_enum, value_name = "CONFIG")]
+    /// Configurations (repeatable or comma-separated; default: faithful,
+    /// tuned, tuned-harsh).
+    #[arg(
+        short,
+        long = "config",
+        value_enum,
+        value_name = "CONFIG",
+        value_delimiter = ','
+    )]
     configs: Vec<pneu::maps::MapConfig>,
     /// Seed of the sensor noise.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
     seed: u64,
     /// Controller sample period, s.
     #[arg(long, default_value_t = 1e-3)]
@@ -136,26 +183,50 @@ struct MapArgs {
 
 #[derive(Args, Debug)]
 struct SuiteArgs {
-    /// Scenarios to run (default: all). One of: sine-0.25, sine-0.5,
+    /// Preset scenarios to run (repeatable or comma-separated; default: all
+    /// five unless --scenario-file is given). One of: sine-0.25, sine-0.5,
     /// smooth-step, multisine, disturbance.
-    #[arg(short, long = "scenario", value_name = "NAME")]
+    #[arg(short, long = "scenario", value_name = "NAME", value_delimiter = ',')]
     scenarios: Vec<String>,
+    /// Scenario files to run (JSON, or TOML for .toml; repeatable; format
+    /// in the README, "Scenario files").
+    #[arg(long = "scenario-file", value_name = "FILE")]
+    scenario_files: Vec<PathBuf>,
     /// Rig preset.
     #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
     rig: RigPreset,
-    /// Controllers to run (default: diarc, diarc-uncoupled, pid and
-    /// diarc-tuned).
-    #[arg(short, long = "controller", value_enum, value_name = "CONTROLLER")]
+    /// A rig file instead of the preset (written by `pneu config --rig`).
+    #[arg(long = "rig-file", value_name = "FILE")]
+    rig_file: Option<PathBuf>,
+    /// Named controllers to run (repeatable or comma-separated; default,
+    /// unless --config is given: diarc, diarc-uncoupled, pid, diarc-tuned,
+    /// diarc-extended).
+    #[arg(
+        short,
+        long = "controller",
+        value_enum,
+        value_name = "CONTROLLER",
+        value_delimiter = ','
+    )]
     controllers: Vec<ControllerKind>,
+    /// Controller files to run (written by `pneu tune --output` or
+    /// `pneu config`; repeatable).
+    #[arg(long = "config", value_name = "FILE")]
+    configs: Vec<PathBuf>,
+    /// Number of cylinders (2..=4): presets give every axis its own mass,
+    /// friction and valve.
+    #[arg(long, default_value_t = 2, value_parser = parse_axes)]
+    axes: usize,
     /// Controller sample period, s.
     #[arg(long, default_value_t = 1e-3)]
     ts: f64,
-    /// Seed of the sensor noise.
-    #[arg(long, default_value_t = 1)]
+    /// Seed of the sensor noise (a scenario file's own `seed` wins).
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
     seed: u64,
-    /// Settling window excluded from the metrics, s.
-    #[arg(long, default_value_t = pneu::metrics::SETTLE)]
-    settle: f64,
+    /// Settling window excluded from the metrics, s (default: each
+    /// scenario's own, 2 s for the presets).
+    #[arg(long)]
+    settle: Option<f64>,
     /// Write every run's time series as CSV into this directory.
     #[arg(long, value_name = "DIR")]
     csv: Option<PathBuf>,
@@ -164,12 +235,28 @@ struct SuiteArgs {
     format: Format,
 }
 
+fn parse_seed(s: &str) -> Result<u64, String> {
+    let v: i128 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("must be an integer in [0, 2^64), got `{s}`"))?;
+    u64::try_from(v).map_err(|_| format!("must be in [0, 2^64), got {v}"))
+}
+
+fn parse_axes(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<i64>() {
+        Ok(n @ 2..=4) => Ok(n as usize),
+        _ => Err(format!("must be 2, 3 or 4, got `{s}`")),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         None => run(cli.suite),
         Some(Command::Tune(a)) => tune(a),
         Some(Command::Map(a)) => map(a),
+        Some(Command::Config(a)) => config(a),
     };
     match result {
         Ok(code) => code,
@@ -214,9 +301,10 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
     if let Some(w) = &a.weights {
         o.weights = Weights::parse(w)?;
     }
-    if let Some(p) = &a.params {
-        o.params = p
-            .split(',')
+    if !a.params.is_empty() {
+        o.params = a
+            .params
+            .iter()
             .map(|n| {
                 Param::parse(n.trim()).ok_or_else(|| {
                     format!(
@@ -254,6 +342,14 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
                 .map(|v| v.get_name().to_string())
                 .unwrap_or_default()
         );
+    }
+    if let Some(path) = &a.output {
+        pneu::files::save_controller(
+            path,
+            &name.replace('_', "-"),
+            &pneu::controllers::ControllerConfig::Diarc(report.config.with_ts(a.ts)),
+        )?;
+        eprintln!("tuned configuration written to {}", path.display());
     }
     match a.format {
         Format::Table => {
@@ -309,46 +405,99 @@ fn map(a: MapArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
+fn config(a: ConfigArgs) -> Result<ExitCode, String> {
+    let v = match (a.controller, a.rig, &a.scenario) {
+        (Some(k), None, None) => pneu::files::named_controller_value(k, a.axes),
+        (None, Some(r), None) => pneu::files::preset_rig_value(r, a.axes),
+        (None, None, Some(n)) => serde_json::to_value(scenario(n)?).map_err(|e| e.to_string())?,
+        _ => return Err("name one controller, or --rig PRESET, or --scenario NAME".into()),
+    };
+    match &a.output {
+        Some(p) => {
+            pneu::files::save_value(p, &v)?;
+            eprintln!("written to {}", p.display());
+        }
+        None => println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        ),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
     if !(cli.ts > 0.0 && cli.ts <= 0.01) {
         return Err(format!("--ts must be in (0, 0.01] s, got {}", cli.ts));
     }
-    if !(cli.settle >= 0.0 && cli.settle.is_finite()) {
-        return Err(format!("--settle must be >= 0, got {}", cli.settle));
-    }
-    let names: Vec<String> = if cli.scenarios.is_empty() {
-        NAMES.iter().map(|s| s.to_string()).collect()
-    } else {
-        cli.scenarios.clone()
-    };
-    let mut scenarios = Vec::new();
-    for n in &names {
-        match Scenario::preset(n) {
-            Some(s) => scenarios.push(s),
-            None => {
-                return Err(format!(
-                    "unknown scenario `{n}` (known: {})",
-                    NAMES.join(", ")
-                ))
-            }
+    if let Some(s) = cli.settle {
+        if !(s >= 0.0 && s.is_finite()) {
+            return Err(format!("--settle must be >= 0 s, got {s}"));
         }
     }
-    let controllers = if cli.controllers.is_empty() {
-        ControllerKind::suite().to_vec()
-    } else {
-        cli.controllers.clone()
+    let mut scenarios = Vec::new();
+    for n in &cli.scenarios {
+        scenarios.push(scenario(n)?);
+    }
+    for f in &cli.scenario_files {
+        scenarios.push(Scenario::load(f)?);
+    }
+    if scenarios.is_empty() {
+        scenarios = Scenario::all();
+    }
+    let mut controllers: Vec<ControllerSpec> =
+        cli.controllers.iter().map(|k| (*k).into()).collect();
+    for f in &cli.configs {
+        let c = pneu::files::load_controller(f)?;
+        if let Some(n) = c.axes() {
+            if n != cli.axes {
+                return Err(format!(
+                    "{}: the configuration is for {n} axes, the run has --axes {}",
+                    f.display(),
+                    cli.axes
+                ));
+            }
+        }
+        controllers.push(c);
+    }
+    if controllers.is_empty() {
+        controllers = ControllerKind::suite()
+            .iter()
+            .map(|k| (*k).into())
+            .collect();
+    }
+    let rig = match &cli.rig_file {
+        Some(f) => {
+            let r = pneu::files::load_rig(f)?;
+            if let Some(n) = r.axes() {
+                if n != cli.axes {
+                    return Err(format!(
+                        "{}: the rig has {n} axes, the run has --axes {}",
+                        f.display(),
+                        cli.axes
+                    ));
+                }
+            }
+            r
+        }
+        None => RigSpec::Preset(cli.rig),
     };
+    let half = pneu_model::PlantModel::<f64>::paper()
+        .cylinder
+        .half_stroke();
     let mut jobs = Vec::new();
     for s in &scenarios {
+        let mut s = s.clone();
+        if let Some(settle) = cli.settle {
+            s.settle = settle;
+        }
+        s.validate(cli.axes, half)?;
         for c in &controllers {
             jobs.push(RunOptions {
-                scenario: s.clone(),
-                controller: (*c).into(),
-                rig: RigSpec::Preset(cli.rig),
-                axes: 2,
+                rig: rig.clone(),
+                axes: cli.axes,
                 ts: cli.ts,
                 seed: cli.seed,
-                settle: cli.settle,
+                ..RunOptions::new(s.clone(), c.clone())
             });
         }
     }
@@ -370,12 +519,18 @@ fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         for r in &results {
+            let safe = |s: String| {
+                s.replace(
+                    |c: char| !c.is_ascii_alphanumeric() && c != '-' && c != '.',
+                    "_",
+                )
+            };
             let path = dir.join(format!(
                 "{}_{}_{}_seed{}.csv",
-                r.options.scenario.name,
-                r.options.controller.label(),
-                r.options.rig.label(),
-                r.options.seed
+                safe(r.options.scenario.name.clone()),
+                safe(r.options.controller.label()),
+                safe(r.options.rig.label()),
+                r.options.noise_seed()
             ));
             let f = std::fs::File::create(&path)
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
