@@ -2,8 +2,9 @@
 # Every test of the project, on a fresh machine: installs what is missing
 # (Rust components and the Cortex-M target, qemu-system-arm, a Python
 # virtual environment with maturin), then runs formatting, lints, the API
-# docs (broken intra-doc links fail), the Rust tests, the no_std build, the release-mode soak, the firmware under QEMU and
-# the Python package's tests.
+# docs (broken intra-doc links fail), the Rust tests, the no_std build,
+# `cargo package` of the publishable crates, the release-mode soak, the
+# firmware under QEMU and the Python package's tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,6 +32,18 @@ cargo test --workspace
 
 step "no_std build of the core crates for thumbv7em-none-eabihf"
 cargo build --release -p pneu-model -p rlse -p diarc -p pneu-sim --target thumbv7em-none-eabihf
+
+step "cargo package (core crates)"
+# The publishable crates, packaged together (cargo resolves diarc's
+# dependencies on pneu-model and rlse through a local overlay of the other
+# two) and each built from its .crate contents. A clean checkout (CI) needs
+# no flag; a working tree with uncommitted changes packages them as they are.
+package_flags=()
+if [ -n "$(git status --porcelain 2>/dev/null)" ]; then
+  echo "(uncommitted changes in the working tree: --allow-dirty)"
+  package_flags+=(--allow-dirty)
+fi
+cargo package -p pneu-model -p rlse -p diarc ${package_flags[@]+"${package_flags[@]}"}
 
 if [ -f tests/soak.rs ]; then
   step "soak: one simulated hour, release build"
