@@ -1,83 +1,164 @@
 #!/usr/bin/env bash
-# scripts/python-test.sh - build the `pneu` Python package and run its tests
-# in a fresh virtual environment.
+# scripts/python-test.sh - build ONE wheel of the `pneu` Python package and
+# test that same wheel on the oldest and the newest CPython found.
 #
 #   scripts/python-test.sh [extra pytest arguments]
 #
-# 1. Creates a fresh virtual environment (default target/py-venv; set
-#    PNEU_PY_VENV to put it elsewhere) with `python3 -m venv` (PYTHON picks
-#    the interpreter, default python3).
-# 2. pip installs maturin, pytest, matplotlib, numpy and dask[distributed]
-#    (for the pneu.cluster test) from PyPI.
-# 3. `pip install ./crates/pneu-py`: pip runs maturin (PEP 517), which builds
-#    the extension in release mode with cargo (crates from crates.io; the
-#    workspace's target/ directory is reused, so a second run is quick).
-# 4. Builds the Rust CLI (`cargo build --release --bin pneu`): the parity
+# 1. Finds the interpreters: CPython 3.9 ... 3.14 on PATH (python3.X) or
+#    under pyenv ($PYENV_ROOT/versions/3.X.*, default ~/.pyenv); the oldest
+#    and the newest of them are tested. With none of those, python3 alone
+#    (the script says so). PYTHON=/path/to/python tests that one only.
+# 2. A build environment (target/py-venv-build) with maturin builds the
+#    wheel once: `maturin build --release` of crates/pneu-py. The extension
+#    uses CPython's stable ABI (pyo3 `abi3-py39`), so the one wheel
+#    (`pneu-<version>-cp39-abi3-<platform>.whl`) serves every CPython >= 3.9.
+# 3. For every interpreter: a fresh virtual environment (PNEU_PY_VENV, default
+#    target/py-venv, gets the suffix -3.X), pip installs the wheel, pytest,
+#    matplotlib, dask[distributed] and tqdm, then runs the tests from outside
+#    the source tree (so they import the installed package). PNEU_PY_OLDEST=skip
+#    builds the oldest's environment and imports the wheel but skips its pytest.
+# 4. Builds the Rust CLI (`cargo build --release --bin pneu`) first: the parity
 #    tests run `cargo run --release -q -- --scenario sine-0.25 ...` and
 #    compare its JSON with pneu.simulate().
-# 5. Runs pytest on crates/pneu-py/tests from outside the source tree, so
-#    the tests import the installed package.
 #
 # Needs: python3 (>= 3.9, with the venv module), cargo, network access to
 # PyPI and crates.io. Exit status: non-zero if any step or test fails.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-PYTHON="${PYTHON:-python3}"
-VENV="${PNEU_PY_VENV:-$ROOT/target/py-venv}"
+TARGET="${CARGO_TARGET_DIR:-$ROOT/target}"
+VENV_BASE="${PNEU_PY_VENV:-$ROOT/target/py-venv}"
+WHEELS="$TARGET/py-wheel"
 
 say() { printf '\n==== %s ====\n' "$*"; }
 die() { printf 'python-test.sh: %s\n' "$*" >&2; exit 1; }
 now() { date +%s; }
 
-command -v "$PYTHON" >/dev/null || die "$PYTHON not found (set PYTHON=/path/to/python3)"
 command -v cargo >/dev/null || die "cargo not found (install Rust with rustup first)"
-"$PYTHON" - <<'EOF' || die "Python >= 3.9 is required"
-import sys
-sys.exit(0 if sys.version_info >= (3, 9) else 1)
-EOF
+
+# "3.X" of an interpreter that runs and is >= 3.9, else nothing.
+py_minor() {
+  "$1" -c 'import sys; v = sys.version_info; print(f"{v[0]}.{v[1]}") if v >= (3, 9) and sys.implementation.name == "cpython" else None' 2>/dev/null \
+    | grep -E '^3\.[0-9]+$' || true
+}
+
+# The interpreters to test, one per line as "3.X path", oldest first.
+find_pythons() {
+  if [ -n "${PYTHON:-}" ]; then
+    local v; v="$(py_minor "$PYTHON")"
+    [ -n "$v" ] || die "$PYTHON does not run or is older than CPython 3.9"
+    echo "$v $PYTHON"
+    return
+  fi
+  local pyenv_root="${PYENV_ROOT:-$HOME/.pyenv}" m p v
+  for m in 9 10 11 12 13 14; do
+    p=""
+    if command -v "python3.$m" >/dev/null 2>&1 && [ -n "$(py_minor "python3.$m")" ]; then
+      p="$(command -v "python3.$m")"
+    else
+      # pyenv shims only run the versions pyenv has activated; the
+      # installed versions are usable directly.
+      for cand in $(ls -d "$pyenv_root"/versions/3."$m".* 2>/dev/null | sort -V -r); do
+        if [ -x "$cand/bin/python3.$m" ] && [ -n "$(py_minor "$cand/bin/python3.$m")" ]; then
+          p="$cand/bin/python3.$m"
+          break
+        fi
+      done
+    fi
+    [ -n "$p" ] && echo "3.$m $p"
+  done
+}
+
+mapfile -t FOUND < <(find_pythons)
+if [ "${#FOUND[@]}" -eq 0 ]; then
+  v="$(py_minor python3)"
+  [ -n "$v" ] || die "no CPython >= 3.9 found (python3.9 ... python3.14, pyenv, python3); set PYTHON=/path/to/python3"
+  FOUND=("$v $(command -v python3)")
+  echo "python-test.sh: no python3.9 ... python3.14 found: testing python3 ($v) only"
+fi
+OLDEST="${FOUND[0]}"
+NEWEST="${FOUND[${#FOUND[@]}-1]}"
+if [ "$OLDEST" = "$NEWEST" ]; then
+  TEST_PYTHONS=("$NEWEST")
+  [ -z "${PYTHON:-}" ] && [ "${#FOUND[@]}" -eq 1 ] && echo "python-test.sh: only CPython ${NEWEST%% *} found: one interpreter tested"
+else
+  TEST_PYTHONS=("$OLDEST" "$NEWEST")
+fi
+printf 'interpreters found:\n'; printf '  %s\n' "${FOUND[@]}"
+printf 'tested: %s\n' "$(printf '%s ' "${TEST_PYTHONS[@]%% *}")"
+
+# A fresh virtual environment at $2 for interpreter $1.
+make_venv() {
+  local python="$1" venv="$2"
+  rm -rf "$venv"
+  mkdir -p "$(dirname "$venv")"
+  if ! "$python" -m venv "$venv" 2>/dev/null; then
+    # Debian without python3-venv: fall back to virtualenv from PyPI.
+    rm -rf "$venv"
+    "$python" -m pip install --user --quiet virtualenv \
+      || die "cannot create a virtual environment (install python3-venv, or pip install virtualenv)"
+    "$python" -m virtualenv --quiet "$venv"
+  fi
+  local py="$venv/bin/python"
+  [ -x "$py" ] || py="$venv/Scripts/python.exe"   # Windows layout
+  "$py" -m pip install --quiet --upgrade pip
+  echo "$py"
+}
 
 t0=$(now)
-say "fresh virtual environment: $VENV"
-rm -rf "$VENV"
-mkdir -p "$(dirname "$VENV")"
-if ! "$PYTHON" -m venv "$VENV" 2>/dev/null; then
-  # Debian without python3-venv: fall back to virtualenv from PyPI.
-  rm -rf "$VENV"
-  "$PYTHON" -m pip install --user --quiet virtualenv \
-    || die "cannot create a virtual environment (install python3-venv, or pip install virtualenv)"
-  "$PYTHON" -m virtualenv --quiet "$VENV"
-fi
-PY="$VENV/bin/python"
-[ -x "$PY" ] || PY="$VENV/Scripts/python.exe"   # Windows layout
-"$PY" -m pip install --quiet --upgrade pip
-"$PY" -m pip install --quiet "maturin>=1.9.4,<2" pytest matplotlib numpy "dask[distributed]"
-"$PY" -m pip --version
-"$PY" -c 'import maturin, numpy, matplotlib, pytest, distributed; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__)'
-"$PY" -m maturin --version 2>/dev/null || true
-t1=$(now)
+say "build environment with maturin (CPython ${NEWEST%% *})"
+BPY="$(make_venv "${NEWEST#* }" "$VENV_BASE-build" | tail -1)"
+"$BPY" -m pip install --quiet "maturin>=1.9.4,<2"
+"$BPY" -m maturin --version
 
-say "pip install ./crates/pneu-py (maturin, release build)"
-"$PY" -m pip install --progress-bar off ${PNEU_PIP_FLAGS:-} "$ROOT/crates/pneu-py"
-t2=$(now)
+say "maturin build --release (one abi3 wheel)"
+rm -rf "$WHEELS"
+# pip's PEP 517 path and `maturin build` share the workspace's target dir.
+"$BPY" -m maturin build --release --manifest-path "$ROOT/crates/pneu-py/Cargo.toml" \
+  --interpreter "$BPY" --out "$WHEELS" ${PNEU_MATURIN_FLAGS:-}
+shopt -s nullglob
+wheels=("$WHEELS"/pneu-*.whl)
+shopt -u nullglob
+[ "${#wheels[@]}" -eq 1 ] || die "expected one wheel in $WHEELS, found ${#wheels[@]}"
+WHEEL="${wheels[0]}"
+case "$(basename "$WHEEL")" in
+  *-abi3-*) ;;
+  *) die "$(basename "$WHEEL") is not an abi3 wheel" ;;
+esac
+ls -l "$WHEEL"
+t1=$(now)
 
 say "the Rust CLI (for the parity tests)"
 (cd "$ROOT" && cargo build --release --bin pneu)
-t3=$(now)
+t2=$(now)
 
-say "pytest crates/pneu-py/tests"
 # Run from a scratch directory: `import pneu` must find the installed
 # package, not the source tree.
 WORK="$(mktemp -d)"
 trap 'rm -rf "$WORK"' EXIT
-cd "$WORK"
-"$PY" -c 'import pneu, sys; print("pneu", pneu.__version__, "from", pneu.__file__); sys.exit(0 if "site-packages" in pneu.__file__ else 1)' \
-  || die "pneu was not imported from the virtual environment"
-MPLBACKEND=Agg "$PY" -m pytest -p no:cacheprovider -q \
-  --rootdir "$ROOT/crates/pneu-py" -c "$ROOT/crates/pneu-py/pyproject.toml" \
-  "$ROOT/crates/pneu-py/tests" "$@"
-t4=$(now)
+summary=""
+for entry in "${TEST_PYTHONS[@]}"; do
+  ver="${entry%% *}"; python="${entry#* }"
+  ta=$(now)
+  say "CPython $ver ($python): fresh environment, the wheel, the test tools"
+  PY="$(make_venv "$python" "$VENV_BASE-$ver" | tail -1)"
+  "$PY" -m pip install --quiet --progress-bar off ${PNEU_PIP_FLAGS:-} "$WHEEL" \
+    pytest matplotlib "dask[distributed]" tqdm
+  "$PY" -c 'import numpy, matplotlib, pytest, distributed, tqdm; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__, "tqdm", tqdm.__version__)'
+  (cd "$WORK" && "$PY" -c 'import pneu, sys; print("pneu", pneu.__version__, "from", pneu.__file__, "on", sys.version.split()[0]); sys.exit(0 if "site-packages" in pneu.__file__ else 1)') \
+    || die "pneu was not imported from the virtual environment"
+  tb=$(now)
+  if [ "$entry" = "$OLDEST" ] && [ "$entry" != "$NEWEST" ] && [ "${PNEU_PY_OLDEST:-}" = "skip" ]; then
+    echo "PNEU_PY_OLDEST=skip: pytest skipped on CPython $ver (the wheel imports)"
+  else
+    say "pytest on CPython $ver"
+    (cd "$WORK" && MPLBACKEND=Agg "$PY" -m pytest -p no:cacheprovider -q \
+      --rootdir "$ROOT/crates/pneu-py" -c "$ROOT/crates/pneu-py/pyproject.toml" \
+      "$ROOT/crates/pneu-py/tests" "$@")
+  fi
+  tc=$(now)
+  summary+="CPython $ver: environment $((tb - ta))s, tests $((tc - tb))s; "
+done
 
 say "done"
-printf 'venv + tools %ss, package build %ss, CLI build %ss, tests %ss\n' \
-  $((t1 - t0)) $((t2 - t1)) $((t3 - t2)) $((t4 - t3))
+printf 'build env + wheel %ss, CLI build %ss; %s\n' $((t1 - t0)) $((t2 - t1)) "$summary"
