@@ -12,11 +12,14 @@
 use crate::metrics::Metrics;
 use crate::runner::{self, ControllerKind, Outcome, RigPreset, RunOptions};
 use crate::scenario::Scenario;
+use crate::tune::{Hooks, CANCELLED};
 use clap::ValueEnum;
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
+use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A configuration of the map.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, ValueEnum, Serialize)]
@@ -253,6 +256,13 @@ impl MapResult {
 
 /// Run the maps (in parallel on all cores). Errors name a bad option.
 pub fn robustness_map(o: &MapOptions) -> Result<MapResult, String> {
+    robustness_map_with(o, &Hooks::default())
+}
+
+/// [`robustness_map`] with [`Hooks`]: progress (cells done, cells) after
+/// every run; `hooks.cancel` skips the runs not yet started and returns the
+/// error [`CANCELLED`].
+pub fn robustness_map_with(o: &MapOptions, hooks: &Hooks) -> Result<MapResult, String> {
     if o.valve_hz.is_empty() || o.friction_scales.is_empty() || o.configs.is_empty() {
         return Err("empty grid".into());
     }
@@ -290,11 +300,28 @@ pub fn robustness_map(o: &MapOptions) -> Result<MapResult, String> {
         }
     }
     let progress = o.progress;
-    let results = runner::run_all(&jobs, |done, total, r| {
-        if progress && (done % 10 == 0 || done == total) {
-            eprintln!("map: [{done:>3}/{total}] {}", r.outcome.describe());
-        }
-    });
+    let done = AtomicUsize::new(0);
+    let total = jobs.len();
+    hooks.report(0, total);
+    // `runner::run_all`, with the runs not yet started skipped once cancelled.
+    let results: Vec<Option<runner::RunResult>> = jobs
+        .par_iter()
+        .map(|j| {
+            if hooks.cancelled() {
+                return None;
+            }
+            let r = runner::run(j);
+            let done = done.fetch_add(1, Ordering::SeqCst) + 1;
+            if progress && (done % 10 == 0 || done == total) {
+                eprintln!("map: [{done:>3}/{total}] {}", r.outcome.describe());
+            }
+            hooks.report(done, total);
+            Some(r)
+        })
+        .collect();
+    let Some(results) = results.into_iter().collect::<Option<Vec<_>>>() else {
+        return Err(CANCELLED.into());
+    };
     let cells = results
         .into_iter()
         .zip(keys)
@@ -313,4 +340,39 @@ pub fn robustness_map(o: &MapOptions) -> Result<MapResult, String> {
         configs: o.configs.clone(),
         cells,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicBool;
+    use std::sync::{Arc, Mutex};
+
+    #[test]
+    fn hooks_report_every_cell_and_cancel() {
+        let mut o = MapOptions::new();
+        o.valve_hz = vec![150.0];
+        o.friction_scales = vec![1.0, 2.0];
+        o.configs = vec![MapConfig::Tuned];
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let log = seen.clone();
+        let hooks = Hooks {
+            cancel: None,
+            progress: Some(Arc::new(move |d, t| log.lock().unwrap().push((d, t)))),
+        };
+        let r = robustness_map_with(&o, &hooks).unwrap();
+        assert_eq!(r, robustness_map(&o).unwrap());
+        let mut seen = seen.lock().unwrap().clone();
+        seen.sort();
+        assert_eq!(seen, vec![(0, 2), (1, 2), (2, 2)]);
+
+        let cancelled = Hooks {
+            cancel: Some(Arc::new(AtomicBool::new(true))),
+            progress: None,
+        };
+        assert_eq!(
+            robustness_map_with(&o, &cancelled),
+            Err(CANCELLED.to_string())
+        );
+    }
 }

@@ -44,8 +44,41 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
+
+/// The error of a call stopped through [`Hooks::cancel`].
+pub const CANCELLED: &str = "cancelled";
+
+/// Hooks of a long call ([`tune_with`], [`crate::maps::robustness_map_with`]):
+/// stop it from another thread and follow its progress.
+#[derive(Clone, Default)]
+pub struct Hooks {
+    /// Set to true (from any thread) to stop the call: closed-loop runs not
+    /// yet started are skipped, the ones running finish (one run is ~0.1 s),
+    /// and the call returns the error [`CANCELLED`].
+    pub cancel: Option<Arc<AtomicBool>>,
+    /// Called with (done, total) as the work advances (tune: Nelder-Mead
+    /// iterations; maps: cells), from whichever thread made the progress.
+    #[allow(clippy::type_complexity)]
+    pub progress: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
+}
+
+impl Hooks {
+    /// Whether the call was asked to stop.
+    pub fn cancelled(&self) -> bool {
+        self.cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
+    /// Report progress (if a callback is set).
+    pub fn report(&self, done: usize, total: usize) {
+        if let Some(p) = &self.progress {
+            p(done, total);
+        }
+    }
+}
 
 /// Score of a run that diverged (finite: the simplex needs numbers).
 pub const DIVERGED_PENALTY: f64 = 1000.0;
@@ -473,6 +506,7 @@ struct Objective<'a> {
     space: &'a Space,
     rig: RigConfig<f64, 2>,
     evals: Arc<AtomicUsize>,
+    hooks: Hooks,
 }
 
 impl Objective<'_> {
@@ -495,7 +529,10 @@ impl Objective<'_> {
             })
             .collect();
         let w = self.opts.weights;
+        // Once cancelled, the runs not yet started are skipped (the result
+        // is then incomplete and thrown away).
         jobs.par_iter()
+            .filter(|_| !self.hooks.cancelled())
             .map(|j| {
                 let r = runner::run(j);
                 let score = w.score(r.metrics.as_ref());
@@ -531,6 +568,9 @@ impl CostFunction for Objective<'_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, x: &Self::Param) -> Result<f64, argmin::core::Error> {
+        // Once cancelled, evaluations skip their runs (and score
+        // DIVERGED_PENALTY) until the observer ends the search after the
+        // iteration (an error here would panic in the solver's init).
         Ok(self.evaluate(x))
     }
 }
@@ -542,6 +582,7 @@ struct Progress {
     evals: Arc<AtomicUsize>,
     history: Arc<Mutex<Vec<f64>>>,
     started: std::time::Instant,
+    hooks: Hooks,
 }
 
 type NmState = IterState<Vec<f64>, (), (), (), (), f64>;
@@ -549,9 +590,15 @@ type NmState = IterState<Vec<f64>, (), (), (), (), f64>;
 impl Observe<NmState> for Progress {
     fn observe_iter(&mut self, state: &NmState, _kv: &KV) -> Result<(), argmin::core::Error> {
         let best = state.get_best_cost();
+        let mut done = 0;
         if let Ok(mut h) = self.history.lock() {
             h.push(best);
+            done = h.len();
         }
+        if self.hooks.cancelled() {
+            return Err(argmin::core::Error::msg(CANCELLED));
+        }
+        self.hooks.report(done, self.total as usize);
         if self.enabled {
             eprintln!(
                 "tune: iteration {:>3}/{} best objective {:.5} ({} evaluations, {:.1} s)",
@@ -611,6 +658,7 @@ pub fn evaluate(
         space: &space,
         rig,
         evals: Arc::new(AtomicUsize::new(0)),
+        hooks: Hooks::default(),
     };
     let runs = objective.runs(&cfg);
     Ok((Objective::mean(&runs), runs))
@@ -618,6 +666,13 @@ pub fn evaluate(
 
 /// Tune the gains (see the module documentation). Errors name a bad option.
 pub fn tune(opts: &TuneOptions) -> Result<TuneReport, String> {
+    tune_with(opts, &Hooks::default())
+}
+
+/// [`tune`] with [`Hooks`]: progress (iterations done, `opts.iterations`)
+/// after every Nelder-Mead iteration; `hooks.cancel` stops the search
+/// between closed-loop runs with the error [`CANCELLED`].
+pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String> {
     if opts.scenarios.is_empty() {
         return Err("no scenarios to tune on".into());
     }
@@ -655,9 +710,14 @@ pub fn tune(opts: &TuneOptions) -> Result<TuneReport, String> {
         space: &space,
         rig,
         evals: evals.clone(),
+        hooks: hooks.clone(),
     };
     let start_runs = objective.runs(&start);
+    if hooks.cancelled() {
+        return Err(CANCELLED.into());
+    }
     let start_objective = Objective::mean(&start_runs);
+    hooks.report(0, opts.iterations as usize);
     if opts.progress {
         eprintln!(
             "tune: rig {}, {} scenario(s) x {} noise seed(s), {} parameters, seed {}; start objective {:.5}",
@@ -679,12 +739,19 @@ pub fn tune(opts: &TuneOptions) -> Result<TuneReport, String> {
         evals: evals.clone(),
         history: history.clone(),
         started,
+        hooks: hooks.clone(),
     };
     let result = Executor::new(objective, solver)
         .configure(|s| s.max_iters(opts.iterations))
         .add_observer(progress, ObserverMode::Always)
         .run()
-        .map_err(|e| format!("optimizer failed: {e}"))?;
+        .map_err(|e| {
+            if hooks.cancelled() {
+                CANCELLED.to_string()
+            } else {
+                format!("optimizer failed: {e}")
+            }
+        })?;
     let state = result.state();
     let termination = state
         .get_termination_reason()
@@ -699,8 +766,12 @@ pub fn tune(opts: &TuneOptions) -> Result<TuneReport, String> {
         space: &space,
         rig,
         evals: evals.clone(),
+        hooks: hooks.clone(),
     };
     let mut runs = objective.runs(&config);
+    if hooks.cancelled() {
+        return Err(CANCELLED.into());
+    }
     let mut best = Objective::mean(&runs);
     if start_objective <= best {
         config = start;
@@ -908,5 +979,23 @@ impl TuneReport {
             "runs": self.runs,
             "command": self.command(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cancelled_search_stops_with_cancelled() {
+        let mut opts = TuneOptions::new(RigPreset::PaperLike);
+        opts.iterations = 40;
+        let hooks = Hooks {
+            cancel: Some(Arc::new(AtomicBool::new(true))),
+            progress: None,
+        };
+        let t = std::time::Instant::now();
+        assert_eq!(tune_with(&opts, &hooks).err().as_deref(), Some(CANCELLED));
+        assert!(t.elapsed().as_secs_f64() < 1.0);
     }
 }

@@ -1,6 +1,17 @@
 //! `tune` and `robustness_map`: the gain tuner (`pneu::tune::tune`) and the
 //! robustness maps (`pneu::maps::robustness_map`), both run in Rust without
 //! the GIL (their runs go in parallel on all cores, rayon).
+//!
+//! Both take seconds to minutes, so both can be interrupted: the work runs
+//! on a worker thread while the calling thread waits in slices of
+//! [`POLL`] without the GIL and, between slices, runs Python's signal
+//! handlers (`check_signals`) and the `progress` callback. On Ctrl-C (or an
+//! exception from the callback) it sets the cancellation flag of
+//! [`pneu::tune::Hooks`] (the runs not yet started are skipped), waits up
+//! to [`GRACE`] for the runs in flight to finish and raises. A run is cut
+//! only between runs: on a busy machine one can outlast the grace period,
+//! and then finishes on the (detached) worker thread after the exception,
+//! touching nothing of Python's.
 
 use crate::config::{rig_preset, PyDiarcConfig};
 use crate::convert::{float, to_py, type_error, type_name, value_error};
@@ -8,9 +19,211 @@ use crate::trajectory::scenario_by_name;
 use numpy::{PyArray1, PyArrayMethods};
 use pneu::maps::{MapConfig, MapOptions, MapResult};
 use pneu::metrics::Metrics;
+use pneu::tune::Hooks;
 use pneu::tune::{Param, TuneOptions, Weights};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyList};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// How often the waiting Python thread checks for signals and progress.
+pub const POLL: Duration = Duration::from_millis(10);
+
+/// How long a cancelled call waits for its runs in flight before it raises
+/// anyway (KeyboardInterrupt within 0.2 s of Ctrl-C).
+pub const GRACE: Duration = Duration::from_millis(150);
+
+/// How a long call shows its progress.
+enum Reporter<'py> {
+    /// Not at all (`progress=None` or `False`).
+    Quiet,
+    /// `progress(done, total)`.
+    Call(Bound<'py, PyAny>),
+    /// A tqdm bar (`progress=True` with tqdm installed), made at the first
+    /// report.
+    Tqdm {
+        class: Bound<'py, PyAny>,
+        bar: Option<Bound<'py, PyAny>>,
+        shown: usize,
+        desc: &'static str,
+    },
+    /// Lines on `sys.stderr` (`progress=True` without tqdm), every 10 %.
+    Text { desc: &'static str, tenth: usize },
+}
+
+impl<'py> Reporter<'py> {
+    fn new(
+        py: Python<'py>,
+        progress: Option<&Bound<'py, PyAny>>,
+        desc: &'static str,
+    ) -> PyResult<Self> {
+        let Some(p) = progress.filter(|p| !p.is_none()) else {
+            return Ok(Reporter::Quiet);
+        };
+        if let Ok(b) = p.cast::<PyBool>() {
+            if !b.is_true() {
+                return Ok(Reporter::Quiet);
+            }
+            let tqdm = py
+                .import("tqdm.auto")
+                .or_else(|_| py.import("tqdm"))
+                .and_then(|m| m.getattr("tqdm"));
+            return Ok(match tqdm {
+                Ok(class) => Reporter::Tqdm {
+                    class,
+                    bar: None,
+                    shown: 0,
+                    desc,
+                },
+                Err(_) => Reporter::Text {
+                    desc,
+                    tenth: usize::MAX,
+                },
+            });
+        }
+        if p.is_callable() {
+            return Ok(Reporter::Call(p.clone()));
+        }
+        Err(type_error(format!(
+            "progress: expected None, a bool or a callable (done, total), got {}",
+            type_name(p)
+        )))
+    }
+
+    fn update(&mut self, py: Python<'py>, done: usize, total: usize) -> PyResult<()> {
+        match self {
+            Reporter::Quiet => Ok(()),
+            Reporter::Call(f) => f.call1((done, total)).map(|_| ()),
+            Reporter::Tqdm {
+                class,
+                bar,
+                shown,
+                desc,
+            } => {
+                if bar.is_none() {
+                    let kw = PyDict::new(py);
+                    kw.set_item("total", total)?;
+                    kw.set_item("desc", *desc)?;
+                    *bar = Some(class.call((), Some(&kw))?);
+                }
+                if let Some(b) = bar {
+                    if done > *shown {
+                        b.call_method1("update", (done - *shown,))?;
+                        *shown = done;
+                    }
+                }
+                Ok(())
+            }
+            Reporter::Text { desc, tenth } => {
+                let t = (done * 10).checked_div(total).unwrap_or(10);
+                if t != *tenth {
+                    *tenth = t;
+                    py.import("sys")?
+                        .getattr("stderr")?
+                        .call_method1("write", (format!("{desc}: {done}/{total}\n"),))?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn close(&mut self) {
+        if let Reporter::Tqdm { bar: Some(b), .. } = self {
+            let _ = b.call_method0("close");
+        }
+    }
+}
+
+/// Run `work` on a worker thread while this thread (holding the GIL between
+/// slices) waits, runs the signal handlers and reports progress; see the
+/// module documentation. A Python exception (KeyboardInterrupt from a
+/// signal handler, or from the progress callback) cancels the work and is
+/// raised once the worker has stopped, or after [`GRACE`].
+fn interruptible<'py, T, F>(py: Python<'py>, reporter: &mut Reporter<'py>, work: F) -> PyResult<T>
+where
+    T: Send + 'static,
+    F: FnOnce(&Hooks) -> T + Send + 'static,
+{
+    let cancel = Arc::new(AtomicBool::new(false));
+    // (done, total, reported at least once)
+    let state = Arc::new((
+        AtomicUsize::new(0),
+        AtomicUsize::new(0),
+        AtomicBool::new(false),
+    ));
+    let waiting = std::thread::current();
+    let hooks = Hooks {
+        cancel: Some(cancel.clone()),
+        progress: Some({
+            let state = state.clone();
+            let waiting = waiting.clone();
+            Arc::new(move |done, total| {
+                state.1.store(total, Ordering::SeqCst);
+                state.0.store(done, Ordering::SeqCst);
+                state.2.store(true, Ordering::SeqCst);
+                waiting.unpark();
+            })
+        }),
+    };
+    let mut seen = None;
+    let mut report = |reporter: &mut Reporter<'py>| -> PyResult<()> {
+        if !state.2.load(Ordering::SeqCst) {
+            return Ok(());
+        }
+        let now = (
+            state.0.load(Ordering::SeqCst),
+            state.1.load(Ordering::SeqCst),
+        );
+        if seen != Some(now) {
+            seen = Some(now);
+            reporter.update(py, now.0, now.1)?;
+        }
+        Ok(())
+    };
+    // Unnamed: rayon's pool, started from here on the first call, would
+    // inherit the name.
+    let worker = std::thread::Builder::new()
+        .spawn(move || {
+            let r = work(&hooks);
+            waiting.unpark();
+            r
+        })
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start a worker thread: {e}")))?;
+    let mut failure = None;
+    while !worker.is_finished() {
+        py.detach(|| std::thread::park_timeout(POLL));
+        if let Err(e) = py.check_signals().and_then(|()| report(reporter)) {
+            failure = Some(e);
+            break;
+        }
+    }
+    let out = if let Some(e) = failure {
+        // The runs not yet started are skipped; the ones in flight get
+        // GRACE to finish.
+        cancel.store(true, Ordering::SeqCst);
+        let deadline = std::time::Instant::now() + GRACE;
+        py.detach(|| {
+            while !worker.is_finished() && std::time::Instant::now() < deadline {
+                std::thread::park_timeout(
+                    POLL.min(deadline.saturating_duration_since(std::time::Instant::now())),
+                );
+            }
+        });
+        if worker.is_finished() {
+            let _ = worker.join();
+        }
+        Err(e)
+    } else {
+        match py.detach(|| worker.join()) {
+            Ok(r) => report(reporter).map(|()| r),
+            Err(_) => Err(PyRuntimeError::new_err("the worker thread panicked")),
+        }
+    };
+    reporter.close();
+    out
+}
 
 /// The names of the robustness-map configurations.
 pub const MAP_CONFIGS: [&str; 3] = ["faithful", "tuned", "tuned-harsh"];
@@ -92,7 +305,13 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 ///   1, 0), a string `"acc,sync,valve,air[,peak[,du]]"` or 4-6 numbers;
 /// * `noise_seeds`: the sensor-noise seeds of every evaluation (default `[1]`);
 /// * `params`: the gains searched (default all: k_r, k_r_ratio, k_pl,
-///   lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max).
+///   lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max);
+/// * `progress`: None (default), True (a tqdm bar if tqdm is installed,
+///   else lines on stderr) or a callable called with (done, total)
+///   iterations from the calling thread.
+///
+/// Ctrl-C (SIGINT) stops the search within about one closed-loop run and
+/// raises KeyboardInterrupt; an exception from `progress` stops it too.
 ///
 /// Returns a dict: objective, start_objective, gains (name -> value),
 /// config (the tuned, validated `DiarcConfig`), rust_code, command,
@@ -100,7 +319,7 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 /// NumPy array), termination, wall_s, weights, runs (the best
 /// configuration's runs with their metrics and scores), rig.
 #[pyfunction]
-#[pyo3(signature = (rig = "paper-like", scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None))]
+#[pyo3(signature = (rig = "paper-like", scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
     py: Python<'py>,
@@ -111,7 +330,9 @@ pub fn tune<'py>(
     weights: Option<&Bound<'py, PyAny>>,
     noise_seeds: Option<Vec<u64>>,
     params: Option<Vec<String>>,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let mut reporter = Reporter::new(py, progress, "tune")?;
     let preset = rig_preset(rig)?;
     let mut opts = TuneOptions::new(preset);
     if let Some(names) = scenarios {
@@ -139,7 +360,10 @@ pub fn tune<'py>(
     opts.weights = extract_weights(weights)?;
     opts.seed = seed;
     opts.iterations = iterations;
-    let report = py.detach(|| pneu::tune::tune(&opts)).map_err(value_error)?;
+    let report = interruptible(py, &mut reporter, move |hooks| {
+        pneu::tune::tune_with(&opts, hooks)
+    })?
+    .map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("rig", preset.label())?;
     d.set_item("objective", report.objective)?;
@@ -207,8 +431,13 @@ where
 /// l2_sigma (mm), max_sigma (mm), l2_e (mean of the axes, mm), at_limit
 /// (fraction of periods with a valve command at a limit), mean_abs_du (V),
 /// air_g_per_s, and completed (bool).
+///
+/// `progress`: None (default), True (tqdm bar or lines on stderr) or a
+/// callable called with (done, total) cells from the calling thread. Ctrl-C
+/// stops the map within about one closed-loop run and raises
+/// KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (frequencies = None, friction_scales = None, configs = None, scenario = "sine-0.25", seed = 1, *, ts = 1e-3, settle = 2.0))]
+#[pyo3(signature = (frequencies = None, friction_scales = None, configs = None, scenario = "sine-0.25", seed = 1, *, ts = 1e-3, settle = 2.0, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn robustness_map<'py>(
     py: Python<'py>,
@@ -219,7 +448,9 @@ pub fn robustness_map<'py>(
     seed: u64,
     ts: f64,
     settle: f64,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let mut reporter = Reporter::new(py, progress, "map")?;
     let mut o = MapOptions::new();
     o.scenario = scenario_by_name(scenario)?;
     if let Some(f) = frequencies {
@@ -239,9 +470,11 @@ pub fn robustness_map<'py>(
         )));
     }
     o.settle = settle;
-    let r = py
-        .detach(|| pneu::maps::robustness_map(&o))
-        .map_err(value_error)?;
+    let job = o.clone();
+    let r = interruptible(py, &mut reporter, move |hooks| {
+        pneu::maps::robustness_map_with(&job, hooks)
+    })?
+    .map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("scenario", r.scenario)?;
     d.set_item("seed", seed)?;

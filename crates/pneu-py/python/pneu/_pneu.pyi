@@ -484,11 +484,15 @@ def tune(
     *,
     noise_seeds: Optional[Sequence[int]] = None,
     params: Optional[Sequence[str]] = None,
+    progress: Union[None, bool, Callable[[int, int], Any]] = None,
 ) -> Dict[str, Any]:
     """Tune the DIARC gains (pneu::tune::tune, GIL released). Keys:
     objective, start_objective, gains, config (DiarcConfig), rust_code,
     command, evaluations, iterations, seed, history, termination, wall_s,
-    weights, runs, rig."""
+    weights, runs, rig. progress: True (tqdm bar, or lines on stderr
+    without tqdm) or a callable (done, total) over the iterations, called
+    on the calling thread. Ctrl-C raises KeyboardInterrupt within about
+    one closed-loop run."""
     ...
 
 def robustness_map(
@@ -500,8 +504,10 @@ def robustness_map(
     *,
     ts: float = 1e-3,
     settle: float = 2.0,
+    progress: Union[None, bool, Callable[[int, int], Any]] = None,
 ) -> Dict[str, Any]:
-    """Robustness maps (pneu::maps::robustness_map, GIL released): keys
+    """Robustness maps (pneu::maps::robustness_map, GIL released; progress
+    and Ctrl-C as in tune, progress over the cells): keys
     scenario, seed, ts, settle, frequencies, friction_scales, configs, maps
     (config -> {l2_sigma, max_sigma, l2_e, at_limit, mean_abs_du,
     air_g_per_s: 2-D float arrays [friction, frequency], NaN where
