@@ -75,12 +75,15 @@ if [ "${#FOUND[@]}" -eq 0 ]; then
   [ -n "$v" ] || die "no CPython >= 3.9 found (python3.9 ... python3.14, pyenv, python3); set PYTHON=/path/to/python3"
   FOUND=("$v $(command -v python3)")
   echo "python-test.sh: no python3.9 ... python3.14 found: testing python3 ($v) only"
+  FALLBACK=1
 fi
 OLDEST="${FOUND[0]}"
 NEWEST="${FOUND[${#FOUND[@]}-1]}"
 if [ "$OLDEST" = "$NEWEST" ]; then
   TEST_PYTHONS=("$NEWEST")
-  [ -z "${PYTHON:-}" ] && [ "${#FOUND[@]}" -eq 1 ] && echo "python-test.sh: only CPython ${NEWEST%% *} found: one interpreter tested"
+  if [ -z "${PYTHON:-}" ] && [ -z "${FALLBACK:-}" ]; then
+    echo "python-test.sh: only CPython ${NEWEST%% *} found: one interpreter tested"
+  fi
 else
   TEST_PYTHONS=("$OLDEST" "$NEWEST")
 fi
