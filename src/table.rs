@@ -16,6 +16,15 @@ fn pair(a: Option<[f64; 2]>) -> String {
     }
 }
 
+/// sigma_1 for two axes; for N >= 3 the worst ring pair.
+fn worst(pairs: &[f64], first: f64) -> f64 {
+    if pairs.len() > 1 {
+        pairs.iter().fold(first, |m, v| m.max(*v))
+    } else {
+        first
+    }
+}
+
 fn axes(v: &[f64]) -> String {
     v.iter().map(|x| f2(*x)).collect::<Vec<_>>().join("/")
 }
@@ -41,12 +50,29 @@ pub fn render(results: &[RunResult]) -> String {
     let seed = results.first().map(|r| r.options.seed).unwrap_or(0);
     let _ = writeln!(
         out,
-        "rig {rig}, {n_axes} axes, Ts = {} ms, seed {seed}; every metric over t >= {settle} s (settling window {settle} s), errors in mm",
-        ts * 1e3
+        "rig {rig}, {n_axes} axes, Ts = {} ms, seed {seed}; every metric over t >= {settle} s (settling window {settle} s), errors in mm{}",
+        ts * 1e3,
+        if n_axes > 2 {
+            "; sig = the worst ring pair e_i - e_(i+1 mod N)"
+        } else {
+            ""
+        }
     );
+    let w = results
+        .iter()
+        .map(|r| r.options.scenario.name.len())
+        .max()
+        .unwrap_or(0)
+        .max(12);
+    let c = results
+        .iter()
+        .map(|r| r.options.controller.label().len())
+        .max()
+        .unwrap_or(0)
+        .max(16);
     let _ = writeln!(
         out,
-        "{:<12} {:<16} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7}  scenario metric",
+        "{:<w$} {:<c$} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7}  scenario metric",
         "scenario",
         "controller",
         "L2[e1/e2]",
@@ -109,13 +135,13 @@ pub fn render(results: &[RunResult]) -> String {
                     };
                     let _ = writeln!(
                         out,
-                        "{:<12} {:<16} {:>11} {:>11} {:>8} {:>8} {:>7.1} {:>7.3} {:>7.3}  {}",
+                        "{:<w$} {:<c$} {:>11} {:>11} {:>8} {:>8} {:>7.1} {:>7.3} {:>7.3}  {}",
                         name,
                         label,
                         axes(&m.l2_e),
                         axes(&m.max_e),
-                        f2(m.l2_sigma),
-                        f2(m.max_sigma),
+                        f2(worst(&m.l2_sigma_pairs, m.l2_sigma)),
+                        f2(worst(&m.max_sigma_pairs, m.max_sigma)),
                         m.valve.at_limit_fraction * 100.0,
                         m.valve.mean_abs_du,
                         m.valve.air_g_per_s,
@@ -123,10 +149,10 @@ pub fn render(results: &[RunResult]) -> String {
                     );
                 }
                 None => {
-                    let _ = writeln!(out, "{:<12} {:<16} {}", name, label, r.outcome.describe());
+                    let _ = writeln!(out, "{:<w$} {:<c$} {}", name, label, r.outcome.describe());
                 }
             }
-            if !paper_printed {
+            if !paper_printed && crate::scenario::NAMES.contains(&name) {
                 let p = r.options.scenario.paper;
                 let extra = match (p.end_of_dwell_sigma, r.options.scenario.loads.first()) {
                     (Some(v), _) => format!("steady-state |sig| < {v}"),
@@ -135,7 +161,7 @@ pub fn render(results: &[RunResult]) -> String {
                 };
                 let _ = writeln!(
                     out,
-                    "{:<12} {:<16} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7}  {}",
+                    "{:<w$} {:<c$} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7}  {}",
                     name,
                     "paper (exp.)",
                     pair(p.l2_e),
@@ -171,6 +197,8 @@ pub fn json(results: &[RunResult]) -> Value {
                 "metrics": r.metrics,
                 "paper": r.options.scenario.paper,
                 "scenario_spec": r.options.scenario,
+                "controller_config": crate::files::spec_value(&r.options.controller, r.options.axes, r.options.ts),
+                "rig_config": crate::files::rig_value(&r.options.rig, r.options.axes, r.options.ts),
                 "noise_seed": r.options.noise_seed(),
                 "settle_s": r.options.settle,
             })

@@ -25,7 +25,8 @@ fn json_output_has_the_documented_schema() {
         String::from_utf8_lossy(&out.stderr)
     );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(doc["schema"], "pneu.suite/1");
+    assert_eq!(doc["schema"], "pneu.suite/2");
+    assert_eq!(doc["version"], env!("CARGO_PKG_VERSION"));
     let run = &doc["runs"][0];
     assert_eq!(run["scenario"], "sine-0.25");
     assert_eq!(run["controller"], "diarc");
@@ -42,6 +43,12 @@ fn json_output_has_the_documented_schema() {
         assert!(!run["metrics"][key].is_null(), "{key}");
     }
     assert_eq!(run["paper"]["l2_e"][0], 0.72);
+    // What the run used: the scenario, the controller's and the rig's full
+    // configuration, loadable as files.
+    assert_eq!(run["scenario_spec"]["reference"]["kind"], "sine");
+    assert_eq!(run["controller_config"]["kind"], "diarc");
+    assert_eq!(run["controller_config"]["config"]["beta"][0], 0.3);
+    assert_eq!(run["rig_config"]["config"]["axes"][1]["stiction"], 110.0);
     // Progress goes to stderr, results to stdout.
     assert!(String::from_utf8_lossy(&out.stderr).contains("sine-0.25"));
 }

@@ -175,10 +175,11 @@ impl<T: RealField + Copy> Sine<T> {
         Self::new(c(0.125), c(0.5))
     }
 
-    /// Check that every field is finite.
+    /// Check that every field is finite and the frequency not negative (a
+    /// negative frequency is a unit or sign error: write the phase instead).
     pub fn validate(&self) -> Result<(), Error> {
         check::finite(self.amplitude, "amplitude")?;
-        check::finite(self.frequency_hz, "frequency_hz")?;
+        check::non_negative(self.frequency_hz, "frequency_hz")?;
         check::finite(self.phase, "phase")?;
         check::finite(self.offset, "offset")
     }

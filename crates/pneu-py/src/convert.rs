@@ -216,7 +216,7 @@ pub fn from_py(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<serde_json::V
             .ok_or_else(|| value_error(format!("{v} is not a finite number")));
     }
     if let Ok(s) = obj.cast::<PyString>() {
-        return Ok(Value::String(s.to_str()?.to_string()));
+        return Ok(Value::String(s.to_cow()?.into_owned()));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         let mut m = serde_json::Map::new();
