@@ -180,29 +180,31 @@ pub fn render(results: &[RunResult]) -> String {
     out
 }
 
+/// One run as an entry of the JSON document (`runs[i]`): what ran (the
+/// scenario, the controller's and the rig's full configuration) and what
+/// came out.
+pub fn run_json(r: &RunResult) -> Value {
+    json!({
+        "scenario": r.options.scenario.name,
+        "controller": r.options.controller.label(),
+        "rig": r.options.rig.label(),
+        "axes": r.options.axes,
+        "ts": r.options.ts,
+        "seed": r.options.seed,
+        "noise_seed": r.options.noise_seed(),
+        "settle_s": r.options.settle,
+        "duration_s": r.options.scenario.duration,
+        "outcome": r.outcome,
+        "metrics": r.metrics,
+        "paper": r.options.scenario.paper,
+        "scenario_spec": r.options.scenario,
+        "controller_config": crate::files::spec_value(&r.options.controller, r.options.axes, r.options.ts),
+        "rig_config": crate::files::rig_value(&r.options.rig, r.options.axes, r.options.ts),
+    })
+}
+
 /// The results as one JSON document (schema in the README).
 pub fn json(results: &[RunResult]) -> Value {
-    let runs: Vec<Value> = results
-        .iter()
-        .map(|r| {
-            json!({
-                "scenario": r.options.scenario.name,
-                "controller": r.options.controller.label(),
-                "rig": r.options.rig.label(),
-                "axes": r.options.axes,
-                "ts": r.options.ts,
-                "seed": r.options.seed,
-                "duration_s": r.options.scenario.duration,
-                "outcome": r.outcome,
-                "metrics": r.metrics,
-                "paper": r.options.scenario.paper,
-                "scenario_spec": r.options.scenario,
-                "controller_config": crate::files::spec_value(&r.options.controller, r.options.axes, r.options.ts),
-                "rig_config": crate::files::rig_value(&r.options.rig, r.options.axes, r.options.ts),
-                "noise_seed": r.options.noise_seed(),
-                "settle_s": r.options.settle,
-            })
-        })
-        .collect();
+    let runs: Vec<Value> = results.iter().map(run_json).collect();
     json!({ "schema": "pneu.suite/2", "version": env!("CARGO_PKG_VERSION"), "units": {"errors": "mm", "du": "V", "air": "g/s", "time": "s"}, "runs": runs })
 }

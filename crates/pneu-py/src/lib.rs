@@ -44,6 +44,8 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::run_suite, m)?)?;
     m.add_function(wrap_pyfunction!(sim::scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(sim::paper_figures, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::load_controller_config, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::save_controller_config, m)?)?;
     m.add_function(wrap_pyfunction!(controller::bench_step, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::tune, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::robustness_map, m)?)?;

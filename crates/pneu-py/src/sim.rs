@@ -25,7 +25,7 @@ use pneu::runner::{
 use pneu::scenario::{PaperFigures, Scenario, NAMES};
 use pneu_model::Rig;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyList;
 use std::sync::Arc;
 
 /// Longest run, periods (the record takes about 250 bytes per period).
@@ -46,11 +46,13 @@ pub struct PyRunResult {
     ts: f64,
     seed: u64,
     settle: f64,
+    json: serde_json::Value,
 }
 
 impl PyRunResult {
     fn from_runner(r: RunResult) -> Self {
         Self {
+            json: pneu::table::run_json(&r),
             outcome: r.outcome,
             metrics: r.metrics,
             controller: r.options.controller.label(),
@@ -303,20 +305,11 @@ impl PyRunResult {
         to_py(py, &p)
     }
 
-    /// This run as one entry of the CLI's JSON document (`runs[i]`).
-    fn to_json<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        d.set_item("scenario", &self.scenario.name)?;
-        d.set_item("controller", &self.controller)?;
-        d.set_item("rig", &self.rig)?;
-        d.set_item("axes", self.axes)?;
-        d.set_item("ts", self.ts)?;
-        d.set_item("seed", self.seed)?;
-        d.set_item("duration_s", self.scenario.duration)?;
-        d.set_item("outcome", self.outcome(py)?)?;
-        d.set_item("metrics", self.metrics(py)?)?;
-        d.set_item("paper", self.paper(py)?)?;
-        Ok(d)
+    /// This run as one entry of the CLI's JSON document (`runs[i]`): the
+    /// scenario, controller and rig (their full configurations where the
+    /// run had them), the outcome and the metrics.
+    fn to_json<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.json)
     }
 
     /// Write every signal as CSV (the CLI's `--csv` format).
@@ -621,7 +614,25 @@ pub fn simulate(
             )
         })?,
     };
+    let json = serde_json::json!({
+        "scenario": scenario.name,
+        "controller": spec.label(),
+        "rig": rig_spec.label(),
+        "axes": 2,
+        "ts": ts,
+        "seed": seed,
+        "noise_seed": scenario.seed.unwrap_or(seed),
+        "settle_s": settle,
+        "duration_s": scenario.duration,
+        "outcome": outcome,
+        "metrics": metrics,
+        "paper": scenario.paper,
+        "scenario_spec": scenario,
+        "controller_config": serde_json::Value::Null,
+        "rig_config": pneu::files::rig_value(&rig_spec, 2, ts),
+    });
     Ok(PyRunResult {
+        json,
         record,
         outcome,
         metrics,
@@ -723,4 +734,52 @@ pub fn names<'py>(py: Python<'py>) -> PyResult<(Bound<'py, PyList>, Bound<'py, P
         PyList::new(py, crate::controller::KINDS)?,
         PyList::new(py, RIG_PRESETS)?,
     ))
+}
+
+/// Read a controller file (written by `pneu tune --output`, `pneu config`
+/// or `save_controller_config`) for two axes: a `DiarcConfig`, `PidConfig`
+/// or `ExtendedConfig`, exactly the configuration the CLI's `--config`
+/// runs.
+#[pyfunction]
+pub fn load_controller_config(py: Python<'_>, path: std::path::PathBuf) -> PyResult<Py<PyAny>> {
+    use crate::config::{PyDiarcConfig, PyExtendedConfig, PyPidConfig};
+    let spec = pneu::files::load_controller(&path).map_err(value_error)?;
+    let RunController::Two(cfg, _) = spec else {
+        return Err(value_error(format!(
+            "{}: the configuration is for {} axes; the Python configuration classes hold two",
+            path.display(),
+            spec.axes().unwrap_or(0)
+        )));
+    };
+    Ok(match *cfg {
+        ControllerConfig::Diarc(c) => Py::new(py, PyDiarcConfig::new(c))?.into_any(),
+        ControllerConfig::Pid(c) => Py::new(py, PyPidConfig::new(c))?.into_any(),
+        ControllerConfig::Extended(c) => Py::new(py, PyExtendedConfig::new(*c))?.into_any(),
+    })
+}
+
+/// Write a controller file (JSON, or TOML for `.toml`) from a
+/// `DiarcConfig`, `PidConfig`, `ExtendedConfig` or a controller name, that
+/// `pneu --config FILE` runs unchanged.
+#[pyfunction]
+#[pyo3(signature = (config, path, name = None))]
+pub fn save_controller_config(
+    config: &Bound<'_, PyAny>,
+    path: std::path::PathBuf,
+    name: Option<String>,
+) -> PyResult<()> {
+    let spec = ControllerSpec::extract(config)?;
+    let label = name.unwrap_or_else(|| spec.label());
+    let cfg = match spec {
+        ControllerSpec::Kind(k) => k.config::<2>(1e-3),
+        ControllerSpec::Diarc(c) => ControllerConfig::Diarc(*c),
+        ControllerSpec::Pid(c) => ControllerConfig::Pid(*c),
+        ControllerSpec::Extended(c) => ControllerConfig::Extended(c),
+        ControllerSpec::Existing(..) => {
+            return Err(type_error(
+                "save_controller_config: pass the controller's .config, not the Controller",
+            ))
+        }
+    };
+    pneu::files::save_controller(&path, &label, &cfg).map_err(value_error)
 }

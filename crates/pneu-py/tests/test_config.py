@@ -195,8 +195,8 @@ def test_compensation_velocity_and_estimation_gate():
     with pytest.raises(ValueError, match="estimation_min_speed"):
         cfg.estimation_min_speed = -1.0
     # The desired compensation is a different law: different runs in motion.
-    a = pneu.simulate("sine-0.5", controller=cfg, duration=2.0)
-    b = pneu.simulate("sine-0.5", controller=ext, duration=2.0)
+    a = pneu.simulate("sine-0.5", controller=cfg, duration=2.0, settle=0.5)
+    b = pneu.simulate("sine-0.5", controller=ext, duration=2.0, settle=0.5)
     assert not np.array_equal(a.u, b.u)
 
 
@@ -241,6 +241,6 @@ def test_extended_config_fields_validation_and_runs():
     # Everything off: the paper-faithful law.
     off = pneu.ExtendedConfig.paper()
     assert not off.breakaway.enabled and not off.move_state
-    p = pneu.simulate("sine-0.25", controller="diarc", duration=2.0)
-    q = pneu.simulate("sine-0.25", controller=off, duration=2.0)
+    p = pneu.simulate("sine-0.25", controller="diarc", duration=2.0, settle=0.5)
+    q = pneu.simulate("sine-0.25", controller=off, duration=2.0, settle=0.5)
     assert np.array_equal(p.u, q.u)

@@ -124,11 +124,11 @@ def test_python_reference_errors_propagate():
         return (0.0, 0.0, 0.0, 0.0)
 
     with pytest.raises(RuntimeError, match="sensor unplugged"):
-        pneu.simulate(boom, duration=1.0)
+        pneu.simulate(boom, duration=1.0, settle=0.0)
     with pytest.raises(ValueError, match="reference function at t = 0"):
-        pneu.simulate(lambda t: (0.0, 0.0), duration=1.0)
+        pneu.simulate(lambda t: (0.0, 0.0), duration=1.0, settle=0.0)
     with pytest.raises(TypeError, match="reference function"):
-        pneu.simulate(lambda t: None, duration=1.0)
+        pneu.simulate(lambda t: None, duration=1.0, settle=0.0)
 
 
 def test_invalid_rig_configs():
@@ -144,7 +144,7 @@ def test_divergence_is_reported_not_raised():
     # A piston starting at its end stop: the runner stops the run at once
     # and says why; nothing raises, nothing crashes.
     rig = pneu.RigConfig(initial_position=[0.25, 0.0])
-    res = pneu.simulate("sine-0.25", rig=rig, duration=2.0)
+    res = pneu.simulate("sine-0.25", rig=rig, duration=2.0, settle=0.5)
     assert not res.completed
     assert res.outcome["status"] == "diverged" and "end stop" in res.outcome["reason"]
     assert res.metrics() is None

@@ -76,6 +76,6 @@ def test_clear_error_without_matplotlib(monkeypatch):
             monkeypatch.delitem(sys.modules, mod)
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     plot = importlib.import_module("pneu.plot")  # importing needs no matplotlib
-    r = pneu.simulate("sine-0.25", duration=0.2)
+    r = pneu.simulate("sine-0.25", duration=0.2, settle=0.0)
     with pytest.raises(ImportError, match=r"pip install 'pneu\[plot\]'"):
         plot.tracking_errors(r)

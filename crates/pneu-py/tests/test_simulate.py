@@ -25,8 +25,12 @@ def test_result_arrays():
     np.testing.assert_array_equal(r.sigma, r.e[:, 0] - r.e[:, 1])
     assert (r.air[1:] >= r.air[:-1]).all()
     m = r.metrics()
-    assert set(m) == {"settle_s", "l2_e", "max_e", "l2_sigma", "max_sigma",
-                      "end_of_dwell", "load_phase", "valve"}
+    assert set(m) == {"settle_s", "l2_e", "max_e", "l2_sigma", "max_sigma", "l2_sigma_pairs",
+                      "max_sigma_pairs", "end_of_dwell", "load_phase", "valve"}
+    # What the sensors measured, beside the truth: noise of the configured size.
+    dx = r.x_measured - r.x
+    assert 1e-6 < dx.std() < 4e-6  # 2 um rms noise plus 1 um quantisation
+    assert 0.5e-3 < (r.xdot_measured - r.xdot).std() < 1.5e-3  # 1 mm/s rms
     assert set(m["valve"]) == {"at_limit_fraction", "mean_abs_du", "air_g_per_s"}
     assert m["settle_s"] == 2.0
     # Metrics recomputed from the arrays (rms over t >= settle, mm).
@@ -97,31 +101,33 @@ def test_rig_options():
     assert custom.rig == "custom"
     np.testing.assert_array_equal(ideal.x, custom.x)
     # The seed changes the sensor noise and so the run.
-    a = pneu.simulate("sine-0.25", duration=1.0, seed=1)
-    b = pneu.simulate("sine-0.25", duration=1.0, seed=2)
+    a = pneu.simulate("sine-0.25", duration=1.0, seed=1, settle=0.0)
+    b = pneu.simulate("sine-0.25", duration=1.0, seed=2, settle=0.0)
     assert not np.array_equal(a.u, b.u)
 
 
 def test_existing_controller_and_ts():
     ctrl = pneu.Controller(pneu.DiarcConfig(k_q=350.0))
-    r1 = pneu.simulate("sine-0.25", controller=ctrl, duration=1.0)
-    r2 = pneu.simulate("sine-0.25", controller=pneu.DiarcConfig(k_q=350.0), duration=1.0)
+    r1 = pneu.simulate("sine-0.25", controller=ctrl, duration=1.0, settle=0.0)
+    r2 = pneu.simulate("sine-0.25", controller=pneu.DiarcConfig(k_q=350.0), duration=1.0, settle=0.0)
     np.testing.assert_array_equal(r1.u, r2.u)
-    half = pneu.simulate("sine-0.25", duration=1.0, ts=5e-4)
+    half = pneu.simulate("sine-0.25", duration=1.0, ts=5e-4, settle=0.0)
     assert len(half) == 2000 and half.ts == 5e-4
 
 
 def test_csv(tmp_path):
-    r = pneu.simulate("smooth-step", duration=0.5)
+    r = pneu.simulate("smooth-step", duration=0.5, settle=0.0)
     path = tmp_path / "run.csv"
     r.to_csv(path)
     rows = list(csv.reader(open(path)))
-    assert rows[0][:3] == ["t", "x_d", "xdot_d"] and len(rows) == len(r) + 1
+    # Units in the header.
+    assert rows[0][:4] == ["t_s", "x_d_m", "xdot_d_m_s", "x1_m"] and len(rows) == len(r) + 1
 
 
 def test_run_suite_and_scenarios():
     assert pneu.scenarios() == ["sine-0.25", "sine-0.5", "smooth-step", "multisine", "disturbance"]
-    assert pneu.CONTROLLERS == ["diarc", "diarc-uncoupled", "pid", "diarc-tuned", "diarc-extended"]
+    assert pneu.CONTROLLERS == ["diarc", "diarc-tuned", "diarc-tuned-harsh", "diarc-uncoupled", "pid",
+                                "diarc-extended"]
     sc = pneu.scenario("disturbance")
     assert sc.duration == 20.0 and sc.load == {"axis": 0, "force": 100.0, "start": 7.5, "end": 12.5}
     assert sc.load_at(8.0).tolist() == [100.0, 0.0]
@@ -163,5 +169,8 @@ def test_tuned_and_extended_controllers_run_from_python():
         m = r.metrics()
         assert r.completed and m["l2_sigma"] < 0.5, (kind, m["l2_sigma"])
         ctrl = pneu.Controller(kind)
-        assert ctrl.kind in ("diarc", "diarc-extended")
+        # The name it was built from, and the law it runs (before, `kind`
+        # said "diarc" for "diarc-tuned").
+        assert ctrl.kind == kind
+        assert ctrl.law in ("diarc", "diarc-extended")
         assert ctrl.estimates is not None

@@ -31,7 +31,7 @@ def python_loop(scenario: str, controller, seed: int, duration: float, ts: float
         x[k] = truth.x
         pa[k] = truth.pa
         d = ctrl.diagnostics
-        if ctrl.kind == "diarc":
+        if ctrl.law == "diarc":
             theta1[k] = d["theta1"]
         plant.step(u[k])
     return x, u, pa, theta1
