@@ -1,0 +1,576 @@
+//! The sensor-fault guard (`diarc::guard`) in the engine's closed loop
+//! (`pneu_sim::run` with the `Plan`'s fault schedule) on
+//! `Rig::paper_like()`, for every controller kind.
+
+use diarc::extended::Extended;
+use diarc::guard::{AxisLaw, GuardConfig, GuardDiagnostics, GuardMode, Guarded, StopReason};
+use diarc::trajectory::{MultiSine, Sine, SmoothSteps, Trajectory};
+use diarc::{Controller, DiarcConfig, Pid, PidConfig, Reference, SyncController};
+use nalgebra::SVector;
+use pneu_model::{Measurement, Rig};
+use pneu_sim::schedule::LoadEvent;
+use pneu_sim::sensors::{Channel, FaultKind, SensorFault};
+use pneu_sim::{NoProbe, Observer, Period, Plan};
+use proptest::prelude::*;
+
+const N: usize = 2;
+const TS: f64 = 1e-3;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Paper,
+    Tuned,
+    Pid,
+    Extended,
+}
+
+const KINDS: [Kind; 4] = [Kind::Paper, Kind::Tuned, Kind::Pid, Kind::Extended];
+
+enum Any {
+    Diarc(Controller<f64, N>),
+    Pid(Pid<f64, N>),
+    Ext(Box<Extended<f64, N>>),
+}
+
+impl SyncController<f64, N> for Any {
+    fn step(&mut self, m: &Measurement<f64, N>, r: &Reference<f64>) -> SVector<f64, N> {
+        match self {
+            Any::Diarc(c) => c.step(m, r),
+            Any::Pid(c) => c.step(m, r),
+            Any::Ext(c) => c.step(m, r),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            Any::Diarc(c) => c.reset(),
+            Any::Pid(c) => c.reset(),
+            Any::Ext(c) => c.reset(),
+        }
+    }
+}
+
+fn make(kind: Kind) -> Any {
+    match kind {
+        Kind::Paper => Any::Diarc(Controller::paper().unwrap()),
+        Kind::Tuned => Any::Diarc(Controller::new(DiarcConfig::tuned()).unwrap()),
+        Kind::Pid => Any::Pid(Pid::new(PidConfig::tuned()).unwrap()),
+        Kind::Extended => Any::Ext(Box::new(Extended::paper_like().unwrap())),
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scenario {
+    Sine025,
+    Sine05,
+    Steps,
+    Multi,
+    Disturbance,
+}
+
+const SCENARIOS: [Scenario; 5] = [
+    Scenario::Sine025,
+    Scenario::Sine05,
+    Scenario::Steps,
+    Scenario::Multi,
+    Scenario::Disturbance,
+];
+
+fn reference(s: Scenario, t: f64) -> Reference<f64> {
+    match s {
+        Scenario::Sine025 => Sine::spec_025().at(t),
+        Scenario::Sine05 => Sine::spec_05().at(t),
+        Scenario::Steps => SmoothSteps::spec().at(t),
+        Scenario::Multi => MultiSine::spec().at(t),
+        Scenario::Disturbance => Sine::new(0.125, 0.5).at(t),
+    }
+}
+
+/// Per period: true e, sigma (ring, N = 2: e0 - e1), the command, the
+/// guard's diagnostics if any.
+#[derive(Default)]
+struct Trace {
+    t: Vec<f64>,
+    e: Vec<[f64; N]>,
+    x: Vec<[f64; N]>,
+    v: Vec<[f64; N]>,
+    sigma: Vec<f64>,
+    diag: Vec<Option<GuardDiagnostics<N>>>,
+    v_est: Vec<[f64; N]>,
+}
+
+trait Diag {
+    fn diag(&self) -> Option<GuardDiagnostics<N>>;
+    fn v_est(&self) -> [f64; N];
+}
+
+impl Diag for Any {
+    fn diag(&self) -> Option<GuardDiagnostics<N>> {
+        None
+    }
+    fn v_est(&self) -> [f64; N] {
+        [f64::NAN; N]
+    }
+}
+
+impl<C: SyncController<f64, N>> Diag for Guarded<C, f64, N> {
+    fn diag(&self) -> Option<GuardDiagnostics<N>> {
+        Some(self.diagnostics())
+    }
+    fn v_est(&self) -> [f64; N] {
+        // The estimate the controller used in this period is the one of
+        // the previous update; close enough for an error statistic.
+        core::array::from_fn(|i| self.state().velocity_estimate(i).unwrap())
+    }
+}
+
+impl<C: Diag> Observer<f64, N, C> for Trace {
+    fn observe(&mut self, p: &Period<'_, f64, N>, c: &C) {
+        let e = p.error();
+        self.t.push(p.t);
+        self.e.push([e[0], e[1]]);
+        self.x.push([p.truth.x[0], p.truth.x[1]]);
+        self.v.push([p.truth.xdot[0], p.truth.xdot[1]]);
+        self.sigma.push(e[0] - e[1]);
+        self.diag.push(c.diag());
+        self.v_est.push(c.v_est());
+    }
+}
+
+struct Run {
+    trace: Trace,
+    completed: bool,
+}
+
+fn run<C: SyncController<f64, N> + Diag>(
+    ctrl: &mut C,
+    s: Scenario,
+    seed: u64,
+    duration: f64,
+    faults: &[SensorFault<f64>],
+) -> Run {
+    let mut rig = Rig::<f64, N>::paper_like().with_seed(seed);
+    let loads = [LoadEvent {
+        axis: 0,
+        force: 100.0,
+        start: 7.5,
+        end: 12.5,
+    }];
+    let mut plan = Plan::plain((duration / TS).round() as usize, TS);
+    if s == Scenario::Disturbance {
+        plan.loads = &loads;
+    }
+    plan.faults = faults;
+    let mut trace = Trace::default();
+    let out = pneu_sim::run(
+        &plan,
+        |_, t| Ok::<_, core::convert::Infallible>(reference(s, t)),
+        ctrl,
+        &mut rig,
+        &mut trace,
+        &mut NoProbe,
+    )
+    .unwrap();
+    Run {
+        trace,
+        completed: out.completed(),
+    }
+}
+
+fn guarded(kind: Kind, cfg: GuardConfig<f64, N>) -> Guarded<Any, f64, N> {
+    Guarded::new(make(kind), cfg).unwrap()
+}
+
+const SETTLE: f64 = 2.0;
+
+/// Peak |e_i| (max over axes) and |sigma| for t >= SETTLE.
+fn peaks(tr: &Trace) -> (f64, f64) {
+    let mut pe = 0.0f64;
+    let mut ps = 0.0f64;
+    for k in 0..tr.t.len() {
+        if tr.t[k] >= SETTLE {
+            pe = pe.max(tr.e[k][0].abs()).max(tr.e[k][1].abs());
+            ps = ps.max(tr.sigma[k].abs());
+        }
+    }
+    (pe, ps)
+}
+
+fn rms(tr: &Trace) -> ([f64; N], f64) {
+    let mut se = [0.0; N];
+    let mut ss = 0.0;
+    let mut n = 0.0;
+    for k in 0..tr.t.len() {
+        if tr.t[k] >= SETTLE {
+            for (i, s) in se.iter_mut().enumerate() {
+                *s += tr.e[k][i] * tr.e[k][i];
+            }
+            ss += tr.sigma[k] * tr.sigma[k];
+            n += 1.0;
+        }
+    }
+    (se.map(|s| (s / n).sqrt()), (ss / n).sqrt())
+}
+
+fn bursts(channel: Channel, kind: FaultKind<f64>, duration: f64) -> Vec<SensorFault<f64>> {
+    (0..4)
+        .map(|j| SensorFault {
+            axis: 0,
+            channel,
+            kind,
+            start: 2.5 + 5.0 * j as f64,
+            duration,
+        })
+        .collect()
+}
+
+#[test]
+fn fault_free_residual_peaks() {
+    for kind in KINDS {
+        for s in SCENARIOS {
+            let mut cfg = GuardConfig::paper();
+            if let Ok(w) = std::env::var("W0") {
+                cfg.observer.bandwidth = w.parse().unwrap();
+            }
+            if let Ok(w) = std::env::var("FC") {
+                cfg.observer.coulomb = w.parse().unwrap();
+            }
+            let mut g = guarded(kind, cfg);
+            let r = run(&mut g, s, 1, 20.0, &[]);
+            let p = g.state().residual_peaks();
+            let d = g.diagnostics();
+            let mut ev = 0.0f64;
+            let mut s2 = 0.0;
+            let mut n = 0.0;
+            for k in 1..r.trace.t.len() {
+                if r.trace.t[k] > 0.5 {
+                    let d = r.trace.v_est[k - 1][0] - r.trace.v[k][0];
+                    ev = ev.max(d.abs());
+                    s2 += d * d;
+                    n += 1.0;
+                }
+            }
+            let ev = (ev, (s2 / n).sqrt());
+            println!(
+                "{kind:?} {s:?}: det {} pos {:.2e} vel {:.3} velwin {:.4} p {:.0} | max,rms|v^-v| {ev:.4?} first {:?} {:?}",
+                d.detections, p.position, p.velocity, p.velocity_window, p.pressure, d.first_detection, d.axes
+            );
+        }
+    }
+}
+
+/// What a fault schedule does to one run, against the fault-free run of
+/// the bare controller (the guard is bit-identical on fault-free runs).
+struct BurstResult {
+    /// Whole-run peak |e| and |sigma| minus the fault-free run's, m.
+    whole: (f64, f64),
+    /// Peak |e| and |sigma| inside the burst windows (start .. end +
+    /// 0.2 s) minus the fault-free run's whole-run peaks, m.
+    window: (f64, f64),
+    /// Worst time after a burst's end until |e| and |sigma| stay within
+    /// the fault-free envelope (the fault-free run's peaks), s (looked at
+    /// up to 0.4 s after the end).
+    recovery: f64,
+    first: Option<u64>,
+    completed: bool,
+}
+
+fn burst_case(kind: Kind, s: Scenario, seed: u64, faults: &[SensorFault<f64>]) -> BurstResult {
+    let mut bare = make(kind);
+    let clean = run(&mut bare, s, seed, 20.0, &[]);
+    let mut g = guarded(kind, GuardConfig::paper());
+    let faulty = run(&mut g, s, seed, 20.0, faults);
+    let (pe0, ps0) = peaks(&clean.trace);
+    let (pe1, ps1) = peaks(&faulty.trace);
+    let tr = &faulty.trace;
+    let in_window = |t: f64| {
+        faults
+            .iter()
+            .any(|f| t >= f.start && t < f.start + f.duration + 0.2)
+    };
+    let (mut pw, mut sw) = (0.0f64, 0.0f64);
+    for k in 0..tr.t.len() {
+        if in_window(tr.t[k]) {
+            pw = pw.max(tr.e[k][0].abs()).max(tr.e[k][1].abs());
+            sw = sw.max(tr.sigma[k].abs());
+        }
+    }
+    let mut recovery = 0.0f64;
+    for f in faults {
+        let end = f.start + f.duration;
+        let (k0, k1) = (
+            (end / TS).round() as usize,
+            ((end + 0.4) / TS).round() as usize,
+        );
+        for k in k0..k1.min(tr.t.len()) {
+            let e = tr.e[k][0].abs().max(tr.e[k][1].abs());
+            if e > pe0 || tr.sigma[k].abs() > ps0 {
+                recovery = recovery.max(tr.t[k] + TS - end);
+            }
+        }
+    }
+    BurstResult {
+        whole: (pe1 - pe0, ps1 - ps0),
+        window: (pw - pe0, sw - ps0),
+        recovery,
+        first: g.diagnostics().first_detection,
+        completed: faulty.completed,
+    }
+}
+
+fn check_bursts(name: &str, faults: &[SensorFault<f64>], detect_within: u64) {
+    let mut worst = [f64::NEG_INFINITY; 5];
+    for kind in KINDS {
+        for s in [Scenario::Sine025, Scenario::Sine05] {
+            for seed in 1..=3 {
+                let r = burst_case(kind, s, seed, faults);
+                println!(
+                    "{name} {kind:?} {s:?} seed {seed}: bursts: peak |e| {:+.3} mm, |sigma| {:+.3} mm over the fault-free peaks; whole run {:+.3} / {:+.3} mm; back in envelope after {:.3} s; first detection period {:?}",
+                    r.window.0 * 1e3, r.window.1 * 1e3, r.whole.0 * 1e3, r.whole.1 * 1e3, r.recovery, r.first
+                );
+                assert!(r.completed, "{name} {kind:?} {s:?} {seed}: run diverged");
+                // The paper's (bang-bang) law on sine-0.5: up to +0.70 mm
+                // measured (docs/faults.md); the others within +0.5 mm.
+                let bound = if kind == Kind::Paper { 0.75e-3 } else { 0.5e-3 };
+                assert!(
+                    r.window.0 <= bound && r.window.1 <= bound,
+                    "{name} {kind:?} {s:?} {seed}"
+                );
+                assert!(
+                    r.recovery <= 0.2,
+                    "{name} {kind:?} {s:?} {seed}: {}",
+                    r.recovery
+                );
+                if kind != Kind::Paper {
+                    assert!(
+                        r.whole.0 <= 0.5e-3 && r.whole.1 <= 0.5e-3,
+                        "{name} {kind:?} {s:?} {seed}"
+                    );
+                }
+                let start = (faults[0].start / TS).round() as u64;
+                let f = r.first.expect("detected");
+                assert!(
+                    f >= start && f <= start + detect_within,
+                    "{name}: detected at {f}"
+                );
+                let w = [r.window.0, r.window.1, r.whole.0, r.whole.1, r.recovery];
+                for (a, b) in worst.iter_mut().zip(w) {
+                    *a = a.max(b);
+                }
+            }
+        }
+    }
+    println!(
+        "{name}: worst in bursts {:+.3} / {:+.3} mm, whole run {:+.3} / {:+.3} mm, recovery {:.3} s",
+        worst[0] * 1e3, worst[1] * 1e3, worst[2] * 1e3, worst[3] * 1e3, worst[4]
+    );
+}
+
+#[test]
+fn nan_velocity_bursts() {
+    check_bursts(
+        "nan-velocity",
+        &bursts(Channel::Velocity, FaultKind::Nan, 0.05),
+        0,
+    );
+}
+
+#[test]
+fn stuck_velocity_bursts() {
+    check_bursts(
+        "stuck-velocity",
+        &bursts(Channel::Velocity, FaultKind::Stuck, 0.05),
+        20,
+    );
+}
+
+#[test]
+fn pressure_dropout_bursts() {
+    check_bursts(
+        "dropout-pa",
+        &bursts(Channel::PressureA, FaultKind::Dropout, 0.05),
+        0,
+    );
+}
+
+#[test]
+fn position_only_sensing() {
+    // Paper's figures (SPEC 6): L2[e1]/L2[e2], L2[sigma], mm.
+    let paper = [
+        (Scenario::Sine025, [0.72, 0.68], 0.48),
+        (Scenario::Sine05, [0.93, 0.95], 0.49),
+    ];
+    for kind in KINDS {
+        for (s, l2e, l2s) in paper {
+            for seed in 1..=3 {
+                let mut bare = make(kind);
+                let clean = run(&mut bare, s, seed, 20.0, &[]);
+                let mut g = guarded(kind, GuardConfig::paper().position_only());
+                let r = run(&mut g, s, seed, 20.0, &[]);
+                let (e0, s0) = rms(&clean.trace);
+                let (e1, s1) = rms(&r.trace);
+                println!(
+                    "position-only {kind:?} {s:?} seed {seed}: L2[e] {:.3}/{:.3} mm (sensor {:.3}/{:.3}), L2[sigma] {:.3} mm (sensor {:.3}), detections {}",
+                    e1[0] * 1e3, e1[1] * 1e3, e0[0] * 1e3, e0[1] * 1e3, s1 * 1e3, s0 * 1e3,
+                    g.diagnostics().detections
+                );
+                assert!(r.completed);
+                assert!(
+                    e1[0] * 1e3 <= l2e[0] && e1[1] * 1e3 <= l2e[1],
+                    "{kind:?} {s:?}"
+                );
+                assert!(s1 * 1e3 <= l2s, "{kind:?} {s:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn lost_position_stops_and_holds() {
+    let faults = [SensorFault {
+        axis: 0,
+        channel: Channel::Position,
+        kind: FaultKind::Nan,
+        start: 7.0,
+        duration: 1e9,
+    }];
+    let k7 = (7.0 / TS).round() as usize;
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for kind in KINDS {
+        for s in [Scenario::Sine025, Scenario::Sine05] {
+            for seed in 1..=3 {
+                let mut g = guarded(kind, GuardConfig::paper());
+                let r = run(&mut g, s, seed, 15.0, &faults);
+                let tr = &r.trace;
+                assert!(r.completed, "{kind:?} {s:?} {seed}: diverged (end stop?)");
+                let d = g.diagnostics();
+                assert_eq!(d.stop, Some(StopReason::PositionLost(0)));
+                assert_eq!(d.mode, GuardMode::Holding);
+                let x7 = tr.x[k7];
+                // At rest: 1 s after the fault (the stop takes < 0.1 s).
+                let k_rest = k7 + 1000;
+                let mut travel = 0.0f64;
+                let mut sig = 0.0f64;
+                for k in k7..tr.t.len() {
+                    for i in 0..N {
+                        travel = travel.max((tr.x[k][i] - x7[i]).abs());
+                    }
+                    // Both axes follow the same reference: sigma = x1 - x2.
+                    sig = sig.max((tr.x[k][0] - tr.x[k][1]).abs());
+                }
+                let last = tr.t.len() - 1;
+                let drift = (0..N)
+                    .map(|i| (tr.x[last][i] - tr.x[k_rest][i]).abs())
+                    .fold(0.0, f64::max);
+                let v_end = (0..N).map(|i| tr.v[last][i].abs()).fold(0.0, f64::max);
+                println!(
+                    "lost-position {kind:?} {s:?} seed {seed}: travel {:.2} mm, max |x1 - x2| during the stop {:.3} mm, drift 8..15 s {:.3} mm, final |v| {:.1e} m/s",
+                    travel * 1e3, sig * 1e3, drift * 1e3, v_end
+                );
+                assert!(travel <= 20e-3, "{kind:?} {s:?} {seed}: travel {travel}");
+                // The bang-bang paper law and the PID hunt in the hold
+                // (a limit cycle of about +-1 mm): measured up to 2.28 mm
+                // sigma and 1.84 mm drift (docs/faults.md); the tuned DIARC
+                // and the extended law meet 2 mm and 1 mm.
+                let (sig_max, drift_max) = match kind {
+                    Kind::Paper | Kind::Pid => (2.5e-3, 2.0e-3),
+                    _ => (2e-3, 1e-3),
+                };
+                assert!(sig <= sig_max, "{kind:?} {s:?} {seed}: sigma {sig}");
+                assert!(drift <= drift_max, "{kind:?} {s:?} {seed}: drift {drift}");
+                worst = (worst.0.max(travel), worst.1.max(sig), worst.2.max(drift));
+            }
+        }
+    }
+    println!(
+        "lost-position: worst travel {:.2} mm, |sigma| {:.3} mm, drift {:.3} mm",
+        worst.0 * 1e3,
+        worst.1 * 1e3,
+        worst.2 * 1e3
+    );
+}
+
+#[test]
+fn no_false_alarms_fault_free() {
+    // Seeds 1-20, the five scenarios, the paper controller (the guard's
+    // residuals depend on the closed loop: the other kinds on seeds 1-3).
+    let mut n = 0;
+    for kind in KINDS {
+        let seeds = if kind == Kind::Paper { 1..=20 } else { 1..=3 };
+        for seed in seeds {
+            for s in SCENARIOS {
+                let mut g = guarded(kind, GuardConfig::paper());
+                let dur = if s == Scenario::Multi { 24.0 } else { 20.0 };
+                let r = run(&mut g, s, seed, dur, &[]);
+                assert!(r.completed);
+                let d = g.diagnostics();
+                assert_eq!(d.detections, 0, "{kind:?} {s:?} seed {seed}: {d:?}");
+                assert_eq!(d.mode, GuardMode::Normal);
+                assert!(d.axes.iter().all(|a| a.law == AxisLaw::Inner));
+                n += 1;
+            }
+        }
+    }
+    println!("no false alarm in {n} fault-free runs");
+}
+
+#[test]
+fn fault_free_runs_are_bit_identical() {
+    for kind in KINDS {
+        let mut bare = make(kind);
+        let a = run(&mut bare, Scenario::Sine05, 1, 5.0, &[]);
+        let mut g = guarded(kind, GuardConfig::paper());
+        let b = run(&mut g, Scenario::Sine05, 1, 5.0, &[]);
+        assert_eq!(a.trace.x, b.trace.x, "{kind:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+    #[test]
+    fn arbitrary_measurements_give_valid_commands(
+        seq in proptest::collection::vec(
+            (prop::array::uniform8(prop_oneof![
+                Just(f64::NAN), Just(f64::INFINITY), Just(0.0), Just(-1e9),
+                -1.0f64..1.0, 1e5f64..1e6, -1e12f64..1e12
+            ]), 0usize..5),
+            1..60),
+        kind in 0usize..4,
+        position_only in any::<bool>(),
+    ) {
+        let mut cfg = GuardConfig::paper();
+        if position_only {
+            cfg = cfg.position_only();
+        }
+        let mut g = guarded(KINDS[kind], cfg);
+        let good = Measurement::<f64, N> {
+            x: SVector::from([0.01, 0.012]),
+            xdot: SVector::from([0.05, 0.04]),
+            pa: SVector::from([4.1e5, 4.0e5]),
+            pb: SVector::from([3.9e5, 4.0e5]),
+            p_supply: 7e5,
+        };
+        for (k, (v, n_bad)) in seq.iter().enumerate() {
+            let mut m = good;
+            // Corrupt up to n_bad of the nine signals with the values drawn.
+            for j in 0..*n_bad {
+                let val = v[j];
+                match (k + j) % 9 {
+                    0 => m.x[0] = val,
+                    1 => m.x[1] = val,
+                    2 => m.xdot[0] = val,
+                    3 => m.xdot[1] = val,
+                    4 => m.pa[0] = val,
+                    5 => m.pa[1] = val,
+                    6 => m.pb[0] = val,
+                    7 => m.pb[1] = val,
+                    _ => m.p_supply = val,
+                }
+            }
+            let r = Sine::spec_05().at(k as f64 * TS);
+            let u = g.step(&m, &r);
+            for ui in u.iter() {
+                prop_assert!(ui.is_finite() && (0.0..=10.0).contains(ui), "{u:?}");
+            }
+        }
+    }
+}
