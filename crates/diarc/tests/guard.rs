@@ -1,6 +1,7 @@
 //! The sensor-fault guard (`diarc::guard`) in the engine's closed loop
 //! (`pneu_sim::run` with the `Plan`'s fault schedule) on
 //! `Rig::paper_like()`, for every controller kind.
+#![allow(clippy::large_enum_variant, clippy::needless_range_loop)]
 
 use diarc::extended::Extended;
 use diarc::guard::{AxisLaw, GuardConfig, GuardDiagnostics, GuardMode, Guarded, StopReason};
