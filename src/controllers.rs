@@ -121,6 +121,8 @@ pub enum Family {
 }
 
 /// A controller's full configuration for N axes.
+// Built once per run, never in a loop: the size difference costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerConfig<const N: usize> {
     /// The DIARC law.

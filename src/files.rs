@@ -26,6 +26,8 @@ use serde_json::{json, Value};
 use std::path::Path;
 
 /// The file form of a controller configuration for N axes.
+// Built once per run, never in a loop: the size difference costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", content = "config", rename_all = "snake_case")]
 pub enum ConfigFile<const N: usize> {

@@ -362,7 +362,7 @@ impl PyRunResult {
 
 enum RefSpec {
     Scenario(Box<Scenario>),
-    Traj(Traj),
+    Traj(Box<Traj>),
     Callable(Py<PyAny>),
 }
 
@@ -374,14 +374,14 @@ fn extract_ref(obj: &Bound<'_, PyAny>, ts: f64) -> PyResult<RefSpec> {
         return Ok(RefSpec::Scenario(Box::new(s.get().inner.clone())));
     }
     if let Ok(t) = obj.cast::<PyTrajectory>() {
-        return Ok(RefSpec::Traj(t.get().inner.clone()));
+        return Ok(RefSpec::Traj(Box::new(t.get().inner.clone())));
     }
     if obj.is_callable() {
         return Ok(RefSpec::Callable(obj.clone().unbind()));
     }
-    Ok(RefSpec::Traj(Traj::Samples(Arc::new(samples_from_data(
-        obj, ts,
-    )?))))
+    Ok(RefSpec::Traj(Box::new(Traj::Samples(Arc::new(
+        samples_from_data(obj, ts)?,
+    )))))
 }
 
 fn positive_finite(v: f64, name: &str) -> PyResult<f64> {
@@ -490,7 +490,7 @@ pub fn simulate(
                     ))
                 }
             };
-            (Scenario::new("custom", t, d), None)
+            (Scenario::new("custom", *t, d), None)
         }
         RefSpec::Callable(f) => {
             let d = duration

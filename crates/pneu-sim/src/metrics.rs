@@ -46,7 +46,7 @@ pub const AT_LIMIT_TOLERANCE: f64 = 1e-9;
 /// The buffer length the end-of-dwell metric needs at period `ts`.
 pub fn dwell_window_len(ts: f64) -> usize {
     let n = DWELL_AVERAGE / ts;
-    if n.is_finite() && n >= 0.0 && n < 1e9 {
+    if (0.0..1e9).contains(&n) {
         n as usize + 2
     } else {
         0
