@@ -1,5 +1,5 @@
 //! Study: how the rig's friction model changes the paper controller's
-//! results (stick-slip against SPEC's tanh-smoothed Stribeck curve).
+//! results (stick-slip against the specification's (docs/model.md) tanh-smoothed Stribeck curve).
 //!
 //! `cargo run --release --example friction_study`
 use pneu::runner::{run, ControllerKind, RunOptions};

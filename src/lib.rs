@@ -3,7 +3,7 @@
 //! The root package of the pneu workspace (std). It puts the simulated rig
 //! (`pneu-model`), the estimator (`rlse`) and the synchronization controller
 //! (`diarc`) into one closed loop and reproduces the experiments of Meng,
-//! Tao et al. (SPEC 6):
+//! Tao et al. (docs/model.md §6):
 //!
 //! * [`scenario`]: the paper's scenarios as data, with its published figures;
 //! * [`runner`]: the closed loop and the parallel suite runner;

@@ -406,7 +406,7 @@ pub fn slowest_valve_hz(rig: &RigConfig<f64, 2>) -> f64 {
 /// * the pressure-loop gain K_q + h2^2/(4 eta2) from 4400 1/s down to a
 ///   quarter of the valve's bandwidth 2 pi f (236 1/s at 150 Hz): the
 ///   paper's gain is far above what the valve can follow, so the law runs
-///   bang-bang (SPEC 7); above about half the bandwidth the pressure loop
+///   bang-bang (docs/model.md §7); above about half the bandwidth the pressure loop
 ///   (spool lag + one period of delay) limit-cycles;
 /// * the Coulomb-friction estimate A_f capped at 5 N ([`Param::AfMax`]):
 ///   the compensation A_f S_f(xd) of the noisy measured velocity drives a

@@ -96,7 +96,38 @@ fn csv_files_are_written_per_run() {
     assert!(out.status.success());
     let file = dir.join("sine-0.25_pid_paper-like_seed1.csv");
     let text = std::fs::read_to_string(&file).unwrap();
-    assert!(text.starts_with("t,x_d,"));
+    assert!(
+        text.starts_with("t_s,x_d_m,xdot_d_m_s,x1_m,x2_m,"),
+        "units in the header"
+    );
     assert_eq!(text.lines().count(), 20_001);
     let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Found while trying it: `pneu --help` named the wrong default
+/// controllers; lists take repetition and commas alike.
+#[test]
+fn help_names_the_default_suite_and_lists_take_both_forms() {
+    let out = pneu(&["--help"]);
+    let help = String::from_utf8_lossy(&out.stdout).replace(['\n', ' '], "");
+    assert!(
+        help.contains("diarc,diarc-uncoupled,pid,diarc-tuned,diarc-extended"),
+        "{help}"
+    );
+    let a = pneu(&[
+        "-s",
+        "sine-0.25",
+        "-c",
+        "pid",
+        "-c",
+        "diarc",
+        "--format",
+        "json",
+    ]);
+    let b = pneu(&["-s", "sine-0.25", "-c", "pid,diarc", "--format", "json"]);
+    assert!(a.status.success() && b.status.success());
+    let ja: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    let jb: serde_json::Value = serde_json::from_slice(&b.stdout).unwrap();
+    assert_eq!(ja["runs"], jb["runs"]);
+    assert_eq!(ja["runs"].as_array().unwrap().len(), 2);
 }

@@ -1,4 +1,4 @@
-//! Soak: one simulated hour (3.6 million periods) of the SPEC multisine on
+//! Soak: one simulated hour (3.6 million periods) of the paper multisine on
 //! the paper-like rig with the paper's controller, in f64 and in f32
 //! (controller and rig in the same precision), the two in parallel threads.
 //!

@@ -1,5 +1,5 @@
 //! The paper's experiments on the simulated rig, with the paper's gains
-//! (`DiarcConfig::paper()`): what must hold (SPEC 6, 8).
+//! (`DiarcConfig::paper()`): what must hold (docs/model.md §6, 8).
 
 use pneu::runner::{run, run_all, ControllerKind, RigPreset, RunOptions, RunResult};
 use pneu::scenario::{Scenario, NAMES};
@@ -78,7 +78,7 @@ fn paper_like_rig_no_scenario_diverges_and_the_paper_figures_hold() {
 /// The peaks come from the piston sticking at velocity reversal (static
 /// friction 110 N on cylinder 2) while the 0.5 Hz reference accelerates at
 /// 1.2 m/s^2. They vary from seed to seed between about 1.7 and 4.6 mm on a
-/// converged rig, with exact stick-slip friction and with SPEC's tanh
+/// converged rig, with exact stick-slip friction and with the specification's (docs/model.md) tanh
 /// smoothing integrated at 5 us alike (`examples/friction_seeds.rs`). The
 /// test pins the band, so a change in the controller or rig that moves it is
 /// seen; the README explains the gap.

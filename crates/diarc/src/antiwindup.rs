@@ -42,7 +42,7 @@
 //! Normal tracking is not affected: a moving axis is never stalled, with
 //! bang-bang commands (the paper's gains) the command changes limit every
 //! few periods, and an axis at rest in a dwell has a small E. On the
-//! paper-like and harsh rigs the five SPEC scenarios run bit for bit as
+//! paper-like and harsh rigs the five paper scenarios run bit for bit as
 //! without anti-windup (test `safeguards_leave_normal_periods_unchanged`).
 //!
 //! The estimators are not frozen: their estimates stay in their boxes and

@@ -1,4 +1,4 @@
-//! The controller's configuration: every gain of SPEC 7, the nominal plant
+//! The controller's configuration: every gain of docs/model.md §7, the nominal plant
 //! model, the estimator and filter configurations, the sample period and
 //! the safeguards. This is the paper's law only; the options beyond the
 //! paper ([`crate::LawOptions`]) are passed separately
@@ -13,7 +13,7 @@ use nalgebra::{RealField, SVector, Vector1, Vector3};
 use pneu_model::{convert as c, PlantModel};
 use rlse::{FilterConfig, RegressorFilter, RlsConfig};
 
-/// Configuration of the DIARC synchronization controller (SPEC 3, 4, 5, 7).
+/// Configuration of the DIARC synchronization controller (docs/model.md §3, 4, 5, 7).
 ///
 /// Per-axis gains are vectors (the paper's diagonal matrices). Validate with
 /// [`DiarcConfig::validate`]; [`crate::Diarc::new`] does it for you.
@@ -78,7 +78,7 @@ pub struct DiarcConfig<T: RealField + Copy, const N: usize> {
 }
 
 impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
-    /// The paper's values (SPEC 7): beta 0.3, Lambda 100, K_sigma 45,
+    /// The paper's values (docs/model.md §7): beta 0.3, Lambda 100, K_sigma 45,
     /// K_p 30 (axis 1) / 40 (axis 2), alternating for N > 2 (30 on axes
     /// 1, 3, 5, ..., 40 on axes 2, 4, 6, ...: the gains do not follow the
     /// rig's per-axis table, they are the paper's two values), K_q 400,
@@ -151,7 +151,7 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
         self
     }
 
-    /// The "no cross-coupling" baseline (SPEC 6 (a)): this configuration
+    /// The "no cross-coupling" baseline (docs/model.md §6 (a)): this configuration
     /// with beta = 0 **and** K_sigma = 0.
     ///
     /// beta = 0 alone removes the integral coupling from `E` and `Ed`, but

@@ -1,4 +1,4 @@
-//! Cross-coupling (paper Eqs. 12-15, SPEC 3): the synchronization transform
+//! Cross-coupling (paper Eqs. 12-15, docs/model.md §3): the synchronization transform
 //! `T` that maps the tracking errors `e` to the synchronization errors
 //! `sigma = T e`.
 

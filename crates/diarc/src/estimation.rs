@@ -1,7 +1,7 @@
-//! Parameter estimation per axis (paper Eqs. 44-54, SPEC 5): the H_f
+//! Parameter estimation per axis (paper Eqs. 44-54, docs/model.md §5): the H_f
 //! filtered regressions and two [`rlse::Rls`] estimators.
 //!
-//! The model (SPEC 5.1), per axis:
+//! The model (docs/model.md §5.1), per axis:
 //!
 //! ```text
 //! y1 = M xdd - A pL        = phi1^T theta1,  phi1 = [-xd, -S_f(xd), 1]
@@ -129,7 +129,7 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         self.flow = FilterState::at_rest(input.known_rate);
     }
 
-    /// Filter one period's data and update both estimators (SPEC 5).
+    /// Filter one period's data and update both estimators (docs/model.md §5).
     pub fn update(
         &mut self,
         filter: &RegressorFilter<T>,

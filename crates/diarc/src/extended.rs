@@ -6,13 +6,13 @@
 //! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds integral action around it
 //! (3), breakaway preloads (4) and a second instance of the law for moves
 //! from rest (5). Nothing changes the rig, the scenarios or the gains of
-//! SPEC 7.
+//! docs/model.md §7.
 //!
 //! ## Cause found
 //!
 //! On `Rig::paper_like()` the paper's law hunts whenever a piston sticks
 //! (dwells, velocity reversals): +-100 N force swings at ~12 Hz,
-//! +-0.5..1 mm position jumps. The calculable derivative (SPEC 4.3) contains
+//! +-0.5..1 mm position jumps. The calculable derivative (docs/model.md §4.3) contains
 //! `-(-theta1_1 - theta1_2 S_f'(xd)) xdd_hat / A`, and with
 //! `S_f'(0) = 637 s/m`, `A_f ~ 80 N` and a stuck piston (true acceleration
 //! 0, model acceleration `xdd_hat = (A pL + phi1^T theta1_hat)/M != 0`) it is
@@ -34,7 +34,7 @@
 //! friction is not pushed by `S_f` of the noise); otherwise it keeps the
 //! measured velocity (it estimates the physical acceleration).
 //!
-//! *Stability (SPEC 4).* The difference to the paper's law is
+//! *Stability (docs/model.md §4).* The difference to the paper's law is
 //! `Delta = phi1(xd)^T theta1 - phi1(xd_d)^T theta1`, bounded by
 //! `b |ed| + 2 A_f`: a Lipschitz term in the velocity error, dominated by the
 //! linear feedback `K_r r` as in Yao's proof, plus a bounded term of the
@@ -46,7 +46,7 @@
 //! ## 2. Estimation gated by speed (`estimation_min_speed` = 10 mm/s)
 //!
 //! The theta1 estimator holds while the measured or the filtered velocity is
-//! below 10 mm/s (the Stribeck speed of SPEC 2.7). There the regression
+//! below 10 mm/s (the Stribeck speed of docs/model.md §2.7). There the regression
 //! `M xdd - A pL = -b xd - A_f S_f(xd) + theta1_3` is wrong: a sticking
 //! piston's friction is anything within the static band, and `S_f` of the
 //! velocity noise is +-0.5. Holding an estimate is always inside the DIARC

@@ -191,7 +191,7 @@ impl<T: RealField + Copy> DetectionConfig<T> {
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct StopConfig<T> {
     /// Peak deceleration of the stop profile, m/s^2 (default 8: from
-    /// 0.39 m/s, the fastest SPEC sine, the stop takes 73 ms and 14 mm;
+    /// 0.39 m/s, the fastest paper sine, the stop takes 73 ms and 14 mm;
     /// `> 0`). The profile is `v = v0 (1 - s(tau / D))` with the smooth
     /// step `s(u) = 3u^2 - 2u^3` and `D = 1.5 |v0| / deceleration`; its
     /// length is `0.75 v0^2 / deceleration`.
@@ -284,7 +284,7 @@ pub struct GuardConfig<T: RealField + Copy, const N: usize> {
 }
 
 impl<T: RealField + Copy, const N: usize> GuardConfig<T, N> {
-    /// The defaults for the SPEC 7 plant, Ts = 1 ms.
+    /// The defaults for the docs/model.md §7 plant, Ts = 1 ms.
     pub fn paper() -> Self {
         Self {
             model: PlantModel::paper(),

@@ -1,5 +1,5 @@
 //! The robust control law, backstepping Steps 1-3 (paper Eqs. 12-40,
-//! SPEC 3 and 4), as pure functions of the validated configuration
+//! docs/model.md §3 and 4), as pure functions of the validated configuration
 //! ([`Diarc`]) and their inputs: no state is read or written here.
 //!
 //! Products of diagonal gains with vectors are written `k∘v` (per axis).
@@ -16,7 +16,7 @@ pub use crate::terms::{
 use pneu_model::{smooth_sign, smooth_sign_derivative, PathCoefficients};
 
 impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
-    /// The errors of SPEC 3 from the measured `x`, `xdot`, the integral
+    /// The errors of docs/model.md §3 from the measured `x`, `xdot`, the integral
     /// `z` = Z of sigma and the reference.
     pub fn sync_errors(
         &self,
@@ -129,7 +129,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         }
     }
 
-    /// SPEC 4.3: the calculable derivative of p_Ld, with the unknown
+    /// docs/model.md §4.3: the calculable derivative of p_Ld, with the unknown
     /// acceleration replaced by xdd_hat = (A pL + phi1^T theta1_hat) / M,
     /// the estimator rate `theta1_rate` and the compensation rate
     /// `dc1_rate`. With K_r = K_p + h1^2/(4 eta1), G = T^T T and
@@ -232,7 +232,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         }
     }
 
-    /// Step 3 (SPEC 4.4): invert the nominal open-path flow model for the
+    /// Step 3 (docs/model.md §4.4): invert the nominal open-path flow model for the
     /// effective area, then the valve map for the command, and clamp.
     ///
     /// ```text

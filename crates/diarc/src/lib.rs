@@ -2,7 +2,7 @@
 //!
 //! The controller of Meng, Tao et al., "Motion synchronization of
 //! dual-cylinder pneumatic servo systems with integration of adaptive robust
-//! control and cross-coupling approach", as the project's SPEC (sections
+//! control and cross-coupling approach", as docs/model.md (sections
 //! 3-7, errata E1, E2, E7) restates it: direct-integration adaptive robust
 //! control (DIARC) by backstepping, with the cross-coupling of the
 //! synchronization error, for N axes that all track the same reference.
@@ -87,7 +87,7 @@
 //!
 //! So the first period uses exactly the initial values (theta1 =
 //! [100, 80, 0], theta2 = 0, dc = 0, Z = 0, rates 0): the first-tick values of
-//! the SPEC's vectors are reproduced.
+//! the reference vectors (tests/data) are reproduced.
 //!
 //! ## Fault policy
 //!
@@ -128,7 +128,7 @@
 //! Z, dc1, dc2 that would grow its demand further is frozen (conditional
 //! integration); the other direction integrates, so the states can unwind.
 //! |Z| <= z_max (0.02 m s) always; dc1, dc2 stay in their projection bounds.
-//! On the paper-like and harsh rigs the five SPEC scenarios run bit for bit
+//! On the paper-like and harsh rigs the five paper scenarios run bit for bit
 //! as without anti-windup ([`DiarcConfig::without_safeguards`]).
 //!
 //! ## Synchronization supervisor
@@ -159,7 +159,7 @@
 //! 400-950 holds and 28-55 s. Raise [`SupervisorConfig::hold_above`] (or
 //! disable the supervisor) where that is not wanted.
 //!
-//! ## Choices (where SPEC is silent)
+//! ## Choices (where the paper is silent)
 //!
 //! * **Discretization**: forward Euler for Z, dc1, dc2 (the estimators
 //!   likewise, inside `rlse`); the filter H_f is exact zero-order hold.
@@ -171,7 +171,7 @@
 //!   baseline is [`DiarcConfig::uncoupled`] (beta = 0 and K_sigma = 0);
 //!   then each axis is exactly the N = 1 controller.
 //! * **Step 3 corner cases**: a zero or non-finite denominator gives the
-//!   full opening in the requested direction (SPEC 4.4); a *negative* one
+//!   full opening in the requested direction (docs/model.md §4.4); a *negative* one
 //!   (only with a chamber above supply pressure, where opening the paths
 //!   would move pL the wrong way) centres that valve; a non-finite q_Ld
 //!   (overflow with absurd but finite data, only possible with the range

@@ -32,7 +32,7 @@
 //!
 //! ## Pressure: chamber model ([`ChamberModel`])
 //!
-//! Each chamber's pressure rate from SPEC 2.3 with the nominal model:
+//! Each chamber's pressure rate from docs/model.md §2.3 with the nominal model:
 //! [`pneu_model::chamber_pressure_rate`] with the mass flows of the four
 //! valve paths ([`pneu_model::FlowLaw::path_flux`] times
 //! [`pneu_model::ValveMap::port_areas`] of the spool position, which

@@ -14,7 +14,7 @@ use nalgebra::RealField;
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum CompensationVelocity {
-    /// The paper (SPEC 4.1): the measured velocity `xd`. The calculable
+    /// The paper (docs/model.md §4.1): the measured velocity `xd`. The calculable
     /// derivative then contains `theta1_2 S_f'(xd) xdd_hat`, a model
     /// acceleration that is wrong whenever the piston sticks.
     #[default]
@@ -24,7 +24,7 @@ pub enum CompensationVelocity {
     /// the reference rests and points the way the reference moves at a
     /// start) and its derivative `theta1_2 S_f'(xd_d) xdd_d` is known exactly.
     /// While the reference rests, the model acceleration `xdd_hat` of
-    /// SPEC 4.3 leaves the Coulomb term out as well (a piston held by static
+    /// docs/model.md §4.3 leaves the Coulomb term out as well (a piston held by static
     /// friction). See [`crate::extended`] for why and for the stability
     /// argument.
     Desired,

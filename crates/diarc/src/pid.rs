@@ -1,4 +1,4 @@
-//! The conventional baseline (SPEC 6 (b)): per-axis PID with velocity and
+//! The conventional baseline (docs/model.md §6 (b)): per-axis PID with velocity and
 //! acceleration feed-forward plus a cross-coupled PI on the
 //! synchronization error (the Jang 2004 / Shibata 2006 structure), acting
 //! directly on the valve command.

@@ -21,7 +21,7 @@
 //!   [`SupervisorConfig::release_below`] (default 0.5 mm; hysteresis). The
 //!   time rate `rho = dtau/dt` rises from 0 to 1 as
 //!   `rho = (1 - cos(pi e / T_r)) / 2` over `T_r` =
-//!   [`SupervisorConfig::release_ramp`] (default 0.2 s, the SPEC smooth
+//!   [`SupervisorConfig::release_ramp`] (default 0.2 s, the paper's smooth
 //!   step's own ramp time), so the reference continues from the held point
 //!   with continuous position, velocity and acceleration:
 //!

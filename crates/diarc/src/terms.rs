@@ -6,7 +6,7 @@
 
 use nalgebra::{RealField, SVector};
 
-/// The errors of SPEC 3 (Eqs. 12-15).
+/// The errors of docs/model.md §3 (Eqs. 12-15).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct SyncErrors<T: RealField + Copy, const N: usize> {
     /// Tracking error e = x - x_d.
@@ -55,7 +55,7 @@ pub struct LoadPressureDemand<T: RealField + Copy, const N: usize> {
     pub terms: LoadPressureTerms<T, N>,
 }
 
-/// The calculable derivative of p_Ld (SPEC 4.3).
+/// The calculable derivative of p_Ld (docs/model.md §4.3).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct LoadPressureRate<T: RealField + Copy, const N: usize> {
     /// pdot_Ldc, Pa/s.

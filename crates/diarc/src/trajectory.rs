@@ -1,14 +1,14 @@
-//! Reference trajectories with analytic derivatives up to the jerk (SPEC 6).
+//! Reference trajectories with analytic derivatives up to the jerk (docs/model.md §6).
 //!
 //! Every axis tracks the same reference `x_d(t)`; the controller needs
 //! `x_d`, `xd_d`, `xdd_d` and (for the calculable derivative of Step 1,
-//! SPEC 4.3) the jerk `xddd_d`. All derivatives here are analytic, never
+//! docs/model.md §4.3) the jerk `xddd_d`. All derivatives here are analytic, never
 //! numerical.
 //!
 //! * [`Sine`], [`MultiSine`] (up to [`MAX_SINES`] components, no allocation);
 //! * [`SmoothMove`]: a point-to-point move whose acceleration rises and falls
 //!   as half sine waves (peak `a_max`) to a cruise at `v_max`;
-//! * [`SmoothSteps`]: the SPEC 6 smooth-step scenario (a first move, then
+//! * [`SmoothSteps`]: the docs/model.md §6 smooth-step scenario (a first move, then
 //!   moves alternating between two positions, each followed by a dwell);
 //! * combinators: [`Offset`] (adds a position offset), [`Delayed`] (holds the
 //!   start before a delay), [`Hold`] (holds the end after a duration),
@@ -165,12 +165,12 @@ impl<T: RealField + Copy> Sine<T> {
         }
     }
 
-    /// SPEC 6 "sine-0.25": 0.125 sin(2 pi 0.25 t).
+    /// docs/model.md §6 "sine-0.25": 0.125 sin(2 pi 0.25 t).
     pub fn spec_025() -> Self {
         Self::new(c(0.125), c(0.25))
     }
 
-    /// SPEC 6 "sine-0.5": 0.125 sin(2 pi 0.5 t).
+    /// docs/model.md §6 "sine-0.5": 0.125 sin(2 pi 0.5 t).
     pub fn spec_05() -> Self {
         Self::new(c(0.125), c(0.5))
     }
@@ -243,7 +243,7 @@ impl<T: RealField + Copy> MultiSine<T> {
         self.components.get(..self.len).unwrap_or(&[])
     }
 
-    /// SPEC 6 "multisine": 0.05 sin(1.25 pi t) + 0.05 sin(pi t) +
+    /// docs/model.md §6 "multisine": 0.05 sin(1.25 pi t) + 0.05 sin(pi t) +
     /// 0.05 sin(0.5 pi t) (period 8 s).
     pub fn spec() -> Self {
         let a: T = c(0.05);
@@ -408,7 +408,7 @@ impl<T: RealField + Copy> Trajectory<T> for SmoothMove<T> {
     }
 }
 
-/// The SPEC 6 smooth-step scenario, generalized: from `start` a
+/// The docs/model.md §6 smooth-step scenario, generalized: from `start` a
 /// [`SmoothMove`] to `high`, then moves alternating `high -> low -> high ...`,
 /// each move followed by a `dwell` at rest. Starts moving at t = 0 (wrap it
 /// in [`Delayed`] for an initial rest).
@@ -439,7 +439,7 @@ impl<T: RealField + Copy> SmoothSteps<T> {
         }
     }
 
-    /// SPEC 6: from 0 to +0.1 m, then between +0.1 and -0.1 m, v_max =
+    /// docs/model.md §6: from 0 to +0.1 m, then between +0.1 and -0.1 m, v_max =
     /// 0.3 m/s, a_max = 0.75 pi m/s^2 (0.2 s ramps), 2 s dwells.
     pub fn spec() -> Self {
         let h: T = c(0.1);
@@ -474,7 +474,7 @@ impl<T: RealField + Copy> SmoothSteps<T> {
 }
 
 impl<T: RealField + Copy> SmoothMove<T> {
-    /// The SPEC preset construction (v_max = 0.3) without a fallible path.
+    /// The paper's preset construction (v_max = 0.3) without a fallible path.
     fn spec_like(from: T, to: T, a_max: T) -> Self {
         let v: T = c(0.3);
         let ramp = T::frac_pi_2() * v / a_max;

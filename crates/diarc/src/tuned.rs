@@ -4,7 +4,7 @@
 //!
 //! The paper's pressure-loop gain K_q + h2^2/(4 eta2) = 4400 1/s is far above
 //! the valve's bandwidth, so with `paper()` the valve command sits at a limit
-//! in ~96 % of the periods (SPEC 7). The tuned configurations differ from
+//! in ~96 % of the periods (docs/model.md §7). The tuned configurations differ from
 //! `paper()` in the gains below and nothing else (the estimators' other
 //! settings, the filter, the model, the safeguards are `paper()`'s):
 //!

@@ -1,4 +1,4 @@
-//! Closed loops on the simulated rig (SPEC 6 metrics over 2..20 s, on the
+//! Closed loops on the simulated rig (docs/model.md §6 metrics over 2..20 s, on the
 //! rig's true positions at the sampling instants). Run with `--nocapture`
 //! to see the numbers.
 
@@ -67,7 +67,7 @@ fn paper_like_rig_other_scenarios_do_not_diverge() {
     );
     println!("DIARC paper_like smooth-step (2..20 s): {m}");
     assert!(m.finite && m.l2_e[0] < 2e-3 && m.l2_e[1] < 2e-3, "{m}");
-    // For orientation only (SPEC 7: the paper's gains limit-cycle at 100 Hz).
+    // For orientation only (docs/model.md §7: the paper's gains limit-cycle at 100 Hz).
     let mut rig = Rig::<f64, 2>::harsh();
     let m = run(
         &mut rig,

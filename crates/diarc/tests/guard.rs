@@ -395,7 +395,7 @@ fn pressure_dropout_bursts() {
 
 #[test]
 fn position_only_sensing() {
-    // Paper's figures (SPEC 6): L2[e1]/L2[e2], L2[sigma], mm.
+    // Paper's figures (docs/model.md §6): L2[e1]/L2[e2], L2[sigma], mm.
     let paper = [
         (Scenario::Sine025, [0.72, 0.68], 0.48),
         (Scenario::Sine05, [0.93, 0.95], 0.49),

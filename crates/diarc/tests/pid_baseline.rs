@@ -1,4 +1,4 @@
-//! The conventional baseline (SPEC 6 (b)) on the same rig and references,
+//! The conventional baseline (docs/model.md §6 (b)) on the same rig and references,
 //! behind the same trait. Run with `--nocapture` for the numbers; the tuning
 //! is documented in `diarc::pid`.
 

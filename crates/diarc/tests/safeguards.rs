@@ -1,6 +1,6 @@
 //! The safeguards (measurement validation, anti-windup, Z bound) do not
 //! change normal periods at all: on the paper-like and the harsh rig the
-//! five SPEC scenarios give bit-identical commands with
+//! five paper scenarios give bit-identical commands with
 //! `DiarcConfig::paper()` and with `paper().without_safeguards()` (the
 //! paper's controller: finiteness checks only, no anti-windup).
 

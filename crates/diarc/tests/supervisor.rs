@@ -57,7 +57,7 @@ fn holds_in_the_first_period_over_the_bound_with_hysteresis_and_releases_smoothl
     }
     // Below 0.5 mm: the release starts (position, velocity and
     // acceleration still those of the held point in that period; the jerk
-    // steps, as at the start of any SPEC smooth move) and the time rate
+    // steps, as at the start of any paper smooth move) and the time rate
     // ramps up over 0.2 s.
     let k_rel = 3400;
     let mut refs = Vec::new();

@@ -1,5 +1,5 @@
 //! Reference trajectories: analytic derivatives against finite differences,
-//! the SPEC 6 smooth-step shape, combinators.
+//! the docs/model.md §6 smooth-step shape, combinators.
 
 use diarc::trajectory::{
     Constant, MultiSine, Sine, SmoothMove, SmoothSteps, Trajectory, MAX_SINES,

@@ -22,7 +22,7 @@ pub struct Cylinder<T> {
 }
 
 impl<T: RealField + Copy> Cylinder<T> {
-    /// FESTO DGC-25-500 with the SPEC 7 values (A = 4.908e-4 m^2, D = 25 mm,
+    /// FESTO DGC-25-500 with the docs/model.md §7 values (A = 4.908e-4 m^2, D = 25 mm,
     /// L = 0.5 m, V_a0 = 2.5e-5 m^3, V_b0 = 5e-5 m^3).
     pub fn paper() -> Self {
         Self {

@@ -1,10 +1,10 @@
-//! Friction: the controller's smooth Coulomb sign (SPEC 2.1) and the rig's
-//! Stribeck curve (SPEC 2.7).
+//! Friction: the controller's smooth Coulomb sign (docs/model.md §2.1) and the rig's
+//! Stribeck curve (docs/model.md §2.7).
 
 use crate::num::c;
 use nalgebra::RealField;
 
-/// Slope of the smooth sign at zero velocity, 1/(m/s) (SPEC 2.1: 1000).
+/// Slope of the smooth sign at zero velocity, 1/(m/s) (docs/model.md §2.1: 1000).
 pub const SMOOTH_SIGN_SLOPE: f64 = 1000.0;
 
 /// The controller's smooth Coulomb shape `S_f(v) = (2/pi) atan(1000 v)`.

@@ -1,4 +1,4 @@
-//! Air as an ideal gas and the valve's orifice flow (SPEC 2.4, paper Eq. 10).
+//! Air as an ideal gas and the valve's orifice flow (docs/model.md §2.4, paper Eq. 10).
 
 use crate::error::{check, Error};
 use crate::num::c;
@@ -29,7 +29,7 @@ pub struct Gas<T> {
 }
 
 impl<T: RealField + Copy> Gas<T> {
-    /// Air at the SPEC 7 defaults: gamma 1.4, R 287, T_s 300 K, p_0 1e5 Pa,
+    /// Air at the docs/model.md §7 defaults: gamma 1.4, R 287, T_s 300 K, p_0 1e5 Pa,
     /// p_r 0.528, lambda 0.999.
     pub fn paper() -> Self {
         Self {

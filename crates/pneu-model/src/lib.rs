@@ -1,18 +1,18 @@
 //! # pneu-model: the physics of a pneumatic servo axis
 //!
-//! Plant physics for the pneu project (SPEC sections 1, 2 and 7), written
+//! Plant physics for the pneu project (docs/model.md sections 1, 2 and 7), written
 //! once and used by both the simulated rig and the controller:
 //!
-//! * [`gas`]: the orifice flow law (SPEC 2.4, paper Eq. 10) with its
+//! * [`gas`]: the orifice flow law (docs/model.md §2.4, paper Eq. 10) with its
 //!   choked, subsonic and laminar branches and reverse flow.
 //! * [`cylinder`]: chamber volumes (Eq. 7) and heat-transfer areas (Eq. 9).
 //! * [`thermo`]: the polytropic temperature estimate (Eq. 6) and the
-//!   pressure rate of a chamber (SPEC 2.3).
+//!   pressure rate of a chamber (docs/model.md §2.3).
 //! * [`valve`]: the valve opening map as a data table and its inverse
-//!   (SPEC 2.5), and the areas of the four flow paths.
+//!   (docs/model.md §2.5), and the areas of the four flow paths.
 //! * [`pressure`]: the controller's load-pressure terms q_L and F_p (Eq. 4).
 //! * [`friction`]: the smooth Coulomb sign S_f and the Stribeck curve.
-//! * [`rig`]: the simulated multi-axis rig (SPEC 2.7).
+//! * [`rig`]: the simulated multi-axis rig (docs/model.md §2.7).
 //! * [`measurement`]: the rig's sensor output [`Measurement`], the seam
 //!   between plant and controller.
 //!
@@ -21,9 +21,9 @@
 //! same code. nalgebra's `libm-force` makes host and firmware use the same
 //! math library.
 //!
-//! ## Choices (where SPEC is silent or had to be adapted)
+//! ## Choices (where the paper is silent or had to be adapted)
 //! * The flow law takes the caller's temperature for reverse flow
-//!   ([`Gas::mass_flux`], as the SPEC vectors do); the rig uses
+//!   ([`Gas::mass_flux`], as the reference vectors do); the rig uses
 //!   [`Gas::path_flux`], which takes the temperature of the true upstream side.
 //! * Bad physical inputs give defined values, never NaN: non-positive
 //!   pressures give no flow, a non-positive pressure ratio gives the supply

@@ -1,4 +1,4 @@
-//! The nominal physical model of one axis (SPEC 7): what the controller
+//! The nominal physical model of one axis (docs/model.md §7): what the controller
 //! believes and what the rig is built from.
 
 use crate::cylinder::Cylinder;
@@ -34,12 +34,12 @@ pub struct PlantModel<T> {
     pub supply_pressure: T,
     /// Polytropic exponent n_p of the temperature estimate (1.35).
     pub polytropic_exponent: T,
-    /// Valve opening map (SPEC 2.5).
+    /// Valve opening map (docs/model.md §2.5).
     pub valve: ValveMap<T>,
 }
 
 impl<T: RealField + Copy> PlantModel<T> {
-    /// The SPEC 7 values: M = 2.6 kg, DGC-25-500, air, h = 60 W/(m^2 K),
+    /// The docs/model.md §7 values: M = 2.6 kg, DGC-25-500, air, h = 60 W/(m^2 K),
     /// p_s = 7e5 Pa, n_p = 1.35, the MPYE table.
     pub fn paper() -> Self {
         Self {

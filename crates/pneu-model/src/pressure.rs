@@ -1,4 +1,4 @@
-//! The load-pressure dynamics as the controller writes them (SPEC 2.3, paper
+//! The load-pressure dynamics as the controller writes them (docs/model.md §2.3, paper
 //! Eq. 4): `d pL/dt = q_L + F_p + d`, with `q_L` the valve's contribution and
 //! `F_p` the known compression and heat-transfer terms.
 
@@ -65,7 +65,7 @@ impl<T: RealField + Copy> ChamberConditions<T> {
 /// times Pa: `q_L = sum(area_i * coefficient_i)` with the signs folded in.
 ///
 /// In-flow enters at supply temperature, out-flow leaves at chamber
-/// temperature (SPEC 2.3), each path's mass flux from [`crate::Gas::mass_flux`].
+/// temperature (docs/model.md §2.3), each path's mass flux from [`crate::Gas::mass_flux`].
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct PathCoefficients<T> {
     /// gamma R T_s K(p_s, p_a, T_s) / V_a (raises p_L).
@@ -122,7 +122,7 @@ impl<T: RealField + Copy> PathCoefficients<T> {
 }
 
 /// The valve's contribution q_L (Pa/s) to the load-pressure rate for the
-/// given path areas (SPEC 2.3).
+/// given path areas (docs/model.md §2.3).
 pub fn load_flow<T: RealField + Copy>(
     model: &PlantModel<T>,
     k: &ChamberConditions<T>,
@@ -131,7 +131,7 @@ pub fn load_flow<T: RealField + Copy>(
     PathCoefficients::new(model, k).load_flow(areas)
 }
 
-/// The known part F_p (Pa/s) of the load-pressure rate (SPEC 2.3):
+/// The known part F_p (Pa/s) of the load-pressure rate (docs/model.md §2.3):
 ///
 /// `F_p = -gamma A xd p_a/V_a - gamma A xd p_b/V_b + (gamma-1)/V_a Qdot_a - (gamma-1)/V_b Qdot_b`,
 /// `Qdot = h S (T_s - T)`.

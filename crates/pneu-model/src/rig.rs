@@ -1,4 +1,4 @@
-//! The simulated rig: the "truth" plant of SPEC 2.7.
+//! The simulated rig: the "truth" plant of docs/model.md §2.7.
 //!
 //! N independent axes (the paper's N = 2), each a rodless cylinder with a
 //! proportional valve. Per axis the state is position, velocity, both chamber
@@ -8,7 +8,7 @@
 //! * **Thermodynamics**: each chamber carries mass and pressure as states and
 //!   takes its temperature from the ideal gas law, `T = p V / (m R)`; in-flow
 //!   enters at the temperature of its source, out-flow leaves at chamber
-//!   temperature, walls exchange heat at `h S (T_s - T)` (SPEC 2.3).
+//!   temperature, walls exchange heat at `h S (T_s - T)` (docs/model.md §2.3).
 //! * **Valve**: second-order spool dynamics (natural frequency, damping) from
 //!   the command to the spool position; the four path areas come from the
 //!   nominal table scaled by the axis' valve gain; closed paths leak.
@@ -24,7 +24,7 @@
 //!
 //! # Axes of the presets
 //! [`RigConfig::paper_like`] gives every axis its own mass, friction and
-//! valve gain from the table [`PAPER_AXES`]: axes 1 and 2 are SPEC 2.7's,
+//! valve gain from the table [`PAPER_AXES`]: axes 1 and 2 are docs/model.md §2.7's,
 //! axes 3 and 4 lie inside their spread, so rigs of up to four axes have
 //! distinct axes; beyond four the table repeats.
 //!
@@ -32,7 +32,7 @@
 //! Classical RK4 with a fixed sub-step (`RigConfig::max_substep`, default
 //! 0.2 ms, so 5 sub-steps per 1 ms period). The stiffest mode is the laminar
 //! branch of the orifice near pressure equilibrium (eigenvalue ~1e4 1/s with
-//! the smallest chamber, SPEC 2.7): h*lambda ~ 2, inside RK4's real-axis
+//! the smallest chamber, docs/model.md §2.7): h*lambda ~ 2, inside RK4's real-axis
 //! stability limit of 2.78; the 150 Hz spool gives h*lambda ~ 0.2. Measured
 //! (example `rig_probe`, 2 s open loop against 25 us sub-steps): 0.2 ms is off
 //! by < 0.2 um and 15 Pa on a smooth command, and by 140 Pa (0.03 % of the
@@ -44,7 +44,7 @@
 //! `ceil(ts / max_substep)` equal steps).
 //!
 //! # Friction: why stick-slip instead of a tanh-smoothed sign
-//! SPEC 2.7 lists "tanh smoothing at 1e-4 m/s". Near rest that smoothing is a
+//! docs/model.md §2.7 lists "tanh smoothing at 1e-4 m/s". Near rest that smoothing is a
 //! viscous slope of F_s/1e-4 = 9e5 N s/m, an eigenvalue of 3.4e5 1/s on a
 //! 2.6 kg slide: an explicit integrator would need sub-steps below 8 us (100x
 //! the cost) and still chatters. This rig simulates the limit of that
@@ -71,12 +71,12 @@ use nalgebra::{RealField, SVector};
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum FrictionModel {
-    /// Viscous + Stribeck with exact stick-slip (the truth of SPEC 2.7).
+    /// Viscous + Stribeck with exact stick-slip (the truth of docs/model.md §2.7).
     Stribeck,
-    /// Viscous + `coulomb * S_f(v)`, the controller's model (SPEC 2.1).
+    /// Viscous + `coulomb * S_f(v)`, the controller's model (docs/model.md §2.1).
     Smooth,
     /// Viscous + Stribeck with the sign smoothed as `tanh(v / 1e-4 m/s)`,
-    /// SPEC 2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s): it
+    /// docs/model.md §2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s): it
     /// needs `max_substep` <= 5 us for RK4 to be stable; with the default
     /// sub-step RK4 is unstable there and the friction chatters (see the
     /// crate docs). For comparison studies only.
@@ -163,7 +163,7 @@ pub struct Sensors<T> {
 }
 
 impl<T: RealField + Copy> Sensors<T> {
-    /// SPEC 2.7: 1 um quantization + 2 um rms, 1 mm/s rms, 300 Pa rms.
+    /// docs/model.md §2.7: 1 um quantization + 2 um rms, 1 mm/s rms, 300 Pa rms.
     pub fn paper_like() -> Self {
         Self {
             position_resolution: c(1e-6),
@@ -233,7 +233,7 @@ pub struct RigConfig<T: RealField + Copy, const N: usize> {
 /// | 3 | 2.6 * 1.01 | 100 | 68 | 100 | 1.02 |
 /// | 4 | 2.6 * 0.99 | 90 | 72 | 105 | 0.98 |
 ///
-/// Axes 1 and 2 are SPEC 2.7's. Axes 3 and 4 are not in the paper: chosen
+/// Axes 1 and 2 are docs/model.md §2.7's. Axes 3 and 4 are not in the paper: chosen
 /// inside the spread of the two paper axes (each value between axis 1's and
 /// axis 2's), so that every axis of a 3- or 4-axis rig is a distinct
 /// cylinder and valve. Axis 5 and beyond repeat the table (axis k takes row
@@ -264,9 +264,9 @@ fn paper_axis<T: RealField + Copy>(i: usize) -> AxisTruth<T> {
 }
 
 impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
-    /// SPEC 2.7's default non-idealities (`Rig::paper_like()`): per axis
+    /// docs/model.md §2.7's default non-idealities (`Rig::paper_like()`): per axis
     /// the mass, friction and valve gain of [`PAPER_AXES`] (axes 1 and 2
-    /// are SPEC 2.7's, axes 3 and 4 lie within their spread, further axes
+    /// are docs/model.md §2.7's, axes 3 and 4 lie within their spread, further axes
     /// repeat the table), a 150 Hz spool with damping 0.7, Stribeck
     /// velocity 10 mm/s; [`Sensors::paper_like`], ideal-gas chambers,
     /// leaking valves, 1 ms period in 0.2 ms sub-steps.
@@ -317,6 +317,11 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         }
         cfg.sensors = Sensors::perfect();
         cfg.thermodynamics = Thermodynamics::Polytropic;
+        // The smooth friction's slope at rest, A_f (2/pi) 1000 = 5.1e4 N s/m
+        // over 2.6 kg, is stiff: h*lambda = 1.96 at 0.1 ms, inside RK4's
+        // real-axis bound 2.78 (at the default 0.2 ms it was 3.9 and the
+        // velocity chattered near zero).
+        cfg.max_substep = c(1e-4);
         cfg
     }
 
@@ -446,7 +451,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         rig
     }
 
-    /// SPEC 2.7's default rig, noise seed 0.
+    /// docs/model.md §2.7's default rig, noise seed 0.
     pub fn paper_like() -> Self {
         Self::new_unchecked(RigConfig::paper_like(), 0)
     }

@@ -1,5 +1,5 @@
 //! Chamber thermodynamics: the polytropic temperature estimate (paper Eq. 6)
-//! and the pressure dynamics of one chamber (SPEC 2.3).
+//! and the pressure dynamics of one chamber (docs/model.md §2.3).
 
 use crate::num::c;
 use nalgebra::RealField;
@@ -19,7 +19,7 @@ pub fn polytropic_temperature<T: RealField + Copy>(p: T, p_supply: T, t_supply: 
     t_supply * ratio.powf((n - T::one()) / n)
 }
 
-/// Rate of change of one chamber's pressure (SPEC 2.3):
+/// Rate of change of one chamber's pressure (docs/model.md §2.3):
 ///
 /// `dp/dt = gamma R / V * enthalpy_flow - gamma * dV/dt * p / V + (gamma - 1)/V * Qdot`
 ///

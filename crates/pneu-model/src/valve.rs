@@ -1,4 +1,4 @@
-//! The proportional 5/3 valve: its opening map (SPEC 2.5, paper Fig. 2) and
+//! The proportional 5/3 valve: its opening map (docs/model.md §2.5, paper Fig. 2) and
 //! the effective areas of its four flow paths for a command.
 
 use crate::error::{check, Error};
@@ -30,7 +30,7 @@ pub struct ValveMap<T> {
 }
 
 impl<T: RealField + Copy> ValveMap<T> {
-    /// The SPEC 2.5 default table of the FESTO MPYE-5-1/8-HF: leakage 2e-7 m^2,
+    /// The docs/model.md §2.5 default table of the FESTO MPYE-5-1/8-HF: leakage 2e-7 m^2,
     /// overlap to 0.15 V, full effective opening 1.2e-5 m^2 at 5 V off centre;
     /// commands 0..10 V around 5 V.
     pub fn paper() -> Self {
@@ -222,7 +222,7 @@ impl<T: RealField + Copy> ValveMap<T> {
     }
 
     /// Areas of the two paths that open for `u` with the closed paths taken
-    /// as shut: the controller's nominal model (SPEC 4.4 neglects the
+    /// as shut: the controller's nominal model (docs/model.md §4.4 neglects the
     /// leakage of the closed paths; its estimator offset theta_2 absorbs it).
     pub fn open_port_areas(&self, u: T) -> PortAreas<T> {
         let du = u - self.centre;

@@ -1,4 +1,4 @@
-//! Flow function, temperature and valve map against SPEC 2.4-2.5 and the
+//! Flow function, temperature and valve map against docs/model.md §2.4-2.5 and the
 //! reference vectors.
 
 use pneu_model::{polytropic_temperature, Gas, ValveMap};

@@ -1,4 +1,4 @@
-//! Physics checks on the simulated rig (SPEC 2.7).
+//! Physics checks on the simulated rig (docs/model.md §2.7).
 
 use nalgebra::{SVector, Vector2};
 use pneu_model::{Rig, RigConfig};
@@ -360,7 +360,7 @@ fn assert_distinct_axes<const N: usize>() {
 
 /// Every axis of a 3- and a 4-axis paper-like rig is its own cylinder and
 /// valve (mass, friction, valve gain all different), within the two paper
-/// axes' spread; axes 1 and 2 are SPEC 2.7's whatever N is; beyond four
+/// axes' spread; axes 1 and 2 are docs/model.md §2.7's whatever N is; beyond four
 /// axes the table repeats.
 #[test]
 fn paper_like_axes_are_distinct_up_to_four() {
@@ -385,4 +385,44 @@ fn paper_like_axes_are_distinct_up_to_four() {
     let six = RigConfig::<f64, 6>::paper_like();
     assert_eq!(six.axes[4], six.axes[0]);
     assert_eq!(six.axes[5], six.axes[1]);
+}
+
+/// Found while trying it: the `ideal` preset's smooth friction
+/// `A_f S_f(v)` has the slope `A_f (2/pi) 1000` N s/m at rest; with the
+/// 0.2 ms sub-step that gave h*lambda ~ 3.9, beyond RK4's real-axis
+/// stability bound 2.78, and the velocity chattered near zero. The
+/// convergence check must cover that slope, not only the laminar flow
+/// branch: the stiffness bound, and halving the sub-step on a run that
+/// crosses zero velocity slowly (a centred valve, a piston creeping to rest).
+#[test]
+fn the_ideal_rigs_friction_slope_is_inside_rk4s_stability_and_converges_near_rest() {
+    let cfg = RigConfig::<f64, 2>::ideal();
+    for a in cfg.axes.iter() {
+        let slope = a.coulomb * 2.0 / std::f64::consts::PI
+            * pneu_model::friction::SMOOTH_SIGN_SLOPE
+            + a.viscous;
+        let h = cfg.ts / cfg.substeps() as f64;
+        let h_lambda = h * slope / a.mass;
+        assert!(h_lambda < 2.78 * 0.75, "h*lambda = {h_lambda}");
+    }
+    // Near rest: a small push, then the centred valve; the piston decelerates
+    // through the friction slope's steep part.
+    let run = |max_substep: f64| {
+        let mut c = cfg;
+        c.max_substep = max_substep;
+        let mut rig = Rig::new(c, 1).unwrap();
+        let mut vmax_late = 0.0f64;
+        for k in 0..1500 {
+            let u = if k < 100 { 5.6 } else { 5.0 };
+            rig.step(&Vector2::new(u, 10.0 - u));
+            if k > 1000 {
+                vmax_late = vmax_late.max(rig.axis(0).unwrap().xdot.abs());
+            }
+        }
+        (rig.axis(0).unwrap().x, vmax_late)
+    };
+    let (x1, v1) = run(cfg.max_substep);
+    let (x2, v2) = run(cfg.max_substep / 2.0);
+    assert!((x1 - x2).abs() < 1e-6, "x {x1} vs {x2}");
+    assert!((v1 - v2).abs() < 1e-4, "late |v| {v1} vs {v2}: chatter");
 }

@@ -1110,7 +1110,7 @@ config_class!(PyDiarcConfig, "DiarcConfig", DiarcCfg, {
         Self::build(diarc_preset(preset)?, kwargs)
     }
 
-    /// The paper's values (SPEC 7).
+    /// The paper's values (docs/model.md §7).
     #[staticmethod]
     fn paper() -> Self {
         Self::new(DiarcCfg::paper())
@@ -1228,7 +1228,7 @@ pub fn rig_preset(name: &str) -> PyResult<pneu::runner::RigPreset> {
 
 config_class!(PyRigConfig, "RigConfig", RigCfg, {
     /// `RigConfig(preset="paper-like", **fields)`: one of the presets
-    /// `"paper-like"` (SPEC 2.7's non-idealities), `"ideal"` (the
+    /// `"paper-like"` (docs/model.md §2.7's non-idealities), `"ideal"` (the
     /// controller's own model as plant), `"harsh"` (paper-like with a
     /// 100 Hz valve), with any fields changed.
     #[new]
@@ -1237,7 +1237,7 @@ config_class!(PyRigConfig, "RigConfig", RigCfg, {
         Self::build(rig_preset(preset)?.config(1e-3), kwargs)
     }
 
-    /// SPEC 2.7's default non-idealities.
+    /// docs/model.md §2.7's default non-idealities.
     #[staticmethod]
     fn paper_like() -> Self {
         Self::new(RigCfg::paper_like())

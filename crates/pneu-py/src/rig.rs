@@ -189,7 +189,7 @@ pub fn extract_seed(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
     u64::try_from(v).map_err(|_| value_error(format!("seed: must be in [0, 2**64), got {v}")))
 }
 
-/// The simulated two-axis rig (SPEC 2.7): two rodless cylinders with
+/// The simulated two-axis rig (docs/model.md §2.7): two rodless cylinders with
 /// proportional valves, ideal-gas chambers, Stribeck stick-slip friction,
 /// spool dynamics, inelastic end stops and seeded sensor noise.
 ///

@@ -84,7 +84,7 @@ def test_robustness_map_structure(small_map):
         assert m["completed"].dtype == bool and m["completed"].all()
         assert np.isfinite(m["l2_sigma"]).all()
         assert ((m["at_limit"] >= 0) & (m["at_limit"] <= 1)).all()
-    # The faithful gains run the valve at a limit almost always (SPEC 7).
+    # The faithful gains run the valve at a limit almost always (docs/model.md §7).
     assert r["maps"]["faithful"]["at_limit"].min() > 0.9
 
 

@@ -151,3 +151,15 @@ def test_settle_longer_than_the_run_is_an_error():
         pneu.simulate("sine-0.25", duration=1.0)
     with pytest.raises(ValueError, match="settle"):
         pneu.simulate("sine-0.25", settle=25.0)
+
+
+def test_found_while_trying_it():
+    # The extended controller's configuration is its ExtendedConfig, not
+    # the inner law's DiarcConfig.
+    assert isinstance(pneu.Controller("diarc-extended").config, pneu.ExtendedConfig)
+    assert pneu.Controller("diarc-tuned-harsh").kind == "diarc-tuned-harsh"
+    # The Rust version is on the package, not only on the native module.
+    assert pneu.RUST_VERSION == pneu._pneu.RUST_VERSION
+    # A negative frequency is a clear error.
+    with pytest.raises(ValueError, match="frequency_hz"):
+        pneu.Trajectory.sine(0.1, -0.25)

@@ -24,7 +24,7 @@ fn check_sane<T: Into<f64> + Copy + core::fmt::Debug>(
     for (k, v) in rms.iter().chain(max.iter()).enumerate() {
         assert!(v.is_finite() && *v > 0.0, "{name}: metric {k} = {v}");
     }
-    // SPEC 7 orientation for this rig and gains: L2[e] ~ 0.15 mm.
+    // docs/model.md §7 orientation for this rig and gains: L2[e] ~ 0.15 mm.
     for v in rms {
         assert!(v < 1.0 * MM, "{name}: rms {v} m");
     }

@@ -1,5 +1,5 @@
 //! Recursive least squares with projection, rate limit and covariance bound
-//! (SPEC 5.2).
+//! (docs/model.md §5.2).
 
 use nalgebra::{convert, linalg::Cholesky, RealField, SMatrix, SVector};
 
@@ -140,7 +140,7 @@ pub struct Step<T> {
 }
 
 /// Recursive least-squares estimator with box projection, rate limit and
-/// covariance bound (SPEC 5.2) for `P` parameters.
+/// covariance bound (docs/model.md §5.2) for `P` parameters.
 ///
 /// Holds the validated [`RlsConfig`] and the state: estimate theta_hat,
 /// covariance Gamma and the last applied rate thetadot_hat. See the crate docs

@@ -1,4 +1,4 @@
-//! The third-order regressor filter H_f (SPEC 5.1).
+//! The third-order regressor filter H_f (docs/model.md §5.1).
 //!
 //! ```text
 //!              w_f^2 p_f                             a0
@@ -63,7 +63,7 @@ pub struct FilterConfig<T> {
 }
 
 impl<T: RealField + Copy> FilterConfig<T> {
-    /// The project's defaults (SPEC 5.1): p_f = 50 rad/s, w_f = 100 rad/s, zeta = 1.
+    /// The project's defaults (docs/model.md §5.1): p_f = 50 rad/s, w_f = 100 rad/s, zeta = 1.
     pub fn paper() -> Self {
         Self {
             pole: convert(50.0),

@@ -1,5 +1,5 @@
 //! Filtered-regression recursive least squares for adaptive robust control
-//! (SPEC sections 5 and 7).
+//! (docs/model.md sections 5 and 7).
 //!
 //! `#![no_std]`, no allocator, fixed-size [`nalgebra`] types, generic over the
 //! scalar `T: RealField + Copy` (one code path for `f32` firmware and `f64`

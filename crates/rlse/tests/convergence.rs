@@ -1,5 +1,5 @@
 //! Convergence, noise, tracking and f32/f64 agreement on synthetic regressions
-//! with the SPEC 7 default configuration.
+//! with the docs/model.md §7 default configuration.
 
 mod common;
 

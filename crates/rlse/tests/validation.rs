@@ -221,7 +221,7 @@ fn invalid_configs_name_the_field() {
 #[test]
 fn one_step_is_the_spec_formula() {
     // Unsaturated, unfrozen sample: theta and Gamma follow forward Euler of
-    // SPEC 5.2 exactly (to rounding), including the sign of tau (erratum):
+    // docs/model.md §5.2 exactly (to rounding), including the sign of tau (erratum):
     // the estimate moves towards the data.
     let cfg = axis_config::<f64>(TS);
     let mut rls = Rls::new(cfg).unwrap();

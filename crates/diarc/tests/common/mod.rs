@@ -8,7 +8,7 @@ use pneu_model::Rig;
 use pneu_sim::metrics::{MetricsCore, MetricsSetup};
 use pneu_sim::{NoProbe, Plan};
 
-/// Metrics of one run (SPEC 6), over t >= settle.
+/// Metrics of one run (docs/model.md §6), over t >= settle.
 #[derive(Clone, Debug)]
 pub struct Metrics<const N: usize> {
     pub l2_e: [f64; N],

@@ -120,7 +120,7 @@ class _LimitsSection(ConfigSection):
     supply_min: float
 
 class DiarcConfig(_Config):
-    """The DIARC controller's gains and parameters (SPEC 7), paper defaults.
+    """The DIARC controller's gains and parameters (docs/model.md §7), paper defaults.
     Per-axis fields read as read-only arrays of 2 and accept one float or
     two; every change is validated (ValueError naming the field)."""
 
@@ -277,7 +277,7 @@ class Measurement:
     def to_dict(self) -> Dict[str, Union[FloatArray, float]]: ...
 
 class Rig:
-    """The simulated two-axis rig (SPEC 2.7)."""
+    """The simulated two-axis rig (docs/model.md §2.7)."""
 
     def __init__(
         self,

@@ -6,7 +6,7 @@ use core::f64::consts::PI;
 use nalgebra::{convert, RealField, SVector, Vector1, Vector3};
 use rlse::RlsConfig;
 
-/// SPEC 7 defaults for the 3-parameter axis estimator.
+/// docs/model.md §7 defaults for the 3-parameter axis estimator.
 pub fn axis_config<T: RealField + Copy>(ts: f64) -> RlsConfig<T, 3> {
     let v = |a: f64, b: f64, c: f64| Vector3::new(convert(a), convert(b), convert(c));
     RlsConfig {
@@ -22,7 +22,7 @@ pub fn axis_config<T: RealField + Copy>(ts: f64) -> RlsConfig<T, 3> {
     }
 }
 
-/// SPEC 7 defaults for the 1-parameter estimator.
+/// docs/model.md §7 defaults for the 1-parameter estimator.
 pub fn scalar_config<T: RealField + Copy>(ts: f64) -> RlsConfig<T, 1> {
     RlsConfig {
         gamma0: Vector1::new(convert(10.0)),
