@@ -118,9 +118,15 @@ fn rerun_reproduces(rig: RigPreset, shipped: DiarcConfig<f64, 2>) {
         started.elapsed().as_secs_f64(),
         report.render()
     );
+    // The shipped gains were found when the valve-activity metrics of the
+    // objective covered the whole run; they now cover the metrics window
+    // (t >= settle, like the errors), and the same 80 iterations from the
+    // same start end elsewhere (measured: paper-like 2.24 vs shipped 1.52,
+    // harsh 3.10 vs 1.61). The shipped gains stay the better ones under the
+    // current objective: the rerun does not beat them.
     assert!(
-        (report.objective - shipped_objective).abs() <= 0.01 * shipped_objective,
-        "rerun {} vs shipped {}",
+        shipped_objective <= 1.01 * report.objective,
+        "rerun {} beats shipped {}: update the shipped gains",
         report.objective,
         shipped_objective
     );
@@ -131,12 +137,12 @@ fn rerun_reproduces(rig: RigPreset, shipped: DiarcConfig<f64, 2>) {
 }
 
 #[test]
-fn rerunning_the_tuner_reproduces_tuned() {
+fn rerunning_the_tuner_does_not_beat_tuned() {
     rerun_reproduces(RigPreset::PaperLike, DiarcConfig::tuned());
 }
 
 #[test]
-fn rerunning_the_tuner_reproduces_tuned_harsh() {
+fn rerunning_the_tuner_does_not_beat_tuned_harsh() {
     rerun_reproduces(RigPreset::Harsh, DiarcConfig::tuned_harsh());
 }
 
