@@ -37,6 +37,11 @@ if [ -f tests/soak.rs ]; then
   cargo test --release --test soak
 fi
 
+if [ -x scripts/ffi-header.sh ]; then
+  step "C header of crates/diarc-ffi (cbindgen, must match the committed one)"
+  bash scripts/ffi-header.sh
+fi
+
 if [ -x scripts/firmware.sh ]; then
   step "firmware under QEMU"
   bash scripts/firmware.sh
