@@ -47,6 +47,11 @@ if [ -x scripts/firmware.sh ]; then
   bash scripts/firmware.sh
 fi
 
+if [ -x scripts/c-firmware.sh ]; then
+  step "C example firmware on the diarc C ABI under QEMU (= the Rust firmware's metrics line)"
+  PNEU_RUST_FW_OUT=target/firmware-check/firmware.out bash scripts/c-firmware.sh
+fi
+
 if [ -x scripts/python-test.sh ]; then
   step "python package"
   bash scripts/python-test.sh
