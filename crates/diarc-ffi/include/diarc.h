@@ -235,6 +235,10 @@ typedef struct DiarcGains {
   float dc2_max[DIARC_AXES];
   // Sample period, s, > 0 (paper 1e-3).
   float ts;
+  // 0 (paper): resume automatically on the first valid measurement
+  // after a fault; not 0: a measurement fault latches (safe command,
+  // `DIARC_FAULT_AWAITING_REARM`) until [`diarc_rearm`].
+  uint32_t latch_faults;
 } DiarcGains;
 
 // One period's measurement (SI units, absolute pressures).

@@ -45,7 +45,7 @@ pub mod sim;
 use core::ffi::{c_char, c_void};
 use core::mem::{align_of, size_of};
 use core::ptr;
-use diarc::{Controller, DiarcConfig, Error, Fault, FaultKind, Reference, Signal};
+use diarc::{Controller, DiarcConfig, Error, Fault, FaultKind, Reference, Resume, Signal};
 use nalgebra::SVector;
 use pneu_model::Measurement;
 
@@ -265,6 +265,10 @@ pub struct DiarcGains {
     pub dc2_max: [f32; DIARC_AXES],
     /// Sample period, s, > 0 (paper 1e-3).
     pub ts: f32,
+    /// 0 (paper): resume automatically on the first valid measurement
+    /// after a fault; not 0: a measurement fault latches (safe command,
+    /// `DIARC_FAULT_AWAITING_REARM`) until [`diarc_rearm`].
+    pub latch_faults: u32,
 }
 
 /// What the controller did in the last period ([`diarc_diagnostics`]).
@@ -447,6 +451,7 @@ impl DiarcGains {
             gamma_c2: arr2(&c.gamma_c2),
             dc2_max: arr2(&c.dc2_max),
             ts: c.ts,
+            latch_faults: u32::from(c.fault_policy.resume == Resume::Rearm),
         }
     }
 
@@ -466,6 +471,11 @@ impl DiarcGains {
         c.dc1_max = vec2(self.dc1_max);
         c.gamma_c2 = vec2(self.gamma_c2);
         c.dc2_max = vec2(self.dc2_max);
+        c.fault_policy.resume = if self.latch_faults != 0 {
+            Resume::Rearm
+        } else {
+            Resume::Automatic
+        };
         c.with_ts(self.ts)
     }
 }

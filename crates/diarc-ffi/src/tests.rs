@@ -420,3 +420,46 @@ fn a_diverging_run_is_reported() {
         assert!(line.contains(" completed=0 "), "{line}");
     }
 }
+
+#[test]
+fn a_latched_fault_holds_the_safe_command_until_rearm() {
+    let seq = record(300);
+    let g = DiarcGains {
+        latch_faults: 1,
+        ..DiarcGains::paper()
+    };
+    assert_eq!(DiarcGains::paper().latch_faults, 0);
+    let mut s = Storage::new();
+    // SAFETY: valid storage and gains.
+    let st = unsafe { diarc_init(s.ptr(), DIARC_CONTROLLER_SIZE, &g) };
+    assert_eq!(st, DiarcStatus::Ok);
+    let h: *mut DiarcController = s.ptr().cast();
+    let mut d = DiarcDiagnostics::default();
+    for (k, (m, r, u_rust)) in seq.iter().enumerate() {
+        let mut m = *m;
+        if k == 100 {
+            m.xdot[0] = f32::NAN;
+        }
+        if k == 200 {
+            // SAFETY: valid handle.
+            assert_eq!(unsafe { diarc_rearm(h) }, DiarcStatus::Ok);
+        }
+        let (u, st) = step(h, &m, r);
+        // SAFETY: valid handle and output.
+        assert_eq!(unsafe { diarc_diagnostics(h, &mut d) }, DiarcStatus::Ok);
+        match k {
+            0..=99 => {
+                assert_eq!(st, DiarcStatus::Ok);
+                assert_eq!(u, *u_rust, "period {k}");
+            }
+            100 => assert_eq!((st, d.fault), (DiarcStatus::FaultPeriod, 1)),
+            101..=199 => {
+                assert_eq!(st, DiarcStatus::FaultPeriod, "period {k}");
+                assert_eq!(d.fault, DiarcFault::AwaitingRearm as u32);
+                assert_eq!(u, [5.0, 5.0]);
+            }
+            _ => assert_eq!((st, d.fault), (DiarcStatus::Ok, 0), "period {k}"),
+        }
+    }
+    assert_eq!(d.fault_periods, 100);
+}
