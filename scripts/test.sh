@@ -52,6 +52,11 @@ if [ -x scripts/c-firmware.sh ]; then
   PNEU_RUST_FW_OUT=target/firmware-check/firmware.out bash scripts/c-firmware.sh
 fi
 
+if [ -x scripts/pil.sh ]; then
+  step "processor in the loop: controller under QEMU, rig on the host, lockstep over the UART"
+  bash scripts/pil.sh
+fi
+
 if [ -x scripts/rtic-example.sh ]; then
   step "integration skeletons (RTIC 2 and cortex-m-rt SysTick) build for thumbv7em-none-eabihf"
   bash scripts/rtic-example.sh

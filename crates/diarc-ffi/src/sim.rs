@@ -27,7 +27,7 @@ use diarc::trajectory::Sine;
 use diarc::Trajectory;
 use nalgebra::SVector;
 use pneu_model::{convert as c, Rig};
-use pneu_sim::metrics::{MetricsCore, MetricsSetup};
+use pneu_sim::metrics::{MetricsCore, MetricsSetup, Summary};
 use pneu_sim::{write_metrics, LoopMetrics, LoopSetup, TS};
 
 /// Bytes of storage a rig handle needs (upper bound on every target).
@@ -341,7 +341,14 @@ pub unsafe extern "C" fn pneu_metrics_finish(
     };
     m.core.set_air_end(g.rig.air_consumed());
     let s = m.core.summary();
-    m.summary = Some(LoopMetrics {
+    m.summary = Some(loop_metrics(&s, m.completed));
+    DiarcStatus::Ok
+}
+
+/// The metrics of `pneu_sim::run_loop` (what `write_metrics` prints) from
+/// the metrics core's summary.
+pub fn loop_metrics(s: &Summary<f32, 2>, completed: bool) -> LoopMetrics<f32> {
+    LoopMetrics {
         rms_e1: s.l2_e[0],
         rms_e2: s.l2_e[1],
         rms_sigma: s.l2_sigma[0],
@@ -353,9 +360,8 @@ pub unsafe extern "C" fn pneu_metrics_finish(
         air: s.air,
         samples: s.samples as u32,
         periods: s.periods as u32,
-        completed: m.completed,
-    });
-    DiarcStatus::Ok
+        completed,
+    }
 }
 
 /// Fixed buffer writer.
