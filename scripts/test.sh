@@ -50,9 +50,29 @@ if [ -f tests/soak.rs ]; then
   cargo test --release --test soak
 fi
 
+if [ -x scripts/ffi-header.sh ]; then
+  step "C header of crates/diarc-ffi (cbindgen, must match the committed one)"
+  bash scripts/ffi-header.sh
+fi
+
 if [ -x scripts/firmware.sh ]; then
   step "firmware under QEMU"
   bash scripts/firmware.sh
+fi
+
+if [ -x scripts/c-firmware.sh ]; then
+  step "C example firmware on the diarc C ABI under QEMU (= the Rust firmware's metrics line)"
+  PNEU_RUST_FW_OUT=target/firmware-check/firmware.out bash scripts/c-firmware.sh
+fi
+
+if [ -x scripts/pil.sh ]; then
+  step "processor in the loop: controller under QEMU, rig on the host, lockstep over the UART"
+  bash scripts/pil.sh
+fi
+
+if [ -x scripts/rtic-example.sh ]; then
+  step "integration skeletons (RTIC 2 and cortex-m-rt SysTick) build for thumbv7em-none-eabihf"
+  bash scripts/rtic-example.sh
 fi
 
 if [ -x scripts/python-test.sh ]; then
