@@ -41,7 +41,7 @@ fn run_extended(
     let mut reference =
         |_k: usize, t: f64| -> Result<_, std::convert::Infallible> { Ok(sc.reference.at(t)) };
     let Ok((_, _, m)) =
-        run_loop::<_, 2>(&mut reference, sc, ctrl, rig, n, ts, pneu::metrics::SETTLE);
+        run_loop::<_, 2, _>(&mut reference, sc, ctrl, rig, n, ts, pneu::metrics::SETTLE);
     m
 }
 

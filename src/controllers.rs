@@ -213,3 +213,58 @@ impl<const N: usize> Diagnosed<N> for AnyController<N> {
         }
     }
 }
+
+/// A controller behind the sensor-fault guard (`diarc::guard`).
+pub type GuardedController<const N: usize> = diarc::guard::Guarded<AnyController<N>, f64, N>;
+
+impl<const N: usize> Diagnosed<N> for GuardedController<N> {
+    fn last_diagnostics(&self) -> Option<&Diagnostics<f64, N>> {
+        self.inner().last_diagnostics()
+    }
+    fn guard(&self) -> Option<diarc::guard::GuardDiagnostics<N>> {
+        Some(self.diagnostics())
+    }
+}
+
+/// Whether and how a run guards its controller against sensor faults.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq, Hash, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GuardSetting {
+    /// No guard: the controller sees the measurement as it is (the paper).
+    #[default]
+    Off,
+    /// `GuardConfig::paper()`: detection, estimated velocity and pressures
+    /// for bad channels, a controlled stop for a lost position.
+    On,
+    /// As `on`, with no velocity sensor: the velocity is always estimated
+    /// from the position.
+    PositionOnly,
+}
+
+impl GuardSetting {
+    /// Command-line name.
+    pub fn label(&self) -> &'static str {
+        match self {
+            GuardSetting::Off => "off",
+            GuardSetting::On => "on",
+            GuardSetting::PositionOnly => "position-only",
+        }
+    }
+
+    /// Wrap a controller (None for `Off`); the error names the field.
+    pub fn wrap<const N: usize>(
+        &self,
+        ctrl: AnyController<N>,
+        ts: f64,
+    ) -> Result<Result<GuardedController<N>, AnyController<N>>, String> {
+        let mut cfg = match self {
+            GuardSetting::Off => return Ok(Err(ctrl)),
+            GuardSetting::On => diarc::guard::GuardConfig::paper(),
+            GuardSetting::PositionOnly => diarc::guard::GuardConfig::paper().position_only(),
+        };
+        cfg.ts = ts;
+        diarc::guard::Guarded::new(ctrl, cfg)
+            .map(Ok)
+            .map_err(|e| format!("invalid guard configuration: {e}"))
+    }
+}

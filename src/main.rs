@@ -10,7 +10,7 @@
 //! ([`pneu::maps`]).
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use pneu::controllers::ControllerKind;
+use pneu::controllers::{ControllerKind, GuardSetting};
 use pneu::runner::{self, ControllerSpec, RigPreset, RigSpec, RunOptions, RunResult};
 use pneu::scenario::{Scenario, NAMES};
 use pneu::table;
@@ -217,6 +217,10 @@ struct SuiteArgs {
     /// friction and valve.
     #[arg(long, default_value_t = 2, value_parser = parse_axes)]
     axes: usize,
+    /// The sensor-fault guard around every controller (diarc::guard): off,
+    /// on, or position-only (no velocity sensor).
+    #[arg(long, value_enum, default_value_t = GuardSetting::Off)]
+    guard: GuardSetting,
     /// Controller sample period, s.
     #[arg(long, default_value_t = 1e-3)]
     ts: f64,
@@ -495,6 +499,7 @@ fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
             jobs.push(RunOptions {
                 rig: rig.clone(),
                 axes: cli.axes,
+                guard: cli.guard,
                 ts: cli.ts,
                 seed: cli.seed,
                 ..RunOptions::new(s.clone(), c.clone())

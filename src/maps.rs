@@ -300,6 +300,7 @@ pub fn robustness_map_with(o: &MapOptions, hooks: &Hooks) -> Result<MapResult, S
                     ),
                     rig: RigSpec::Two(Box::new(rig), format!("valve {f} Hz, friction x{s}")),
                     axes: 2,
+                    guard: Default::default(),
                     ts: o.ts,
                     seed: o.seed,
                     settle: o.settle,

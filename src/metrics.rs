@@ -76,6 +76,47 @@ pub struct Metrics {
     pub load_phase: Option<LoadPhase>,
     /// Valve activity and air use.
     pub valve: ValveActivity,
+    /// What the sensor-fault guard did (runs with a guard only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guard: Option<GuardSummary>,
+}
+
+/// What the sensor-fault guard (`diarc::guard`) did during a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GuardSummary {
+    /// Channel detections (healthy -> faulty).
+    pub detections: u32,
+    /// Mode changes.
+    pub transitions: u32,
+    /// The mode at the end: normal, degraded, stopping, holding.
+    pub final_mode: String,
+    /// When the first detection happened, s.
+    pub first_detection_s: Option<f64>,
+    /// Why a controlled stop was latched, if one was.
+    pub stop: Option<String>,
+}
+
+impl GuardSummary {
+    /// From the guard's diagnostics after the run (`ts`: the period, s).
+    pub fn of<const N: usize>(g: &diarc::guard::GuardDiagnostics<N>, ts: f64) -> Self {
+        use diarc::guard::{GuardMode, StopReason};
+        Self {
+            detections: g.detections,
+            transitions: g.transitions,
+            final_mode: match g.mode {
+                GuardMode::Normal => "normal",
+                GuardMode::Degraded => "degraded",
+                GuardMode::Stopping => "stopping",
+                GuardMode::Holding => "holding",
+            }
+            .into(),
+            first_detection_s: g.first_detection.map(|p| p as f64 * ts),
+            stop: g.stop.map(|s| match s {
+                StopReason::PositionLost(i) => format!("position of cylinder {} lost", i + 1),
+                StopReason::SupplyLow => "supply pressure low".into(),
+            }),
+        }
+    }
 }
 
 /// The metrics in mm from the engine's summary (SI units). `load` says
@@ -110,6 +151,7 @@ pub fn from_summary<const N: usize>(
             mean_abs_du: s.mean_abs_du,
             air_g_per_s: s.air_rate * 1e3,
         },
+        guard: None,
     }
 }
 

@@ -1,5 +1,6 @@
 //! The time series of one closed-loop run: an observer of the engine.
 
+use diarc::guard::{GuardDiagnostics, GuardMode};
 use diarc::Diagnostics;
 use pneu_sim::{Observer, Period};
 
@@ -8,6 +9,21 @@ pub trait Diagnosed<const N: usize> {
     /// The diagnostics of the last period (None: the controller has none,
     /// e.g. the PID baseline, or it has not run yet).
     fn last_diagnostics(&self) -> Option<&Diagnostics<f64, N>>;
+    /// The sensor-fault guard's diagnostics, for a guarded controller.
+    fn guard(&self) -> Option<GuardDiagnostics<N>> {
+        None
+    }
+}
+
+/// The guard's mode as a number: 0 normal (or no guard), 1 degraded,
+/// 2 stopping, 3 holding.
+pub fn mode_code(m: GuardMode) -> u8 {
+    match m {
+        GuardMode::Normal => 0,
+        GuardMode::Degraded => 1,
+        GuardMode::Stopping => 2,
+        GuardMode::Holding => 3,
+    }
 }
 
 /// Every signal of an N-axis run, one entry per controller period; per-axis
@@ -61,6 +77,9 @@ pub struct Record {
     pub air: Vec<f64>,
     /// Controller fault code per period (0 = none).
     pub fault: Vec<u32>,
+    /// Sensor-fault guard mode per period ([`mode_code`]; 0 without a
+    /// guard).
+    pub guard_mode: Vec<u8>,
 }
 
 impl Record {
@@ -90,6 +109,7 @@ impl Record {
             load: cols(),
             air: col(),
             fault: Vec::with_capacity(n),
+            guard_mode: Vec::with_capacity(n),
         }
     }
 
@@ -147,6 +167,7 @@ impl Record {
         }
         h.push("air_kg".into());
         h.push("fault".into());
+        h.push("guard_mode".into());
         h.join(",")
     }
 
@@ -181,9 +202,10 @@ impl Record {
             let text: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
             writeln!(
                 w,
-                "{},{}",
+                "{},{},{}",
                 text.join(","),
-                self.fault.get(k).copied().unwrap_or(0)
+                self.fault.get(k).copied().unwrap_or(0),
+                self.guard_mode.get(k).copied().unwrap_or(0)
             )?;
         }
         Ok(())
@@ -240,5 +262,7 @@ impl<const N: usize, C: Diagnosed<N> + ?Sized> Observer<f64, N, C> for Record {
             }
         }
         self.air.push(p.air);
+        self.guard_mode
+            .push(ctrl.guard().map(|g| mode_code(g.mode)).unwrap_or(0));
     }
 }

@@ -5,8 +5,9 @@
 //! computes the metrics with the engine's metrics core while the run goes.
 
 pub use crate::controllers::ControllerKind;
-use crate::controllers::{AnyController, ControllerConfig};
+use crate::controllers::{ControllerConfig, GuardSetting};
 use crate::metrics::{self, Metrics};
+use crate::record::Diagnosed;
 use crate::record::Record;
 use crate::scenario::Scenario;
 use clap::ValueEnum;
@@ -201,6 +202,8 @@ pub struct RunOptions {
     pub seed: u64,
     /// Settling window of the metrics, s.
     pub settle: f64,
+    /// The sensor-fault guard around the controller.
+    pub guard: GuardSetting,
 }
 
 impl RunOptions {
@@ -216,6 +219,7 @@ impl RunOptions {
             ts: 1e-3,
             seed: 1,
             settle,
+            guard: GuardSetting::Off,
         }
     }
 
@@ -310,15 +314,11 @@ fn run_n<const N: usize>(opts: &RunOptions) -> Result<RunResult, String> {
     let sc = &opts.scenario;
     let n = (sc.duration / opts.ts).round() as usize;
     let traj = &sc.reference;
-    let Ok((outcome, record, metrics)) = run_loop::<std::convert::Infallible, N>(
-        &mut |_k, t| Ok(traj.at(t)),
-        sc,
-        ctrl,
-        rig,
-        n,
-        opts.ts,
-        opts.settle,
-    );
+    let mut reference = |_k: usize, t: f64| Ok::<_, std::convert::Infallible>(traj.at(t));
+    let Ok((outcome, record, metrics)) = match opts.guard.wrap(ctrl, opts.ts)? {
+        Ok(guarded) => run_loop(&mut reference, sc, guarded, rig, n, opts.ts, opts.settle),
+        Err(plain) => run_loop(&mut reference, sc, plain, rig, n, opts.ts, opts.settle),
+    };
     Ok(RunResult {
         options: opts.clone(),
         outcome,
@@ -333,15 +333,18 @@ fn run_n<const N: usize>(opts: &RunOptions) -> Result<RunResult, String> {
 /// sensor faults (its reference is not used: `reference` is). Records every
 /// signal and computes the metrics over t >= `settle` (None if the run
 /// diverged).
-pub fn run_loop<E, const N: usize>(
+pub fn run_loop<E, const N: usize, C>(
     reference: &mut dyn FnMut(usize, f64) -> Result<Reference<f64>, E>,
     scenario: &Scenario,
-    mut ctrl: AnyController<N>,
+    mut ctrl: C,
     mut rig: Rig<f64, N>,
     n: usize,
     ts: f64,
     settle: f64,
-) -> Result<(Outcome, Record, Option<Metrics>), E> {
+) -> Result<(Outcome, Record, Option<Metrics>), E>
+where
+    C: diarc::SyncController<f64, N> + Diagnosed<N>,
+{
     let valve = rig.config().model.valve;
     let setup = MetricsSetup {
         ts,
@@ -371,9 +374,11 @@ pub fn run_loop<E, const N: usize>(
     )?;
     let (record, mut core) = observers;
     let outcome = Outcome::of_engine(outcome);
-    let metrics = outcome
-        .completed()
-        .then(|| metrics::from_summary(&core.summary(), settle));
+    let metrics = outcome.completed().then(|| {
+        let mut m = metrics::from_summary(&core.summary(), settle);
+        m.guard = ctrl.guard().map(|g| metrics::GuardSummary::of(&g, ts));
+        m
+    });
     Ok((outcome, record, metrics))
 }
 

@@ -133,6 +133,22 @@ pub fn render(results: &[RunResult]) -> String {
                     } else {
                         String::new()
                     };
+                    let extra = match &m.guard {
+                        None => extra,
+                        Some(g) => format!(
+                            "{extra}{}guard: {} detections{}, {}{}",
+                            if extra.is_empty() { "" } else { "; " },
+                            g.detections,
+                            g.first_detection_s
+                                .map(|t| format!(" (first at {t:.3} s)"))
+                                .unwrap_or_default(),
+                            g.final_mode,
+                            g.stop
+                                .as_ref()
+                                .map(|s| format!(", stop: {s}"))
+                                .unwrap_or_default()
+                        ),
+                    };
                     let _ = writeln!(
                         out,
                         "{:<w$} {:<c$} {:>11} {:>11} {:>8} {:>8} {:>7.1} {:>7.3} {:>7.3}  {}",
@@ -193,6 +209,7 @@ pub fn run_json(r: &RunResult) -> Value {
         "seed": r.options.seed,
         "noise_seed": r.options.noise_seed(),
         "settle_s": r.options.settle,
+        "guard": r.options.guard,
         "duration_s": r.options.scenario.duration,
         "outcome": r.outcome,
         "metrics": r.metrics,

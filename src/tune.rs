@@ -525,6 +525,7 @@ impl Objective<'_> {
                     ),
                     rig: RigSpec::Two(Box::new(self.rig), self.opts.rig.label().into()),
                     axes: 2,
+                    guard: Default::default(),
                     ts: self.opts.ts,
                     seed,
                     settle: self.opts.settle,

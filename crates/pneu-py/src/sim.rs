@@ -213,6 +213,13 @@ impl PyRunResult {
         PyArray1::from_slice(py, &self.record.fault)
     }
 
+    /// The sensor-fault guard's mode per period (n): 0 normal (or no
+    /// guard), 1 degraded, 2 stopping, 3 holding.
+    #[getter]
+    fn guard_mode<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
+        PyArray1::from_slice(py, &self.record.guard_mode)
+    }
+
     /// The metrics as a dict mirroring the Rust `Metrics` (and the CLI's
     /// JSON): l2_e, max_e, l2_sigma, max_sigma (mm, over t >= settle_s),
     /// end_of_dwell, load_phase, valve {at_limit_fraction, mean_abs_du,
@@ -411,6 +418,18 @@ fn run_controller(spec: &ControllerSpec) -> Option<RunController> {
     })
 }
 
+fn guard_arg(g: Option<&str>) -> PyResult<pneu::controllers::GuardSetting> {
+    use pneu::controllers::GuardSetting;
+    match g.map(|s| s.replace('_', "-").to_lowercase()).as_deref() {
+        None | Some("off") => Ok(GuardSetting::Off),
+        Some("on") => Ok(GuardSetting::On),
+        Some("position-only") => Ok(GuardSetting::PositionOnly),
+        Some(other) => Err(value_error(format!(
+            "guard must be \"off\", \"on\" or \"position-only\", got {other:?}"
+        ))),
+    }
+}
+
 fn axes_arg(axes: usize) -> PyResult<usize> {
     if runner::AXES.contains(&axes) {
         Ok(axes)
@@ -445,8 +464,11 @@ fn axes_arg(axes: usize) -> PyResult<usize> {
 /// * `load`: None (the scenario's loads), False (none), or a load step
 ///   (axis, force N, start s, end s) / dict.
 /// * `axes`: number of cylinders, 2..4 (presets and names only for 3 and 4).
+/// * `guard`: the sensor-fault guard around the controller (`diarc::guard`):
+///   "off" (default), "on", or "position-only" (no velocity sensor: the
+///   velocity estimated from the position).
 #[pyfunction]
-#[pyo3(signature = (reference, controller = None, rig = None, *, duration = None, ts = None, seed = None, settle = None, load = None, axes = 2))]
+#[pyo3(signature = (reference, controller = None, rig = None, *, duration = None, ts = None, seed = None, settle = None, load = None, axes = 2, guard = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
@@ -459,8 +481,10 @@ pub fn simulate(
     settle: Option<f64>,
     load: Option<&Bound<'_, PyAny>>,
     axes: usize,
+    guard: Option<&str>,
 ) -> PyResult<PyRunResult> {
     let axes = axes_arg(axes)?;
+    let guard = guard_arg(guard)?;
     let spec = match controller {
         Some(c) if !c.is_none() => ControllerSpec::extract(c)?,
         _ => ControllerSpec::Kind(pneu::controllers::ControllerKind::Diarc),
@@ -551,6 +575,7 @@ pub fn simulate(
             ts,
             seed,
             settle,
+            guard,
         };
         let r = py.detach(|| runner::run(&opts));
         if let Outcome::Diverged { reason, .. } = &r.outcome {
@@ -567,7 +592,12 @@ pub fn simulate(
             "axes: a Python callable reference or an existing Controller runs two axes",
         ));
     }
-    let ctrl = spec.build(ts)?;
+    let ctrl = match guard.wrap(spec.build(ts)?, ts).map_err(value_error)? {
+        Ok(_) => return Err(value_error(
+            "guard: a Python callable reference or an existing Controller runs without the guard",
+        )),
+        Err(c) => c,
+    };
     let rig_cfg = rig_spec.config::<2>(ts).map_err(value_error)?;
     let rig_sim = Rig::new(rig_cfg, scenario.seed.unwrap_or(seed))
         .map_err(|e| value_error(format!("RigConfig: {e}")))?;
@@ -575,7 +605,7 @@ pub fn simulate(
         None => {
             let traj = scenario.reference.clone();
             py.detach(|| {
-                runner::run_loop::<std::convert::Infallible, 2>(
+                runner::run_loop::<std::convert::Infallible, 2, _>(
                     &mut |_, t| Ok(diarc::Trajectory::at(&traj, t)),
                     &scenario,
                     ctrl,
@@ -588,7 +618,7 @@ pub fn simulate(
             .unwrap_or_else(|e| match e {})
         }
         Some(f) => py.detach(|| {
-            runner::run_loop::<PyErr, 2>(
+            runner::run_loop::<PyErr, 2, _>(
                 &mut |k, t| {
                     Python::attach(|py| {
                         if k % 1024 == 1023 {

@@ -21,7 +21,7 @@ fn valve_activity_covers_the_metrics_window_only() {
     let mut core = MetricsCore::<f64, 2>::new(setup(), &mut []);
     for k in 0..4000 {
         let t = k as f64 * 1e-3;
-        let u = if t < 2.0 || t >= 3.0 { 10.0 } else { 5.0 };
+        let u = if !(2.0..3.0).contains(&t) { 10.0 } else { 5.0 };
         core.push(
             k,
             0.1,
