@@ -163,3 +163,24 @@ def test_found_while_trying_it():
     # A negative frequency is a clear error.
     with pytest.raises(ValueError, match="frequency_hz"):
         pneu.Trajectory.sine(0.1, -0.25)
+
+
+def test_the_guard_from_python():
+    sc = pneu.Scenario.from_file(ROOT / "scenarios" / "faults" / "velocity-nan-bursts.json")
+    bare = pneu.simulate(sc, controller="diarc-tuned")
+    guarded = pneu.simulate(sc, controller="diarc-tuned", guard="on")
+    clean = pneu.simulate("sine-0.25", controller="diarc-tuned")
+    g = guarded.metrics()["guard"]
+    assert g["detections"] == 4 and g["final_mode"] == "normal"
+    assert guarded.metrics()["max_sigma"] <= clean.metrics()["max_sigma"] + 0.5
+    assert bare.metrics()["max_sigma"] > 3.0
+    # The mode per period: degraded during each burst (and its blend out).
+    mode = guarded.guard_mode
+    assert mode[2500] == 1 and mode[2000] == 0
+    # The measured velocity is NaN in the burst; the true one is not.
+    assert np.isnan(guarded.xdot_measured[2500, 0]) and np.isfinite(guarded.xdot[2500, 0])
+    with pytest.raises(ValueError, match="guard"):
+        pneu.simulate("sine-0.25", guard="maybe")
+    # No velocity sensor at all: still within the paper's L2 figures.
+    po = pneu.simulate("sine-0.25", controller="diarc", guard="position-only").metrics()
+    assert po["l2_e"][0] < 0.72 and po["l2_e"][1] < 0.68 and po["l2_sigma"] < 0.48
