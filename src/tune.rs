@@ -1,7 +1,7 @@
 //! The gain tuner: search the DIARC gains by simulation.
 //!
 //! [`tune`] runs the closed loop ([`crate::runner::run`] with
-//! [`RunOptions::diarc_config`]) on a rig (a preset or a user-defined
+//! a candidate [`crate::runner::ControllerSpec::diarc`]) on a rig (a preset or a user-defined
 //! [`RigConfig`]) for a set of scenarios and sensor-noise seeds, scores every
 //! run with a weighted [`Weights`] objective and minimises the mean score
 //! with argmin's Nelder-Mead simplex (no gradients) over a handful of gains
