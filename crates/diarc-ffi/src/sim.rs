@@ -307,16 +307,9 @@ pub unsafe extern "C" fn pneu_metrics_push(
     let e = truth.x.add_scalar(-r.x);
     m.core
         .push(k as usize, r.xdot, &e, &u, g.rig.air_consumed());
-    let finite = truth
-        .x
-        .iter()
-        .chain(truth.pa.iter())
-        .chain(truth.pb.iter())
-        .chain(u.iter())
-        .all(|v| v.is_finite());
     let half = g.rig.config().model.cylinder.half_stroke();
     let margin: f32 = c(pneu_sim::engine::STOP_MARGIN);
-    if !finite || truth.x.iter().any(|x| x.abs() >= half - margin) {
+    if pneu_sim::engine::divergence(&truth, &u, half - margin).is_some() {
         m.completed = false;
         return DiarcStatus::Diverged;
     }
@@ -348,20 +341,7 @@ pub unsafe extern "C" fn pneu_metrics_finish(
 /// The metrics of `pneu_sim::run_loop` (what `write_metrics` prints) from
 /// the metrics core's summary.
 pub fn loop_metrics(s: &Summary<f32, 2>, completed: bool) -> LoopMetrics<f32> {
-    LoopMetrics {
-        rms_e1: s.l2_e[0],
-        rms_e2: s.l2_e[1],
-        rms_sigma: s.l2_sigma[0],
-        max_e1: s.max_e[0],
-        max_e2: s.max_e[1],
-        max_sigma: s.max_sigma[0],
-        at_limit: s.at_limit as u32,
-        mean_abs_du: s.mean_abs_du,
-        air: s.air,
-        samples: s.samples as u32,
-        periods: s.periods as u32,
-        completed,
-    }
+    LoopMetrics::from_summary(s, completed)
 }
 
 /// Fixed buffer writer.

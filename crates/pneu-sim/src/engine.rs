@@ -210,6 +210,29 @@ impl Outcome {
     }
 }
 
+/// The loop's stop rule: a non-finite true state or command, or a piston
+/// at `reach` m or more from mid-stroke (the half stroke less
+/// [`STOP_MARGIN`]). None: the period is fine.
+pub fn divergence<T: RealField + Copy, const N: usize>(
+    truth: &Measurement<T, N>,
+    u: &SVector<T, N>,
+    reach: T,
+) -> Option<Divergence> {
+    let finite = truth
+        .x
+        .iter()
+        .chain(truth.pa.iter())
+        .chain(truth.pb.iter())
+        .chain(u.iter())
+        .all(|v| v.is_finite());
+    if !finite {
+        return Some(Divergence::NonFinite);
+    }
+    (0..N)
+        .find(|&i| truth.x[i].abs() >= reach)
+        .map(Divergence::EndStop)
+}
+
 /// Run the closed loop: `plan.periods` periods of `controller` on `rig`
 /// following `reference(k, t)` (which may fail with `E`: the run stops and
 /// the error is returned), showing every period to `observer`.
@@ -279,27 +302,8 @@ where
             },
             controller,
         );
-        let finite = truth
-            .x
-            .iter()
-            .chain(truth.pa.iter())
-            .chain(truth.pb.iter())
-            .chain(u.iter())
-            .all(|v| v.is_finite());
-        if !finite {
-            outcome = Outcome::Diverged {
-                k,
-                t,
-                cause: Divergence::NonFinite,
-            };
-            break;
-        }
-        if let Some(i) = (0..N).find(|&i| truth.x[i].abs() >= half - margin) {
-            outcome = Outcome::Diverged {
-                k,
-                t,
-                cause: Divergence::EndStop(i),
-            };
+        if let Some(cause) = divergence(&truth, &u, half - margin) {
+            outcome = Outcome::Diverged { k, t, cause };
             break;
         }
 

@@ -121,6 +121,24 @@ pub struct LoopMetrics<T> {
 }
 
 impl<T: RealField + Copy> LoopMetrics<T> {
+    /// The firmware's metrics from the metrics core's summary.
+    pub fn from_summary(s: &metrics::Summary<T, N>, completed: bool) -> Self {
+        LoopMetrics {
+            rms_e1: s.l2_e[0],
+            rms_e2: s.l2_e[1],
+            rms_sigma: s.l2_sigma[0],
+            max_e1: s.max_e[0],
+            max_e2: s.max_e[1],
+            max_sigma: s.max_sigma[0],
+            at_limit: s.at_limit as u32,
+            mean_abs_du: s.mean_abs_du,
+            air: s.air,
+            samples: s.samples as u32,
+            periods: s.periods as u32,
+            completed,
+        }
+    }
+
     /// `true` if the run completed and every metric is finite.
     pub fn is_finite(&self) -> bool {
         self.completed
@@ -205,21 +223,7 @@ where
         Ok(o) => o,
         Err(e) => match e {},
     };
-    let s = core.summary();
-    LoopMetrics {
-        rms_e1: s.l2_e[0],
-        rms_e2: s.l2_e[1],
-        rms_sigma: s.l2_sigma[0],
-        max_e1: s.max_e[0],
-        max_e2: s.max_e[1],
-        max_sigma: s.max_sigma[0],
-        at_limit: s.at_limit as u32,
-        mean_abs_du: s.mean_abs_du,
-        air: s.air,
-        samples: s.samples as u32,
-        periods: s.periods as u32,
-        completed: outcome.completed(),
-    }
+    LoopMetrics::from_summary(&core.summary(), outcome.completed())
 }
 
 /// A float whose bit pattern [`write_metrics`] prints in hex.
