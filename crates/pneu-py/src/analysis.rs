@@ -36,7 +36,7 @@ pub const POLL: Duration = Duration::from_millis(10);
 pub const GRACE: Duration = Duration::from_millis(150);
 
 /// How a long call shows its progress.
-enum Reporter<'py> {
+pub(crate) enum Reporter<'py> {
     /// Not at all (`progress=None` or `False`).
     Quiet,
     /// `progress(done, total)`.
@@ -54,7 +54,7 @@ enum Reporter<'py> {
 }
 
 impl<'py> Reporter<'py> {
-    fn new(
+    pub(crate) fn new(
         py: Python<'py>,
         progress: Option<&Bound<'py, PyAny>>,
         desc: &'static str,
@@ -141,7 +141,7 @@ impl<'py> Reporter<'py> {
 /// module documentation. A Python exception (KeyboardInterrupt from a
 /// signal handler, or from the progress callback) cancels the work and is
 /// raised once the worker has stopped, or after [`GRACE`].
-fn interruptible<'py, T, F>(py: Python<'py>, reporter: &mut Reporter<'py>, work: F) -> PyResult<T>
+pub(crate) fn interruptible<'py, T, F>(py: Python<'py>, reporter: &mut Reporter<'py>, work: F) -> PyResult<T>
 where
     T: Send + 'static,
     F: FnOnce(&Hooks) -> T + Send + 'static,

@@ -374,6 +374,40 @@ fn diarc_diagnostics<'py>(
     Ok(out)
 }
 
+impl PyController {
+    /// What `diagnostics` holds, None before the first step.
+    fn diagnostics_opt<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        match &self.ctrl {
+            AnyController::Diarc(_, last) | AnyController::Extended(_, last) => match last.as_ref()
+            {
+                Some(d) => diarc_diagnostics(py, d).map(Some),
+                None => Ok(None),
+            },
+            AnyController::Pid(p) => {
+                let Some((e, s)) = self.pid_last else {
+                    return Ok(None);
+                };
+                let out = PyDict::new(py);
+                out.set_item("e", array(py, &e))?;
+                out.set_item("sigma", array(py, &s))?;
+                match p.terms() {
+                    Some(t) => {
+                        out.set_item("p", vec2(py, &t.p))?;
+                        out.set_item("i", vec2(py, &t.i))?;
+                        out.set_item("d", vec2(py, &t.d))?;
+                        out.set_item("feedforward", vec2(py, &t.feedforward))?;
+                        out.set_item("coupling", vec2(py, &t.coupling))?;
+                        out.set_item("pressure", vec2(py, &t.pressure))?;
+                        out.set_item("fault", py.None())?;
+                    }
+                    None => out.set_item("fault", "non-finite-input")?,
+                }
+                Ok(Some(out))
+            }
+        }
+    }
+}
+
 #[pymethods]
 impl PyController {
     #[new]
@@ -461,40 +495,14 @@ impl PyController {
     /// dc1_rate, dc2, dc2_rate, temperature_a, temperature_b, f_p,
     /// p_ld_terms (dict), q_ld_terms (dict), valve_direction, eps1, eps2,
     /// fault (None or a name). The estimates are the values the law used in
-    /// that period (before its updates).
+    /// that period (before its updates). An empty dict before the first
+    /// step.
     ///
     /// PID: e, sigma and the terms p, i, d, feedforward, coupling, pressure
     /// (V); fault is "non-finite-input" when the inputs were not finite.
     #[getter]
-    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        match &self.ctrl {
-            AnyController::Diarc(_, last) | AnyController::Extended(_, last) => match last.as_ref()
-            {
-                Some(d) => diarc_diagnostics(py, d).map(Some),
-                None => Ok(None),
-            },
-            AnyController::Pid(p) => {
-                let Some((e, s)) = self.pid_last else {
-                    return Ok(None);
-                };
-                let out = PyDict::new(py);
-                out.set_item("e", array(py, &e))?;
-                out.set_item("sigma", array(py, &s))?;
-                match p.terms() {
-                    Some(t) => {
-                        out.set_item("p", vec2(py, &t.p))?;
-                        out.set_item("i", vec2(py, &t.i))?;
-                        out.set_item("d", vec2(py, &t.d))?;
-                        out.set_item("feedforward", vec2(py, &t.feedforward))?;
-                        out.set_item("coupling", vec2(py, &t.coupling))?;
-                        out.set_item("pressure", vec2(py, &t.pressure))?;
-                        out.set_item("fault", py.None())?;
-                    }
-                    None => out.set_item("fault", "non-finite-input")?,
-                }
-                Ok(Some(out))
-            }
-        }
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        Ok(self.diagnostics_opt(py)?.unwrap_or_else(|| PyDict::new(py)))
     }
 
     /// The current estimates (after the last step's updates): theta1 (2 x 3:

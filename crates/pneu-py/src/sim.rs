@@ -10,7 +10,7 @@
 
 use crate::config::{rig_preset, RIG_PRESETS};
 use crate::controller::{check_ts, controller_kind, extract_reference, ControllerSpec};
-use crate::convert::{to_py, type_error, value_error};
+use crate::convert::{json_to_py, to_py, type_error, type_name, value_error};
 use crate::rig::{extract_rig_config, extract_seed};
 use crate::trajectory::{
     extract_load, samples_from_data, scenario_by_name, PyScenario, PyTrajectory, Traj,
@@ -25,7 +25,7 @@ use pneu::runner::{
 use pneu::scenario::{PaperFigures, Scenario, NAMES};
 use pneu_model::Rig;
 use pyo3::prelude::*;
-use pyo3::types::PyList;
+use pyo3::types::{PyDict, PyList};
 use std::sync::Arc;
 
 /// Longest run, periods (the record takes about 250 bytes per period).
@@ -82,6 +82,276 @@ fn pair<'py>(py: Python<'py>, v: &[Vec<f64>]) -> PyResult<Bound<'py, PyAny>> {
         }
     }
     Ok(PyArray1::from_vec(py, flat).reshape([n, axes])?.into_any())
+}
+
+/// The unit of every signal of a `RunResult` (`RunResult.units`).
+pub const UNITS: [(&str, &str); 28] = [
+    ("t", "s"),
+    ("x_d", "m"),
+    ("xdot_d", "m/s"),
+    ("x", "m"),
+    ("xdot", "m/s"),
+    ("pa", "Pa"),
+    ("pb", "Pa"),
+    ("x_measured", "m"),
+    ("xdot_measured", "m/s"),
+    ("pa_measured", "Pa"),
+    ("pb_measured", "Pa"),
+    ("u", "V"),
+    ("e", "m"),
+    ("sigma", "m"),
+    ("theta1", "N s/m, N, N"),
+    ("theta1_b", "N s/m"),
+    ("theta1_Af", "N"),
+    ("theta1_Fn", "N"),
+    ("theta2", "Pa/s"),
+    ("dc1", "N"),
+    ("dc2", "Pa/s"),
+    ("load", "N"),
+    ("air", "kg"),
+    ("fault", ""),
+    ("guard_mode", ""),
+    ("metrics", "mm"),
+    ("ts", "s"),
+    ("settle", "s"),
+];
+
+/// Version of the pickled state of a `RunResult`.
+const STATE_VERSION: u32 = 1;
+
+/// The pickled metadata of a `RunResult` (everything but the record).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Meta {
+    outcome: Outcome,
+    metrics: Option<Metrics>,
+    scenario: Scenario,
+    controller: String,
+    rig: String,
+    axes: usize,
+    ts: f64,
+    seed: u64,
+    settle: f64,
+    json: serde_json::Value,
+}
+
+fn vec_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    let a = obj
+        .cast::<PyArray1<f64>>()
+        .map_err(|_| type_error(format!("RunResult state: `{name}` is not a float64 array")))?;
+    Ok(a.readonly().as_array().to_vec())
+}
+
+fn vecs_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec<f64>>> {
+    obj.try_iter()?
+        .map(|c| vec_of(&c?, name))
+        .collect()
+}
+
+fn cols<'py>(py: Python<'py>, v: &[Vec<f64>]) -> PyResult<Bound<'py, PyList>> {
+    PyList::new(py, v.iter().map(|c| col(py, c)))
+}
+
+fn state_err(e: impl std::fmt::Display) -> PyErr {
+    value_error(format!("RunResult state: {e}"))
+}
+
+impl PyRunResult {
+    /// The columns of the record (for pickling): 1-D float64 arrays, lists
+    /// of them per axis, theta1 a list (axes) of lists (3).
+    fn columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.record;
+        let d = PyDict::new(py);
+        d.set_item("t", col(py, &r.t))?;
+        d.set_item("x_d", col(py, &r.x_d))?;
+        d.set_item("xdot_d", col(py, &r.xdot_d))?;
+        d.set_item("sigma", col(py, &r.sigma))?;
+        d.set_item("air", col(py, &r.air))?;
+        for (k, v) in [
+            ("x", &r.x),
+            ("xdot", &r.xdot),
+            ("pa", &r.pa),
+            ("pb", &r.pb),
+            ("x_measured", &r.x_measured),
+            ("xdot_measured", &r.xdot_measured),
+            ("pa_measured", &r.pa_measured),
+            ("pb_measured", &r.pb_measured),
+            ("u", &r.u),
+            ("e", &r.e),
+            ("theta2", &r.theta2),
+            ("dc1", &r.dc1),
+            ("dc2", &r.dc2),
+            ("load", &r.load),
+        ] {
+            d.set_item(k, cols(py, v)?)?;
+        }
+        let th = PyList::empty(py);
+        for a in &r.theta1 {
+            th.append(cols(py, a)?)?;
+        }
+        d.set_item("theta1", th)?;
+        d.set_item("fault", PyArray1::from_slice(py, &r.fault))?;
+        d.set_item("guard_mode", PyArray1::from_slice(py, &r.guard_mode))?;
+        Ok(d)
+    }
+
+    fn record_of(d: &Bound<'_, PyDict>) -> PyResult<Record> {
+        let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+            d.get_item(k)?
+                .ok_or_else(|| state_err(format!("no column `{k}`")))
+        };
+        let one = |k: &str| vec_of(&get(k)?, k);
+        let axes = |k: &str| vecs_of(&get(k)?, k);
+        let theta1 = get("theta1")?
+            .try_iter()?
+            .map(|a| {
+                let v = vecs_of(&a?, "theta1")?;
+                <[Vec<f64>; 3]>::try_from(v)
+                    .map_err(|_| state_err("theta1 needs three parameters per axis"))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let fault = get("fault")?
+            .cast::<PyArray1<u32>>()
+            .map_err(|_| state_err("`fault` is not a uint32 array"))?
+            .readonly()
+            .as_array()
+            .to_vec();
+        let guard_mode = get("guard_mode")?
+            .cast::<PyArray1<u8>>()
+            .map_err(|_| state_err("`guard_mode` is not a uint8 array"))?
+            .readonly()
+            .as_array()
+            .to_vec();
+        Ok(Record {
+            t: one("t")?,
+            x_d: one("x_d")?,
+            xdot_d: one("xdot_d")?,
+            x: axes("x")?,
+            xdot: axes("xdot")?,
+            pa: axes("pa")?,
+            pb: axes("pb")?,
+            x_measured: axes("x_measured")?,
+            xdot_measured: axes("xdot_measured")?,
+            pa_measured: axes("pa_measured")?,
+            pb_measured: axes("pb_measured")?,
+            u: axes("u")?,
+            e: axes("e")?,
+            sigma: one("sigma")?,
+            theta1,
+            theta2: axes("theta2")?,
+            dc1: axes("dc1")?,
+            dc2: axes("dc2")?,
+            load: axes("load")?,
+            air: one("air")?,
+            fault,
+            guard_mode,
+        })
+    }
+
+    /// Everything but the record, as CBOR (for pickling; CBOR keeps the
+    /// NaN a metric can be, JSON would not).
+    fn meta(&self) -> PyResult<Vec<u8>> {
+        let m = Meta {
+            outcome: self.outcome.clone(),
+            metrics: self.metrics.clone(),
+            scenario: self.scenario.clone(),
+            controller: self.controller.clone(),
+            rig: self.rig.clone(),
+            axes: self.axes,
+            ts: self.ts,
+            seed: self.seed,
+            settle: self.settle,
+            json: self.json.clone(),
+        };
+        let mut out = Vec::new();
+        ciborium::into_writer(&m, &mut out)
+            .map_err(|e| value_error(format!("cannot pickle this RunResult: {e}")))?;
+        Ok(out)
+    }
+
+    fn from_state(state: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let d = state.cast::<PyDict>().map_err(|_| {
+            type_error(format!(
+                "RunResult state: expected a dict, got {}",
+                type_name(state)
+            ))
+        })?;
+        let version: u32 = d
+            .get_item("version")?
+            .ok_or_else(|| state_err("no version"))?
+            .extract()?;
+        if version != STATE_VERSION {
+            return Err(state_err(format!(
+                "version {version} (this pneu reads version {STATE_VERSION})"
+            )));
+        }
+        let meta = d.get_item("meta")?.ok_or_else(|| state_err("no meta"))?;
+        let meta = meta
+            .cast::<pyo3::types::PyBytes>()
+            .map_err(|_| state_err("meta is not bytes"))?;
+        let m: Meta = ciborium::from_reader(meta.as_bytes()).map_err(state_err)?;
+        let columns = d
+            .get_item("columns")?
+            .ok_or_else(|| state_err("no columns"))?;
+        let columns = columns
+            .cast::<PyDict>()
+            .map_err(|_| state_err("columns is not a dict"))?;
+        Ok(Self {
+            record: Self::record_of(columns)?,
+            outcome: m.outcome,
+            metrics: m.metrics,
+            scenario: m.scenario,
+            controller: m.controller,
+            rig: m.rig,
+            axes: m.axes,
+            ts: m.ts,
+            seed: m.seed,
+            settle: m.settle,
+            json: m.json,
+        })
+    }
+
+    /// Call `pneu.<module>.<function>(self, *args)` (the Python layer).
+    fn delegate<'py>(
+        slf: &Bound<'py, Self>,
+        module: &str,
+        function: &str,
+        kwargs: Option<&Bound<'py, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import(module)?
+            .getattr(function)?
+            .call((slf,), kwargs)
+    }
+}
+
+/// Rebuild a pickled `RunResult` (the inverse of `RunResult.__reduce__`).
+#[pyfunction]
+#[pyo3(name = "_run_result_from_state")]
+pub fn run_result_from_state(state: &Bound<'_, PyAny>) -> PyResult<PyRunResult> {
+    PyRunResult::from_state(state)
+}
+
+/// The file value of a two-axis controller specification's configuration
+/// at period `ts` (what `RunResult.config` reads back).
+fn spec_json(spec: &ControllerSpec, ts: f64) -> serde_json::Value {
+    use crate::controller::AnyController;
+    let cfg: ControllerConfig<2> = match spec {
+        ControllerSpec::Kind(k) => k.config::<2>(ts),
+        ControllerSpec::Diarc(c) => ControllerConfig::Diarc(c.with_ts(ts)),
+        ControllerSpec::Pid(c) => ControllerConfig::Pid(diarc::pid::PidConfig { ts, ..**c }),
+        ControllerSpec::Extended(c) => ControllerConfig::Extended(Box::new(
+            diarc::extended::ExtendedConfig {
+                inner: c.inner.with_ts(ts),
+                ..**c
+            },
+        )),
+        ControllerSpec::Existing(c, _) => match c.as_ref() {
+            AnyController::Diarc(c, _) => ControllerConfig::Diarc(*c.diarc().config()),
+            AnyController::Pid(p) => ControllerConfig::Pid(*p.config()),
+            AnyController::Extended(e, _) => ControllerConfig::Extended(Box::new(*e.config())),
+        },
+    };
+    pneu::files::controller_value(&spec.label(), &cfg)
 }
 
 #[pymethods]
@@ -223,9 +493,13 @@ impl PyRunResult {
     /// The metrics as a dict mirroring the Rust `Metrics` (and the CLI's
     /// JSON): l2_e, max_e, l2_sigma, max_sigma (mm, over t >= settle_s),
     /// end_of_dwell, load_phase, valve {at_limit_fraction, mean_abs_du,
-    /// air_g_per_s}, settle_s. None if the run diverged.
+    /// air_g_per_s}, settle_s. An empty dict if the run diverged (a
+    /// diverged run has no numbers; `to_json()["metrics"]` is None then).
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.metrics)
+        match &self.metrics {
+            Some(m) => to_py(py, m),
+            None => Ok(PyDict::new(py).into_any()),
+        }
     }
 
     /// {"status": "completed"} or {"status": "diverged", "t": ..., "reason": ...}.
@@ -332,6 +606,96 @@ impl PyRunResult {
                     path.display()
                 ))
             })
+    }
+
+    /// The unit of every signal (attribute name -> unit: t "s", x "m",
+    /// xdot "m/s", pa/pb "Pa", u "V", e/sigma "m", load "N", air "kg",
+    /// theta1 per parameter (theta1_b "N s/m", theta1_Af "N", theta1_Fn
+    /// "N"), theta2 "Pa/s", ...; "metrics": "mm", the unit of `metrics()`).
+    #[getter]
+    fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (k, u) in UNITS {
+            d.set_item(k, u)?;
+        }
+        Ok(d)
+    }
+
+    /// The controller configuration that ran: a `DiarcConfig`, `PidConfig`
+    /// or `ExtendedConfig` (a copy) for two axes, else its file value (the
+    /// dict `to_json()["controller_config"]`); None if unknown.
+    #[getter]
+    fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        use crate::config::{PyDiarcConfig, PyExtendedConfig, PyPidConfig};
+        let v = &self.json["controller_config"];
+        if v.is_null() {
+            return Ok(py.None());
+        }
+        if self.axes == 2 {
+            if let Ok(RunController::Two(cfg, _)) = pneu::files::controller_from_value(v) {
+                return Ok(match *cfg {
+                    ControllerConfig::Diarc(c) => Py::new(py, PyDiarcConfig::new(c))?.into_any(),
+                    ControllerConfig::Pid(c) => Py::new(py, PyPidConfig::new(c))?.into_any(),
+                    ControllerConfig::Extended(c) => {
+                        Py::new(py, PyExtendedConfig::new(*c))?.into_any()
+                    }
+                });
+            }
+        }
+        Ok(json_to_py(py, v)?.unbind())
+    }
+
+    /// A pandas DataFrame indexed by t (one column per signal and axis,
+    /// units in the names: `x1 [m]`; `df.attrs["units"]`). Needs pandas.
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        Self::delegate(slf, "pneu._frames", "to_pandas", None)
+    }
+
+    /// An xarray Dataset with dimensions time and axis (theta1 also
+    /// parameter), units in the variables' attrs. Needs xarray.
+    fn to_xarray<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        Self::delegate(slf, "pneu._frames", "to_xarray", None)
+    }
+
+    /// python-control's `TimeResponseData`: time t, inputs u (V, one per
+    /// axis), outputs x (m, one per axis). Needs the `control` package.
+    fn to_control<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        Self::delegate(slf, "pneu._frames", "to_control", None)
+    }
+
+    /// The same as `to_control()`.
+    fn to_timeresponse<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        Self::delegate(slf, "pneu._frames", "to_control", None)
+    }
+
+    /// Plot signals against time (`pneu.plot.signals`): into `ax` (one
+    /// matplotlib Axes for every signal, or one Axes per signal), else into
+    /// a new figure with one panel per signal. `signals`: names of
+    /// attributes (default e and sigma). Returns the figure.
+    #[pyo3(signature = (ax = None, signals = None))]
+    fn plot<'py>(
+        slf: &Bound<'py, Self>,
+        ax: Option<&Bound<'py, PyAny>>,
+        signals: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let kw = PyDict::new(slf.py());
+        kw.set_item("ax", ax)?;
+        kw.set_item("signals", signals)?;
+        Self::delegate(slf, "pneu.plot", "signals", Some(&kw))
+    }
+
+    /// Pickling: the record's columns (NumPy arrays) and the metadata
+    /// (JSON); the copy has equal arrays, metrics and labels.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyDict>,))> {
+        let state = PyDict::new(py);
+        state.set_item("version", STATE_VERSION)?;
+        state.set_item("meta", pyo3::types::PyBytes::new(py, &self.meta()?))?;
+        state.set_item("columns", self.columns(py)?)?;
+        let f = py.import("pneu._pneu")?.getattr("_run_result_from_state")?;
+        Ok((f, (state,)))
     }
 
     /// Number of recorded periods.
@@ -658,7 +1022,7 @@ pub fn simulate(
         "metrics": metrics,
         "paper": scenario.paper,
         "scenario_spec": scenario,
-        "controller_config": serde_json::Value::Null,
+        "controller_config": spec_json(&spec, ts),
         "rig_config": pneu::files::rig_value(&rig_spec, 2, ts),
     });
     Ok(PyRunResult {
@@ -680,19 +1044,24 @@ pub fn simulate(
 /// `pneu::runner::run_all`, without the GIL) and return the results in
 /// scenario-major order. Defaults: every scenario, the suite's controllers
 /// (diarc, diarc-uncoupled, pid, diarc-tuned, diarc-extended).
+/// `progress`: None (default), True (a tqdm bar, or lines on stderr
+/// without tqdm) or a callable (done, total) over the runs, called on the
+/// calling thread; Ctrl-C raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (scenarios = None, controllers = None, rig = "paper-like", *, ts = 1e-3, seed = None, settle = None, axes = 2))]
+#[pyo3(signature = (scenarios = None, controllers = None, rig = "paper-like", *, ts = 1e-3, seed = None, settle = None, axes = 2, progress = None))]
 #[allow(clippy::too_many_arguments)]
-pub fn run_suite(
-    py: Python<'_>,
-    scenarios: Option<Vec<Bound<'_, PyAny>>>,
+pub fn run_suite<'py>(
+    py: Python<'py>,
+    scenarios: Option<Vec<Bound<'py, PyAny>>>,
     controllers: Option<Vec<String>>,
     rig: &str,
     ts: f64,
     seed: Option<&Bound<'_, PyAny>>,
     settle: Option<f64>,
     axes: usize,
+    progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Vec<PyRunResult>> {
+    let mut reporter = crate::analysis::Reporter::new(py, progress, "runs")?;
     let ts = check_ts(ts)?;
     let axes = axes_arg(axes)?;
     let seed = match seed {
@@ -740,7 +1109,13 @@ pub fn run_suite(
             });
         }
     }
-    let results = py.detach(|| runner::run_all(&jobs, |_, _, _| {}));
+    let results = crate::analysis::interruptible(py, &mut reporter, move |hooks| {
+        runner::run_all(&jobs, |done, total, _| {
+            if let Some(p) = &hooks.progress {
+                p(done, total);
+            }
+        })
+    })?;
     Ok(results.into_iter().map(PyRunResult::from_runner).collect())
 }
 

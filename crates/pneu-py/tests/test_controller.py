@@ -26,7 +26,7 @@ def test_step_returns_two_commands_in_range():
 
 def test_diagnostics_and_estimates():
     ctrl = pneu.Controller()
-    assert ctrl.diagnostics is None
+    assert ctrl.diagnostics == {}
     m = rest_measurement()
     ctrl.step(m, (0.01, 0.0, 0.0, 0.0))
     d = ctrl.diagnostics

@@ -28,7 +28,7 @@ def test_unknown_names():
     with pytest.raises(ValueError, match="unknown scenario"):
         pneu.run_suite(["nope"])
     with pytest.raises(AttributeError, match="no field `k_pp`"):
-        pneu.DiarcConfig().k_pp
+        _ = pneu.DiarcConfig().k_pp
     with pytest.raises(AttributeError, match="no field `k_pp`"):
         pneu.DiarcConfig().k_pp = 1
     with pytest.raises(TypeError, match="no field `k_pp`"):
@@ -147,5 +147,5 @@ def test_divergence_is_reported_not_raised():
     res = pneu.simulate("sine-0.25", rig=rig, duration=2.0, settle=0.5)
     assert not res.completed
     assert res.outcome["status"] == "diverged" and "end stop" in res.outcome["reason"]
-    assert res.metrics() is None
+    assert res.metrics() == {} and res.to_json()["metrics"] is None
     assert len(res) >= 1

@@ -6,7 +6,6 @@ import csv
 import math
 
 import numpy as np
-import pytest
 
 import pneu
 

@@ -106,7 +106,7 @@ def test_reset_reproduces():
     u1, th1 = run()
     rig.reset()
     ctrl.reset()
-    assert ctrl.steps == 0 and rig.steps == 0 and ctrl.diagnostics is None
+    assert ctrl.steps == 0 and rig.steps == 0 and ctrl.diagnostics == {}
     u2, th2 = run()
     np.testing.assert_array_equal(u1, u2)
     np.testing.assert_array_equal(th1, th2)

@@ -13,6 +13,11 @@ PRIVATE = {"FloatArray", "Axes", "Three", "ReferenceLike", "MeasurementLike", "C
            "RigLike", "LoadLike", "ReferenceSpec"}
 
 
+def _is_field_property(f: ast.FunctionDef) -> bool:
+    """A per-axis field declared as a property with an ``Axes`` setter."""
+    return any(isinstance(d, ast.Attribute) and d.attr == "setter" for d in f.decorator_list)
+
+
 def stub_tree():
     return ast.parse(STUB.read_text())
 
@@ -47,7 +52,11 @@ def test_every_stub_name_exists_and_vice_versa():
         inst_fields = {f.split(".")[0] for f in getattr(cls, "fields", lambda: {})()}
         for item in node.body:
             if isinstance(item, ast.FunctionDef) and not item.name.startswith("__"):
-                assert hasattr(cls, item.name), f"{cls_name}.{item.name}"
+                # Configuration fields are properties in the stub (an array
+                # read, a float or sequence written) and instance attributes
+                # at run time.
+                assert hasattr(cls, item.name) or item.name in inst_fields, \
+                    f"{cls_name}.{item.name}"
             if isinstance(item, ast.AnnAssign) and isinstance(item.target, ast.Name):
                 n = item.target.id
                 assert hasattr(cls, n) or n in inst_fields, f"{cls_name}.{n}"
@@ -59,6 +68,8 @@ def test_config_stub_fields_match():
     for cls_name in ("DiarcConfig", "PidConfig", "RigConfig", "ExtendedConfig"):
         declared = {i.target.id for i in by[cls_name].body
                     if isinstance(i, ast.AnnAssign) and isinstance(i.target, ast.Name)}
+        declared |= {i.name for i in by[cls_name].body
+                     if isinstance(i, ast.FunctionDef) and _is_field_property(i)}
         top = {f for f in getattr(pneu, cls_name).fields() if "." not in f}
         sections = {f.split(".")[0] for f in getattr(pneu, cls_name).fields() if "." in f}
         assert declared == top | sections, (cls_name, declared ^ (top | sections))

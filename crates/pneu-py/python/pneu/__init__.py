@@ -66,7 +66,8 @@ from ._pneu import (
 )
 
 try:  # the installed distribution's version
-    from importlib.metadata import PackageNotFoundError, version as _version
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _version
 
     try:
         __version__ = _version("pneu")

@@ -1,8 +1,10 @@
 """``python -m pneu``: the paper's experiments from Python.
 
-    python -m pneu reproduce [--plots DIR] [--compare] [--rig R] [--seed N]
+    python -m pneu reproduce [--plots DIR] [--compare] [--rig R] [--seed N] [--quiet]
         Run every scenario (DIARC with the paper's gains), print the metrics
-        beside the paper's figures and, with --plots, write Figs. 4-11 as PNG.
+        beside the paper's figures and, with --plots, write Figs. 4-11 as PNG
+        (DIR is checked before anything runs). Progress goes to stderr
+        unless --quiet.
     python -m pneu simulate --scenario sine-0.25 [--controller diarc] [--format json]
         One run; --format json prints the entry the Rust CLI prints in
         ``runs[0]``.
@@ -39,7 +41,7 @@ def _table(results) -> str:
     seen = set()
     for r in results:
         m = r.metrics()
-        if m is None:
+        if not m:
             lines.append(f"{r.scenario:<12} {r.controller:<16} DIVERGED: {r.outcome}")
         else:
             lines.append(
@@ -58,32 +60,58 @@ def _table(results) -> str:
     return "\n".join(lines)
 
 
+class UsageError(Exception):
+    """A problem with the command line found before anything ran (one line
+    on stderr, exit status 2)."""
+
+
+def _plots_dir(command: str, directory: str) -> None:
+    """Check, before any run, that the figures can be written: matplotlib
+    is there and ``directory`` exists (or can be made) and is writable."""
+    import os
+    import tempfile
+
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    except ImportError:
+        raise UsageError(f"{command} --plots needs matplotlib: "
+                         "pip install 'pneu[plot]'") from None
+    try:
+        os.makedirs(directory, exist_ok=True)
+        with tempfile.TemporaryFile(dir=directory):
+            pass
+    except OSError as e:
+        reason = e.strerror or str(e)
+        raise UsageError(f"{command} --plots {directory}: cannot write there ({reason})") from None
+
+
+def _progress(args) -> object:
+    return None if args.quiet else True
+
+
 def _reproduce(args) -> int:
     import pneu
 
+    if args.plots:
+        _plots_dir("reproduce", args.plots)
     kinds: List[str] = ["diarc"]
     if args.compare:
         kinds += ["diarc-uncoupled", "pid"]
-    results = pneu.run_suite(None, kinds, args.rig, ts=args.ts, seed=args.seed)
+    results = pneu.run_suite(None, kinds, args.rig, ts=args.ts, seed=args.seed,
+                             progress=_progress(args))
     print(f"rig {args.rig}, Ts = {args.ts * 1e3:g} ms, seed {args.seed}; "
           f"errors in mm over t >= 2 s")
     print(_table(results))
     if args.plots:
-        try:
-            import matplotlib
-
-            matplotlib.use("Agg")
-        except ImportError:
-            print("python -m pneu reproduce --plots needs matplotlib: "
-                  "pip install 'pneu[plot]'", file=sys.stderr)
-            return 2
         from . import plot
 
         written = plot.reproduce(
             args.plots, rig=args.rig, seed=args.seed, ts=args.ts, dpi=args.dpi,
-            compare_controllers=kinds if args.compare else (),
+            compare_controllers=kinds if args.compare else (), results=results,
         )
-        for name, path in written.items():
+        for path in written.values():
             print(f"wrote {path}")
     return 0 if all(r.completed for r in results) else 1
 
@@ -127,7 +155,10 @@ def _maps(args) -> int:
 
     import pneu
 
-    result = pneu.robustness_map(args.hz, args.friction, args.config, args.scenario, args.seed)
+    if args.plots:
+        _plots_dir("maps", args.plots)
+    result = pneu.robustness_map(args.hz, args.friction, args.config, args.scenario, args.seed,
+                                 progress=_progress(args))
     if args.format == "json":
         doc = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                for k, v in result.items() if k != "maps"}
@@ -139,17 +170,9 @@ def _maps(args) -> int:
     else:
         print(_maps_table(result))
     if args.plots:
-        try:
-            import matplotlib
-
-            matplotlib.use("Agg")
-        except ImportError:
-            print("python -m pneu maps --plots needs matplotlib: "
-                  "pip install 'pneu[plot]'", file=sys.stderr)
-            return 2
         from . import plot
 
-        for name, path in plot.robustness_maps(result, args.plots, dpi=args.dpi).items():
+        for path in plot.robustness_maps(result, args.plots, dpi=args.dpi).values():
             print(f"wrote {path}", file=sys.stderr if args.format == "json" else sys.stdout)
     return 0 if all(m["completed"].all() for m in result["maps"].values()) else 1
 
@@ -169,6 +192,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rp.add_argument("--seed", type=int, default=1)
     rp.add_argument("--ts", type=float, default=1e-3)
     rp.add_argument("--dpi", type=int, default=110)
+    rp.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     rp.set_defaults(func=_reproduce)
 
     sp = sub.add_parser("simulate", help="one closed-loop run")
@@ -196,6 +220,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     mp.add_argument("--seed", type=int, default=1)
     mp.add_argument("--format", choices=["table", "json"], default="table")
     mp.add_argument("--dpi", type=int, default=110)
+    mp.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     mp.set_defaults(func=_maps)
 
     sc = sub.add_parser("scenarios", help="list the scenario presets")
@@ -205,8 +230,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     args = ap.parse_args(argv)
     try:
-        return args.func(args)
-    except (ValueError, TypeError) as e:
+        return int(args.func(args))
+    except (UsageError, ValueError, TypeError) as e:
         print(f"python -m pneu: {e}", file=sys.stderr)
         return 2
 

@@ -69,7 +69,7 @@ def run_cell(
     r = pneu.simulate(scenario, controller=pneu.DiarcConfig(config), rig=rig,
                       ts=ts, seed=seed, settle=settle)
     m = r.metrics()
-    if m is None:
+    if not m:
         return None
     return {
         "l2_sigma": m["l2_sigma"],

@@ -17,6 +17,12 @@ Fig. 10   parameter estimates, multisine                  :func:`parameter_estim
 Fig. 11   synchronization error with a load disturbance   :func:`synchronization_error`
 ========  ==============================================  =====================
 
+:func:`valve_commands` and :func:`chamber_pressures` draw the valve
+commands and the chamber pressures, :func:`signals` any signals (behind
+``RunResult.plot``). Every drawing function takes ``ax=`` (a matplotlib
+Axes, or one per panel) to draw into an existing figure, and returns the
+figure it drew into.
+
 :func:`paper_figure` draws figure N (running its scenario if needed),
 :func:`reproduce` writes all of them as PNG files.
 
@@ -29,14 +35,18 @@ every configuration as PNG files.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Dict, Iterable, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from ._pneu import RunResult
+
+#: ``ax=``: None (a new figure), one matplotlib Axes or a sequence of them.
+AxesLike = Union[None, "Axes", Sequence["Axes"]]
 
 #: Paper figure number -> (scenario, kind of plot).
 FIGURES: Dict[int, Tuple[str, str]] = {
@@ -62,7 +72,7 @@ _TITLES = {
 }
 
 
-def _figure(nrows: int, height: float = 2.0, width: float = 8.0):
+def _figure(nrows: int, height: float = 2.0, width: float = 8.0) -> Tuple[Any, List[Any]]:
     try:
         from matplotlib.figure import Figure
     except ImportError as e:  # pragma: no cover - depends on the environment
@@ -71,10 +81,35 @@ def _figure(nrows: int, height: float = 2.0, width: float = 8.0):
         ) from e
     fig = Figure(figsize=(width, 0.8 + height * nrows), layout="constrained")
     axes = fig.subplots(nrows, 1, sharex=True, squeeze=False)[:, 0]
-    return fig, axes
+    return fig, list(axes)
 
 
-def _note(ax, text: str) -> None:
+def _panels(ax: AxesLike, nrows: int, height: float = 2.0) -> Tuple[Any, List[Any], bool]:
+    """(figure, one Axes per panel, whether the figure is new): a new figure
+    of ``nrows`` panels for ``ax=None``; for one Axes every panel draws into
+    it; for a sequence of Axes, one per panel."""
+    if ax is None:
+        fig, axes = _figure(nrows, height=height)
+        return fig, axes, True
+    if hasattr(ax, "plot"):
+        return ax.figure, [ax] * nrows, False
+    axes = list(ax)  # type: ignore[arg-type]
+    if len(axes) != nrows:
+        raise ValueError(f"ax: expected one Axes or {nrows} of them, got {len(axes)}")
+    return axes[0].figure, axes, False
+
+
+def _finish(fig: Any, axes: List[Any], own: bool, title: Optional[str], default: str) -> None:
+    if own:
+        fig.suptitle(title or default, fontsize=10)
+    elif title:
+        axes[0].set_title(title, fontsize=10)
+    if not own and len(set(map(id, axes))) < len(axes):
+        # Several panels in one Axes: a legend tells the curves apart.
+        axes[0].legend(fontsize=8, loc="upper right")
+
+
+def _note(ax: Any, text: str) -> None:
     ax.text(0.99, 0.95, text, transform=ax.transAxes, ha="right", va="top", fontsize=8,
             bbox=dict(facecolor="white", alpha=0.85, lw=0, pad=1.5))
 
@@ -83,102 +118,165 @@ def _label(result: "RunResult") -> str:
     return f"{result.scenario}, {result.controller}, rig {result.rig}, seed {result.seed}"
 
 
-def _shade_load(ax, result: "RunResult") -> None:
+def _shade_load(ax: Any, result: "RunResult") -> None:
     load = result.load_step
-    if load:
-        ax.axvspan(load["start"], load["end"], color="tab:orange", alpha=0.12, lw=0)
+    if load and not getattr(ax, "_pneu_load_shaded", False):
+        ax.axvspan(load["start"], load["end"], color="tab:orange", alpha=0.12, lw=0,
+                   label="load step")
+        ax._pneu_load_shaded = True
 
 
-def _settle(ax, result: "RunResult") -> None:
-    if result.settle > 0:
-        ax.axvline(result.settle, color="0.6", lw=0.8, ls=":")
+def _settle(ax: Any, result: "RunResult") -> None:
+    """The settling line, labelled: the metrics use t >= settle."""
+    if result.settle > 0 and not getattr(ax, "_pneu_settle_drawn", False):
+        ax.axvline(result.settle, color="0.6", lw=0.8, ls=":",
+                   label=f"settle: metrics from t = {result.settle:g} s")
+        ax.text(result.settle, 0.02, f" metrics from {result.settle:g} s",
+                transform=ax.get_xaxis_transform(), ha="left", va="bottom",
+                fontsize=7, color="0.45")
+        ax._pneu_settle_drawn = True
 
 
-def tracking_errors(result: "RunResult", title: Optional[str] = None) -> "Figure":
+#: The start-up transient the y-limits of the error plots leave out, s.
+TRANSIENT_S = 0.1
+
+
+def _ylim_after(ax: Any, t: np.ndarray, *ys: np.ndarray, t0: float = TRANSIENT_S) -> None:
+    """Y-limits from the data after ``t0`` (the start-up transient would
+    flatten everything else); the curves themselves are drawn whole."""
+    keep = t >= t0
+    vals = np.concatenate([np.asarray(y)[keep].ravel() for y in ys]) if ys else np.empty(0)
+    vals = vals[np.isfinite(vals)]
+    if vals.size == 0:
+        return
+    lo, hi = float(vals.min()), float(vals.max())
+    prev = getattr(ax, "_pneu_ylim", None)
+    if prev is not None:  # several calls into one Axes: the union
+        lo, hi = min(lo, prev[0]), max(hi, prev[1])
+    ax._pneu_ylim = (lo, hi)
+    pad = 0.08 * (hi - lo) if hi > lo else max(abs(hi), 1e-9) * 0.1
+    ax.set_ylim(lo - pad, hi + pad)
+
+
+#: Axis label of the synchronization error sigma_1 (the text's "sigma").
+SIGMA_LABEL = r"$\sigma_1$ (mm)"
+
+
+def tracking_errors(result: "RunResult", title: Optional[str] = None, *,
+                    ax: AxesLike = None) -> "Figure":
     """Tracking errors e1, e2 and the synchronization error sigma_1 (mm)
     against time (paper Figs. 4, 6, 9). The dotted line marks the settling
-    window of the metrics."""
-    fig, (a1, a2, a3) = _figure(3)
+    window of the metrics; the y-limits leave out the first 0.1 s.
+    ``ax``: one matplotlib Axes (every curve in it) or three; returns the
+    figure drawn into."""
+    fig, (a1, a2, a3), own = _panels(ax, 3)
     t = result.t
     e = result.e * 1e3
     s = result.sigma * 1e3
-    m = result.metrics() or {}
-    for ax, y, name, i in ((a1, e[:, 0], "$e_1$", 0), (a2, e[:, 1], "$e_2$", 1)):
-        ax.plot(t, y, lw=0.8, color="tab:blue")
-        ax.set_ylabel(f"{name} (mm)")
-        if m:
-            _note(ax, f"L2 {m['l2_e'][i]:.3f} mm, max {m['max_e'][i]:.3f} mm")
-    a3.plot(t, s, lw=0.8, color="tab:red")
-    a3.set_ylabel(r"$\varsigma_1$ (mm)")
-    if m:
+    m = result.metrics()
+    for a, y, name, i in ((a1, e[:, 0], "$e_1$", 0), (a2, e[:, 1], "$e_2$", 1)):
+        a.plot(t, y, lw=0.8, color="tab:blue" if own else None, label=name)
+        a.set_ylabel(f"{name} (mm)" if own else "error (mm)")
+        if m and own:
+            _note(a, f"L2 {m['l2_e'][i]:.3f} mm, max {m['max_e'][i]:.3f} mm")
+        _ylim_after(a, t, y)
+    a3.plot(t, s, lw=0.8, color="tab:red", label=r"$\sigma_1$")
+    a3.set_ylabel(SIGMA_LABEL if own else "error (mm)")
+    _ylim_after(a3, t, s)
+    if m and own:
         _note(a3, f"L2 {m['l2_sigma']:.3f} mm, max {m['max_sigma']:.3f} mm")
-    for ax in (a1, a2, a3):
-        ax.grid(True, lw=0.3)
-        _settle(ax, result)
-        _shade_load(ax, result)
+    for a in (a1, a2, a3):
+        a.grid(True, lw=0.3)
+        _settle(a, result)
+        _shade_load(a, result)
     a3.set_xlabel("t (s)")
-    fig.suptitle(title or f"Tracking and synchronization errors ({_label(result)})", fontsize=10)
+    _finish(fig, [a1, a2, a3], own, title,
+            f"Tracking and synchronization errors ({_label(result)})")
     return fig
 
 
-def synchronization_error(result: "RunResult", title: Optional[str] = None) -> "Figure":
+def synchronization_error(result: "RunResult", title: Optional[str] = None, *,
+                          ax: AxesLike = None) -> "Figure":
     """The synchronization error sigma_1 (mm) and the load force (N) against
-    time, the load phase shaded (paper Fig. 11)."""
-    fig, (a1, a2) = _figure(2, height=2.2)
+    time, the load phase shaded (paper Fig. 11). ``ax``: two Axes (or one:
+    sigma only)."""
+    single = ax is not None and hasattr(ax, "plot")
+    fig, axes, own = _panels(ax, 1 if single else 2, height=2.2)
+    a1 = axes[0]
     t = result.t
-    a1.plot(t, result.sigma * 1e3, lw=0.8, color="tab:red")
-    a1.set_ylabel(r"$\varsigma_1$ (mm)")
-    m = result.metrics() or {}
+    s = result.sigma * 1e3
+    a1.plot(t, s, lw=0.8, color="tab:red", label=r"$\sigma_1$")
+    a1.set_ylabel(SIGMA_LABEL)
+    _ylim_after(a1, t, s)
+    m = result.metrics()
     lp = m.get("load_phase") if m else None
     if lp:
         _note(a1, f"load phase: L2 {lp['l2_sigma_mm']:.3f} mm, max {lp['max_sigma_mm']:.3f} mm")
-    load = result.load
-    a2.plot(t, load[:, 0], lw=1.0, label="cylinder 1")
-    a2.plot(t, load[:, 1], lw=1.0, ls="--", label="cylinder 2")
-    a2.set_ylabel("$F_L$ (N)")
-    a2.legend(fontsize=8, loc="upper right")
-    for ax in (a1, a2):
-        ax.grid(True, lw=0.3)
-        _shade_load(ax, result)
-        _settle(ax, result)
-    a2.set_xlabel("t (s)")
-    fig.suptitle(title or f"Synchronization error under a load step ({_label(result)})", fontsize=10)
+    if not single:
+        a2 = axes[1]
+        load = result.load
+        a2.plot(t, load[:, 0], lw=1.0, label="cylinder 1")
+        a2.plot(t, load[:, 1], lw=1.0, ls="--", label="cylinder 2")
+        a2.set_ylabel("$F_L$ (N)")
+        a2.legend(fontsize=8, loc="upper right")
+        a2.set_xlabel("t (s)")
+    else:
+        a1.set_xlabel("t (s)")
+    for a in axes:
+        a.grid(True, lw=0.3)
+        _shade_load(a, result)
+        _settle(a, result)
+    if own:
+        fig.suptitle(title or f"Synchronization error under a load step ({_label(result)})",
+                     fontsize=10)
+    elif title:
+        a1.set_title(title, fontsize=10)
     return fig
 
 
-def parameter_estimates(result: "RunResult", title: Optional[str] = None) -> "Figure":
+def parameter_estimates(result: "RunResult", title: Optional[str] = None, *,
+                        ax: AxesLike = None) -> "Figure":
     """The online estimates theta1 = [b, A_f, -F_L + f_n] and theta2 = d_n
-    of both cylinders against time (paper Figs. 5, 7, 10). DIARC only."""
+    of both cylinders against time (paper Figs. 5, 7, 10). DIARC only.
+    ``ax``: four Axes (or one: every estimate in it)."""
     th1 = result.theta1
     th2 = result.theta2
     if th1.size == 0 or np.all(np.isnan(th1)):
         raise ValueError(
             f"{result.controller!r} has no parameter estimates (only DIARC controllers do)"
         )
-    fig, axes = _figure(4, height=1.7)
+    fig, axes, own = _panels(ax, 4, height=1.7)
     t = result.t
     names = [r"$\hat b$ (N s/m)", r"$\hat A_f$ (N)", r"$-\hat F_L + \hat f_n$ (N)"]
+    short = [r"$\hat b$", r"$\hat A_f$", r"$-\hat F_L + \hat f_n$"]
     for j in range(3):
-        axes[j].plot(t, th1[:, 0, j], lw=1.0, label="cylinder 1")
-        axes[j].plot(t, th1[:, 1, j], lw=1.0, ls="--", label="cylinder 2")
-        axes[j].set_ylabel(names[j])
-    axes[3].plot(t, th2[:, 0], lw=1.0, label="cylinder 1")
-    axes[3].plot(t, th2[:, 1], lw=1.0, ls="--", label="cylinder 2")
-    axes[3].set_ylabel(r"$\hat d_n$")
-    axes[0].legend(fontsize=8, loc="best")
-    for ax in axes:
-        ax.grid(True, lw=0.3)
-        _shade_load(ax, result)
+        axes[j].plot(t, th1[:, 0, j], lw=1.0, label="cylinder 1" if own else f"{short[j]} 1")
+        axes[j].plot(t, th1[:, 1, j], lw=1.0, ls="--",
+                     label="cylinder 2" if own else f"{short[j]} 2")
+        if own:
+            axes[j].set_ylabel(names[j])
+    axes[3].plot(t, th2[:, 0], lw=1.0, label="cylinder 1" if own else r"$\hat d_n$ 1")
+    axes[3].plot(t, th2[:, 1], lw=1.0, ls="--", label="cylinder 2" if own else r"$\hat d_n$ 2")
+    axes[3].set_ylabel(r"$\hat d_n$ (Pa/s)" if own else "estimate")
+    if own:
+        axes[0].legend(fontsize=8, loc="best")
+    for a in axes:
+        a.grid(True, lw=0.3)
+        _shade_load(a, result)
     axes[-1].set_xlabel("t (s)")
-    fig.suptitle(title or f"Parameter estimates ({_label(result)})", fontsize=10)
+    _finish(fig, axes, own, title, f"Parameter estimates ({_label(result)})")
     return fig
 
 
-def step_response(result: "RunResult", title: Optional[str] = None) -> "Figure":
+def step_response(result: "RunResult", title: Optional[str] = None, *,
+                  ax: AxesLike = None) -> "Figure":
     """Reference and both positions (m), and the synchronization error
     (mm), for a point-to-point run (paper Fig. 8). The end-of-dwell metric
-    is annotated if the run has one."""
-    fig, (a1, a2) = _figure(2, height=2.6)
+    is annotated if the run has one. ``ax``: two Axes."""
+    fig, axes, own = _panels(ax, 2, height=2.6)
+    a1, a2 = axes
+    if a1 is a2:
+        raise ValueError("step_response: ax needs two Axes (positions in m, sigma in mm)")
     t = result.t
     x = result.x
     a1.plot(t, result.x_d, lw=1.6, color="0.7", label="$x_d$")
@@ -186,9 +284,11 @@ def step_response(result: "RunResult", title: Optional[str] = None) -> "Figure":
     a1.plot(t, x[:, 1], lw=0.9, ls="--", label="$x_2$")
     a1.set_ylabel("position (m)")
     a1.legend(fontsize=8, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    a2.plot(t, result.sigma * 1e3, lw=0.8, color="tab:red")
-    a2.set_ylabel(r"$\varsigma_1$ (mm)")
-    m = result.metrics() or {}
+    s = result.sigma * 1e3
+    a2.plot(t, s, lw=0.8, color="tab:red")
+    a2.set_ylabel(SIGMA_LABEL)
+    _ylim_after(a2, t, s)
+    m = result.metrics()
     eod = m.get("end_of_dwell") if m else None
     text = []
     if m:
@@ -197,33 +297,156 @@ def step_response(result: "RunResult", title: Optional[str] = None) -> "Figure":
         text.append(f"end of dwell max {eod['max_mm']:.3f} mm")
     if text:
         _note(a2, ", ".join(text))
-    for ax in (a1, a2):
-        ax.grid(True, lw=0.3)
-        _settle(ax, result)
+    for a in (a1, a2):
+        a.grid(True, lw=0.3)
+        _settle(a, result)
     a2.set_xlabel("t (s)")
-    fig.suptitle(title or f"Step response ({_label(result)})", fontsize=10)
+    _finish(fig, axes, own, title, f"Step response ({_label(result)})")
     return fig
 
 
-def compare(results: Sequence["RunResult"], title: Optional[str] = None) -> "Figure":
+def valve_commands(result: "RunResult", title: Optional[str] = None, *,
+                   ax: AxesLike = None) -> "Figure":
+    """The valve commands u_i (V) of every axis against time, the valve's
+    centre dotted. ``ax``: one Axes."""
+    fig, (a,), own = _panels(ax, 1, height=2.6)
+    t = result.t
+    u = result.u
+    for i in range(u.shape[1]):
+        a.plot(t, u[:, i], lw=0.8, ls="-" if i == 0 else "--", label=f"$u_{i + 1}$")
+    a.set_ylabel("valve command (V)")
+    a.set_xlabel("t (s)")
+    m = result.metrics()
+    if m:
+        v = m["valve"]
+        _note(a, f"at a limit {100 * v['at_limit_fraction']:.1f} % of periods, "
+                 f"mean |du| {v['mean_abs_du']:.3f} V, air {v['air_g_per_s']:.2f} g/s")
+    a.grid(True, lw=0.3)
+    a.legend(fontsize=8, loc="lower right", ncol=u.shape[1])
+    _settle(a, result)
+    _shade_load(a, result)
+    _finish(fig, [a], own, title, f"Valve commands ({_label(result)})")
+    return fig
+
+
+def chamber_pressures(result: "RunResult", title: Optional[str] = None, *,
+                      ax: AxesLike = None, measured: bool = False) -> "Figure":
+    """The chamber pressures p_a, p_b (bar absolute) of every axis against
+    time, one panel per axis (``measured``: the sensor values instead of
+    the true ones). ``ax``: one Axes (every curve) or one per axis."""
+    pa = (result.pa_measured if measured else result.pa) / 1e5
+    pb = (result.pb_measured if measured else result.pb) / 1e5
+    n = pa.shape[1]
+    fig, axes, own = _panels(ax, n, height=2.0)
+    t = result.t
+    for i, a in enumerate(axes):
+        a.plot(t, pa[:, i], lw=0.8, label=f"$p_{{a{i + 1}}}$")
+        a.plot(t, pb[:, i], lw=0.8, ls="--", label=f"$p_{{b{i + 1}}}$")
+        a.set_ylabel("pressure (bar)" if not own else f"cylinder {i + 1} (bar)")
+        a.grid(True, lw=0.3)
+        if own:
+            a.legend(fontsize=8, loc="upper right", ncol=2)
+        _settle(a, result)
+        _shade_load(a, result)
+    axes[-1].set_xlabel("t (s)")
+    what = "measured" if measured else "true"
+    _finish(fig, axes, own, title, f"Chamber pressures, {what} ({_label(result)})")
+    return fig
+
+
+#: How :func:`signals` draws a signal: (scale, unit shown, y-limits after the
+#: start-up transient).
+_SCALES: Dict[str, Tuple[float, str, bool]] = {
+    "e": (1e3, "mm", True),
+    "sigma": (1e3, "mm", True),
+    "pa": (1e-5, "bar", False),
+    "pb": (1e-5, "bar", False),
+    "pa_measured": (1e-5, "bar", False),
+    "pb_measured": (1e-5, "bar", False),
+    "air": (1e3, "g", False),
+}
+
+
+def signals(result: "RunResult", signals: Optional[Sequence[str]] = None, *,
+            ax: AxesLike = None, title: Optional[str] = None) -> "Figure":
+    """Any signals of a run against time (``RunResult.plot``): names of
+    RunResult attributes (default ``("e", "sigma")``; errors in mm,
+    pressures in bar, others in ``result.units``). ``ax``: one Axes (every
+    signal in it) or one per signal; default a new figure with one panel
+    per signal. Returns the figure."""
+    names = list(signals) if signals is not None else ["e", "sigma"]
+    if isinstance(signals, str):
+        names = [signals]
+    if not names:
+        raise ValueError("signals: no signal named")
+    units = result.units
+    for s in names:
+        if s not in units or s in ("t", "metrics", "ts", "settle"):
+            raise ValueError(f"signals: unknown signal {s!r} (one of: "
+                             + ", ".join(k for k in units if k not in
+                                         ("t", "metrics", "ts", "settle")
+                                         and not k.startswith("theta1_")) + ")")
+    fig, axes, own = _panels(ax, len(names), height=1.8)
+    t = result.t
+    ylabels: Dict[int, Tuple[Any, List[str]]] = {}
+    for s, a in zip(names, axes):
+        scale, unit, trim = _SCALES.get(s, (1.0, units[s], False))
+        y = np.asarray(getattr(result, s), dtype=float) * scale
+        if y.ndim == 1:
+            a.plot(t, y, lw=0.8, label=s)
+        elif y.ndim == 2:
+            for i in range(y.shape[1]):
+                a.plot(t, y[:, i], lw=0.8, label=f"{s}{i + 1}")
+        else:  # theta1: n x axes x 3
+            for i in range(y.shape[1]):
+                for j, p in enumerate(("b", "Af", "Fn")):
+                    a.plot(t, y[:, i, j], lw=0.8, label=f"theta1_{p}{i + 1}")
+        if trim:
+            _ylim_after(a, t, y)
+        ylabels.setdefault(id(a), (a, []))[1].append(f"{s} ({unit})" if unit else s)
+        a.grid(True, lw=0.3)
+        a.legend(fontsize=8, loc="upper right")
+        _settle(a, result)
+        _shade_load(a, result)
+    for a, labels in ylabels.values():
+        a.set_ylabel(", ".join(labels))
+    axes[-1].set_xlabel("t (s)")
+    if own:
+        fig.suptitle(title or _label(result), fontsize=10)
+    elif title:
+        axes[0].set_title(title, fontsize=10)
+    return fig
+
+
+def compare(results: Sequence["RunResult"], title: Optional[str] = None, *,
+            ax: AxesLike = None) -> "Figure":
     """The synchronization error and the first tracking error of several
-    runs (e.g. diarc, diarc-uncoupled and pid on one scenario) overlaid."""
+    runs (e.g. diarc, diarc-uncoupled and pid on one scenario) overlaid.
+    ``ax``: two Axes (e_1, sigma_1)."""
     if not results:
         raise ValueError("compare: no results")
-    fig, (a1, a2) = _figure(2, height=2.4)
+    fig, axes, own = _panels(ax, 2, height=2.4)
+    a1, a2 = axes
     for r in results:
-        a1.plot(r.t, r.e[:, 0] * 1e3, lw=0.8, label=r.controller)
-        a2.plot(r.t, r.sigma * 1e3, lw=0.8, label=r.controller)
+        e1 = r.e[:, 0] * 1e3
+        s = r.sigma * 1e3
+        a1.plot(r.t, e1, lw=0.8, label=r.controller)
+        a2.plot(r.t, s, lw=0.8, label=r.controller)
+        _ylim_after(a1, r.t, e1)
+        _ylim_after(a2, r.t, s)
     a1.set_ylabel("$e_1$ (mm)")
-    a2.set_ylabel(r"$\varsigma_1$ (mm)")
+    a2.set_ylabel(SIGMA_LABEL)
     a1.legend(fontsize=8, loc="upper right")
-    for ax in (a1, a2):
-        ax.grid(True, lw=0.3)
-        _settle(ax, results[0])
-        _shade_load(ax, results[0])
+    for a in (a1, a2):
+        a.grid(True, lw=0.3)
+        _settle(a, results[0])
+        _shade_load(a, results[0])
     a2.set_xlabel("t (s)")
-    fig.suptitle(title or f"Controllers compared ({results[0].scenario}, rig {results[0].rig})",
-                 fontsize=10)
+    if own:
+        fig.suptitle(title or f"Controllers compared ({results[0].scenario}, "
+                     f"rig {results[0].rig})", fontsize=10)
+    elif title:
+        a1.set_title(title, fontsize=10)
     return fig
 
 
@@ -262,22 +485,29 @@ def reproduce(
     ts: float = 1e-3,
     dpi: int = 110,
     compare_controllers: Iterable[str] = (),
+    results: Optional[Sequence["RunResult"]] = None,
 ) -> Dict[str, str]:
     """Run every scenario and write the paper's Figs. 4-11 as PNG files into
     ``outdir`` (``fig04_sine-0.25_errors.png``, ...). With
     ``compare_controllers`` (e.g. ``("diarc", "diarc-uncoupled", "pid")``)
     also one comparison figure per scenario (``compare_<scenario>.png``).
-    Returns {file name: path}."""
+    ``results``: runs already made (e.g. by ``run_suite``) to draw instead
+    of running again (every needed scenario / controller pair must be
+    there). Returns {file name: path}."""
     from . import run_suite
 
     os.makedirs(outdir, exist_ok=True)
-    scen = []
+    scen: List[str] = []
     for s, _ in FIGURES.values():
         if s not in scen:
             scen.append(s)
     kinds = [controller] + [c for c in compare_controllers if c != controller]
-    results = run_suite(scen, kinds, rig, ts=ts, seed=seed)
+    if results is None:
+        results = run_suite(scen, kinds, rig, ts=ts, seed=seed)
     by = {(r.scenario, r.controller): r for r in results}
+    missing = [(s, k) for s in scen for k in kinds if (s, k) not in by]
+    if missing:
+        raise ValueError(f"reproduce: results lack {missing}")
     written: Dict[str, str] = {}
     for number, (s, kind) in FIGURES.items():
         r = by[(s, controller)]
@@ -405,7 +635,10 @@ __all__ = [
     "reproduce",
     "robustness_map_figure",
     "robustness_maps",
+    "signals",
     "step_response",
     "synchronization_error",
     "tracking_errors",
+    "valve_commands",
+    "chamber_pressures",
 ]
