@@ -14,12 +14,19 @@
 #    (`pneu-<version>-cp39-abi3-<platform>.whl`) serves every CPython >= 3.9.
 # 3. For every interpreter: a fresh virtual environment (PNEU_PY_VENV, default
 #    target/py-venv, gets the suffix -3.X), pip installs the wheel, pytest,
-#    matplotlib, dask[distributed] and tqdm, then runs the tests from outside
-#    the source tree (so they import the installed package). PNEU_PY_OLDEST=skip
-#    builds the oldest's environment and imports the wheel but skips its pytest.
+#    matplotlib, dask[distributed], tqdm, pandas, xarray and control, then runs
+#    the tests from outside the source tree (so they import the installed
+#    package). PNEU_PY_OLDEST=skip builds the oldest's environment and imports
+#    the wheel but skips its pytest.
 # 4. Builds the Rust CLI (`cargo build --release --bin pneu`) first: the parity
 #    tests run `cargo run --release -q -- --scenario sine-0.25 ...` and
 #    compare its JSON with pneu.simulate().
+# 5. After the tests, in the newest interpreter's environment, the static
+#    checks (crates/pneu-py/tools/typecheck.sh): mypy --strict on the Python
+#    snippets of README.md and crates/pneu-py/README.md and on the bench
+#    scripts, python -m mypy.stubtest pneu._pneu (allowlist
+#    crates/pneu-py/tools/stubtest-allowlist.txt) and ruff check.
+#    PNEU_PY_CHECKS=skip leaves them out.
 #
 # Needs: python3 (>= 3.9, with the venv module), cargo, network access to
 # PyPI and crates.io. Exit status: non-zero if any step or test fails.
@@ -146,8 +153,8 @@ for entry in "${TEST_PYTHONS[@]}"; do
   say "CPython $ver ($python): fresh environment, the wheel, the test tools"
   PY="$(make_venv "$python" "$VENV_BASE-$ver" | tail -1)"
   "$PY" -m pip install --quiet --progress-bar off ${PNEU_PIP_FLAGS:-} "$WHEEL" \
-    pytest matplotlib "dask[distributed]" tqdm
-  "$PY" -c 'import numpy, matplotlib, pytest, distributed, tqdm; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__, "tqdm", tqdm.__version__)'
+    pytest matplotlib "dask[distributed]" tqdm pandas xarray control
+  "$PY" -c 'import numpy, matplotlib, pytest, distributed, tqdm, pandas, xarray, control; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__, "tqdm", tqdm.__version__, "pandas", pandas.__version__, "xarray", xarray.__version__, "control", control.__version__)'
   (cd "$WORK" && "$PY" -c 'import pneu, sys; print("pneu", pneu.__version__, "from", pneu.__file__, "on", sys.version.split()[0]); sys.exit(0 if "site-packages" in pneu.__file__ else 1)') \
     || die "pneu was not imported from the virtual environment"
   tb=$(now)
@@ -161,7 +168,17 @@ for entry in "${TEST_PYTHONS[@]}"; do
   fi
   tc=$(now)
   summary+="CPython $ver: environment $((tb - ta))s, tests $((tc - tb))s; "
+  LAST_PY="$PY"
 done
+
+if [ "${PNEU_PY_CHECKS:-}" = "skip" ]; then
+  echo "PNEU_PY_CHECKS=skip: mypy, stubtest and ruff skipped"
+else
+  say "static checks on CPython ${NEWEST%% *}: mypy --strict (README snippets, bench), stubtest, ruff"
+  td=$(now)
+  "$ROOT/crates/pneu-py/tools/typecheck.sh" "$LAST_PY"
+  summary+="static checks $(( $(now) - td ))s; "
+fi
 
 say "done"
 printf 'build env + wheel %ss, CLI build %ss; %s\n' $((t1 - t0)) $((t2 - t1)) "$summary"

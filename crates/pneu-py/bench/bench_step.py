@@ -19,26 +19,28 @@ asserted.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import platform
 import re
 import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
+from typing import Any, Callable, Dict, List, Sequence, Tuple
 
 import numpy as np
 
 import pneu
 from pneu import _pneu
+from pneu.types import ControllerName
 
 ROOT = Path(__file__).resolve().parents[3]
 
 
-def best(fn, repeat):
-    out = []
+def best(fn: Callable[[], object], repeat: int) -> float:
+    out: List[float] = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
@@ -46,7 +48,7 @@ def best(fn, repeat):
     return min(out)
 
 
-def bench_step(calls: int, repeat: int) -> dict:
+def bench_step(calls: int, repeat: int) -> Dict[str, Any]:
     rig = pneu.Rig("paper-like", seed=1)
     ms = [rig.measure() for _ in range(64)]
     dicts = [m.to_dict() for m in ms]
@@ -55,11 +57,13 @@ def bench_step(calls: int, repeat: int) -> dict:
     sc = pneu.Scenario("sine-0.25")
     refs = [tuple(r) for r in sc.reference(np.arange(calls) * 1e-3)]
     ref_arrays = [np.asarray(r) for r in refs[:4096]]
-    res = {}
-    for kind in ("diarc", "pid"):
-        rust = best(lambda: _pneu._bench_step(kind, calls), repeat) / calls
+    res: Dict[str, Any] = {}
+    kinds: Tuple[ControllerName, ...] = ("diarc", "pid")
+    for kind in kinds:
+        rust = best(functools.partial(_pneu._bench_step, kind, calls), repeat) / calls
 
-        def loop(meas, rr=refs):
+        def loop(meas: Sequence[Any], rr: Sequence[Any] = refs,
+                 kind: ControllerName = kind) -> None:
             ctrl = pneu.Controller(kind)
             step = ctrl.step
             n = len(meas)
@@ -86,7 +90,12 @@ def bench_step(calls: int, repeat: int) -> dict:
     u = np.array([5.0, 5.0])
     r2 = pneu.Rig("paper-like", seed=1)
     res["rig_measure_us"] = best(lambda: [r2.measure() for _ in range(n)], repeat) / n * 1e6
-    res["rig_step_us"] = best(lambda: [r2.step(u) for _ in range(n)], repeat) / n * 1e6
+
+    def steps() -> None:
+        for _ in range(n):
+            r2.step(u)
+
+    res["rig_step_us"] = best(steps, repeat) / n * 1e6
     return res
 
 
@@ -115,7 +124,7 @@ def cli_binary() -> Path:
     return exe
 
 
-def bench_simulate(repeat: int) -> dict:
+def bench_simulate(repeat: int) -> Dict[str, Any]:
     res = {}
     res["simulate_s"] = best(lambda: pneu.simulate("sine-0.25", controller="diarc", seed=1), repeat)
     sc = pneu.Scenario("sine-0.25")
