@@ -141,7 +141,11 @@ impl<'py> Reporter<'py> {
 /// module documentation. A Python exception (KeyboardInterrupt from a
 /// signal handler, or from the progress callback) cancels the work and is
 /// raised once the worker has stopped, or after [`GRACE`].
-pub(crate) fn interruptible<'py, T, F>(py: Python<'py>, reporter: &mut Reporter<'py>, work: F) -> PyResult<T>
+pub(crate) fn interruptible<'py, T, F>(
+    py: Python<'py>,
+    reporter: &mut Reporter<'py>,
+    work: F,
+) -> PyResult<T>
 where
     T: Send + 'static,
     F: FnOnce(&Hooks) -> T + Send + 'static,

@@ -142,9 +142,7 @@ fn vec_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 }
 
 fn vecs_of(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec<f64>>> {
-    obj.try_iter()?
-        .map(|c| vec_of(&c?, name))
-        .collect()
+    obj.try_iter()?.map(|c| vec_of(&c?, name)).collect()
 }
 
 fn cols<'py>(py: Python<'py>, v: &[Vec<f64>]) -> PyResult<Bound<'py, PyList>> {
@@ -339,12 +337,12 @@ fn spec_json(spec: &ControllerSpec, ts: f64) -> serde_json::Value {
         ControllerSpec::Kind(k) => k.config::<2>(ts),
         ControllerSpec::Diarc(c) => ControllerConfig::Diarc(c.with_ts(ts)),
         ControllerSpec::Pid(c) => ControllerConfig::Pid(diarc::pid::PidConfig { ts, ..**c }),
-        ControllerSpec::Extended(c) => ControllerConfig::Extended(Box::new(
-            diarc::extended::ExtendedConfig {
+        ControllerSpec::Extended(c) => {
+            ControllerConfig::Extended(Box::new(diarc::extended::ExtendedConfig {
                 inner: c.inner.with_ts(ts),
                 ..**c
-            },
-        )),
+            }))
+        }
         ControllerSpec::Existing(c, _) => match c.as_ref() {
             AnyController::Diarc(c, _) => ControllerConfig::Diarc(*c.diarc().config()),
             AnyController::Pid(p) => ControllerConfig::Pid(*p.config()),
