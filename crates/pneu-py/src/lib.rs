@@ -42,6 +42,7 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyRunResult>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::run_suite, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(sim::run_result_from_state, m)?)?;
     m.add_function(wrap_pyfunction!(sim::scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(sim::paper_figures, m)?)?;

@@ -800,40 +800,42 @@ fn axes_arg(axes: usize) -> PyResult<usize> {
     }
 }
 
-/// Run one closed loop in Rust (without the GIL, except to call a Python
-/// reference function) and return its `RunResult`.
-///
-/// * `reference`: a scenario name (see `scenarios()`) or a `Scenario` (with
-///   its loads, truth changes, measurement delay and sensor faults); a
-///   `Trajectory`; x_d samples at t = k ts (1-D array, n x 4 array of x,
-///   xdot, xddot, xdddot, or a dict of arrays; missing derivatives by
-///   finite differences); or a Python callable `f(t) -> (x, xdot, xddot,
-///   xdddot)` (called once per period with the GIL taken: slower; two axes).
-/// * `controller`: a name ("diarc", "diarc-tuned", "diarc-tuned-harsh",
-///   "diarc-uncoupled", "pid", "diarc-extended"), a `DiarcConfig`, a
-///   `PidConfig`, an `ExtendedConfig` or a `Controller` (its configuration,
-///   from a fresh state).
-/// * `rig`: "paper-like", "ideal", "harsh" or a `RigConfig` (its `ts` is
-///   replaced by the run's).
-/// * `duration` (s): default the scenario's or the samples' length;
-///   required for a Trajectory or a callable.
-/// * `ts` (s, in (0, 0.01]): default 1 ms, or the `ts` of a configuration
-///   object given as controller; it overrides the configurations' own.
-/// * `seed`: sensor-noise seed (default 1, like the CLI; a scenario's own
-///   `seed` takes precedence).
-/// * `settle` (s): the metrics use t >= settle (default the scenario's, 2 s);
-///   it must be shorter than the run.
-/// * `load`: None (the scenario's loads), False (none), or a load step
-///   (axis, force N, start s, end s) / dict.
-/// * `axes`: number of cylinders, 2..4 (presets and names only for 3 and 4).
-/// * `guard`: the sensor-fault guard around the controller (`diarc::guard`):
-///   "off" (default), "on", or "position-only" (no velocity sensor: the
-///   velocity estimated from the position).
-#[pyfunction]
-#[pyo3(signature = (reference, controller = None, rig = None, *, duration = None, ts = None, seed = None, settle = None, load = None, axes = 2, guard = None))]
+/// What `simulate` was asked to run, checked.
+struct Prepared {
+    spec: ControllerSpec,
+    rig_spec: RigSpec,
+    scenario: Scenario,
+    callable: Option<Py<PyAny>>,
+    axes: usize,
+    ts: f64,
+    seed: u64,
+    settle: f64,
+    n: usize,
+    guard: pneu::controllers::GuardSetting,
+}
+
+impl Prepared {
+    /// The runner's options, when the runner can run this (a scenario or
+    /// trajectory with a name or a configuration as controller).
+    fn options(&self) -> Option<RunOptions> {
+        if self.callable.is_some() {
+            return None;
+        }
+        Some(RunOptions {
+            scenario: self.scenario.clone(),
+            controller: run_controller(&self.spec)?,
+            rig: self.rig_spec.clone(),
+            axes: self.axes,
+            ts: self.ts,
+            seed: self.seed,
+            settle: self.settle,
+            guard: self.guard,
+        })
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
-pub fn simulate(
-    py: Python<'_>,
+fn prepare(
     reference: &Bound<'_, PyAny>,
     controller: Option<&Bound<'_, PyAny>>,
     rig: Option<&Bound<'_, PyAny>>,
@@ -844,7 +846,7 @@ pub fn simulate(
     load: Option<&Bound<'_, PyAny>>,
     axes: usize,
     guard: Option<&str>,
-) -> PyResult<PyRunResult> {
+) -> PyResult<Prepared> {
     let axes = axes_arg(axes)?;
     let guard = guard_arg(guard)?;
     let spec = match controller {
@@ -927,6 +929,79 @@ pub fn simulate(
     }
     let settle = scenario.settle;
 
+    Ok(Prepared {
+        spec,
+        rig_spec,
+        scenario,
+        callable,
+        axes,
+        ts,
+        seed,
+        settle,
+        n,
+        guard,
+    })
+}
+
+/// Run one closed loop in Rust (without the GIL, except to call a Python
+/// reference function) and return its `RunResult`.
+///
+/// * `reference`: a scenario name (see `scenarios()`) or a `Scenario` (with
+///   its loads, truth changes, measurement delay and sensor faults); a
+///   `Trajectory`; x_d samples at t = k ts (1-D array, n x 4 array of x,
+///   xdot, xddot, xdddot, or a dict of arrays; missing derivatives by
+///   finite differences); or a Python callable `f(t) -> (x, xdot, xddot,
+///   xdddot)` (called once per period with the GIL taken: slower; two axes).
+/// * `controller`: a name ("diarc", "diarc-tuned", "diarc-tuned-harsh",
+///   "diarc-uncoupled", "pid", "diarc-extended"), a `DiarcConfig`, a
+///   `PidConfig`, an `ExtendedConfig` or a `Controller` (its configuration,
+///   from a fresh state).
+/// * `rig`: "paper-like", "ideal", "harsh" or a `RigConfig` (its `ts` is
+///   replaced by the run's).
+/// * `duration` (s): default the scenario's or the samples' length;
+///   required for a Trajectory or a callable.
+/// * `ts` (s, in (0, 0.01]): default 1 ms, or the `ts` of a configuration
+///   object given as controller; it overrides the configurations' own.
+/// * `seed`: sensor-noise seed (default 1, like the CLI; a scenario's own
+///   `seed` takes precedence).
+/// * `settle` (s): the metrics use t >= settle (default the scenario's, 2 s);
+///   it must be shorter than the run.
+/// * `load`: None (the scenario's loads), False (none), or a load step
+///   (axis, force N, start s, end s) / dict.
+/// * `axes`: number of cylinders, 2..4 (presets and names only for 3 and 4).
+/// * `guard`: the sensor-fault guard around the controller (`diarc::guard`):
+///   "off" (default), "on", or "position-only" (no velocity sensor: the
+///   velocity estimated from the position).
+#[pyfunction]
+#[pyo3(signature = (reference, controller = None, rig = None, *, duration = None, ts = None, seed = None, settle = None, load = None, axes = 2, guard = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate(
+    py: Python<'_>,
+    reference: &Bound<'_, PyAny>,
+    controller: Option<&Bound<'_, PyAny>>,
+    rig: Option<&Bound<'_, PyAny>>,
+    duration: Option<f64>,
+    ts: Option<f64>,
+    seed: Option<&Bound<'_, PyAny>>,
+    settle: Option<f64>,
+    load: Option<&Bound<'_, PyAny>>,
+    axes: usize,
+    guard: Option<&str>,
+) -> PyResult<PyRunResult> {
+    let Prepared {
+        spec,
+        rig_spec,
+        scenario,
+        callable,
+        axes,
+        ts,
+        seed,
+        settle,
+        n,
+        guard,
+    } = prepare(
+        reference, controller, rig, duration, ts, seed, settle, load, axes, guard,
+    )?;
     // The runner itself, when it can run this.
     if let (None, Some(controller)) = (&callable, run_controller(&spec)) {
         let opts = RunOptions {
@@ -1107,6 +1182,93 @@ pub fn run_suite<'py>(
             });
         }
     }
+    let results = crate::analysis::interruptible(py, &mut reporter, move |hooks| {
+        runner::run_all(&jobs, |done, total, _| {
+            if let Some(p) = &hooks.progress {
+                p(done, total);
+            }
+        })
+    })?;
+    Ok(results.into_iter().map(PyRunResult::from_runner).collect())
+}
+
+/// Run many closed loops in parallel on all cores, without the GIL: `runs`
+/// is a list of dicts of `simulate`'s keyword arguments (`reference`
+/// required; `controller`, `rig`, `duration`, `ts`, `seed`, `settle`,
+/// `load`, `axes`, `guard`), each a scenario or trajectory with a named
+/// controller or a configuration object. The results are in the order of
+/// `runs` and identical to one `simulate` call each. `progress`: True (tqdm
+/// or lines on stderr) or a callable (done, total); Ctrl-C raises
+/// KeyboardInterrupt.
+#[pyfunction]
+#[pyo3(signature = (runs, *, progress = None))]
+pub fn simulate_many<'py>(
+    py: Python<'py>,
+    runs: Vec<Bound<'py, PyDict>>,
+    progress: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Vec<PyRunResult>> {
+    const KEYS: [&str; 10] = [
+        "reference",
+        "controller",
+        "rig",
+        "duration",
+        "ts",
+        "seed",
+        "settle",
+        "load",
+        "axes",
+        "guard",
+    ];
+    let mut jobs = Vec::with_capacity(runs.len());
+    for (i, d) in runs.iter().enumerate() {
+        for k in d.keys() {
+            let k: String = k.extract()?;
+            if !KEYS.contains(&k.as_str()) {
+                return Err(type_error(format!(
+                    "simulate_many: runs[{i}]: unknown argument `{k}` (one of: {})",
+                    KEYS.join(", ")
+                )));
+            }
+        }
+        let get = |k: &str| d.get_item(k);
+        let reference = get("reference")?
+            .ok_or_else(|| value_error(format!("simulate_many: runs[{i}] needs `reference`")))?;
+        let float = |k: &str| -> PyResult<Option<f64>> {
+            match get(k)? {
+                Some(v) if !v.is_none() => Ok(Some(v.extract()?)),
+                _ => Ok(None),
+            }
+        };
+        let (controller, rig, seed, load) =
+            (get("controller")?, get("rig")?, get("seed")?, get("load")?);
+        let axes: usize = match get("axes")? {
+            Some(v) if !v.is_none() => v.extract()?,
+            _ => 2,
+        };
+        let guard: Option<String> = match get("guard")? {
+            Some(v) if !v.is_none() => Some(v.extract()?),
+            _ => None,
+        };
+        let p = prepare(
+            &reference,
+            controller.as_ref(),
+            rig.as_ref(),
+            float("duration")?,
+            float("ts")?,
+            seed.as_ref(),
+            float("settle")?,
+            load.as_ref(),
+            axes,
+            guard.as_deref(),
+        )
+        .map_err(|e| value_error(format!("simulate_many: runs[{i}]: {e}")))?;
+        jobs.push(p.options().ok_or_else(|| {
+            value_error(format!(
+                "simulate_many: runs[{i}]: a Python callable reference or an existing Controller runs only in simulate()"
+            ))
+        })?);
+    }
+    let mut reporter = crate::analysis::Reporter::new(py, progress, "runs")?;
     let results = crate::analysis::interruptible(py, &mut reporter, move |hooks| {
         runner::run_all(&jobs, |done, total, _| {
             if let Some(p) = &hooks.progress {

@@ -184,3 +184,24 @@ def test_the_guard_from_python():
     # No velocity sensor at all: still within the paper's L2 figures.
     po = pneu.simulate("sine-0.25", controller="diarc", guard="position-only").metrics()
     assert po["l2_e"][0] < 0.72 and po["l2_e"][1] < 0.68 and po["l2_sigma"] < 0.48
+
+
+def test_simulate_many_equals_serial_simulate_calls():
+    runs = [
+        {"reference": "sine-0.25", "controller": "pid", "seed": 3, "duration": 3.0, "settle": 1.0},
+        {"reference": "sine-0.5", "controller": "diarc-tuned", "axes": 3, "duration": 3.0, "settle": 1.0},
+        {"reference": pneu.Scenario.from_file(EXAMPLE), "controller": pneu.DiarcConfig("tuned"),
+         "guard": "on", "duration": 6.0},
+        {"reference": pneu.Trajectory.sine(0.05, 1.0), "duration": 3.0, "settle": 1.0, "rig": "harsh"},
+    ]
+    batch = pneu.simulate_many(runs)
+    assert len(batch) == len(runs)
+    for b, kw in zip(batch, runs):
+        s = pneu.simulate(**kw)
+        assert b.metrics() == s.metrics()
+        np.testing.assert_array_equal(b.x, s.x)
+        np.testing.assert_array_equal(b.u, s.u)
+    with pytest.raises(TypeError, match="unknown argument"):
+        pneu.simulate_many([{"reference": "sine-0.25", "sead": 1}])
+    with pytest.raises(ValueError, match="only in simulate"):
+        pneu.simulate_many([{"reference": lambda t: (0.0, 0.0, 0.0, 0.0), "duration": 3.0, "settle": 1.0}])

@@ -62,6 +62,7 @@ from ._pneu import (
     save_controller_config,
     scenarios,
     simulate,
+    simulate_many,
     tune,
 )
 
@@ -117,5 +118,6 @@ __all__ = [
     "scenario",
     "scenarios",
     "simulate",
+    "simulate_many",
     "tune",
 ]

@@ -661,6 +661,14 @@ def simulate(
     axes: int = 2,
     guard: Optional[GuardName] = None,
 ) -> RunResult: ...
+def simulate_many(
+    runs: Sequence[Mapping[str, Any]],
+    *,
+    progress: Union[None, bool, Callable[[int, int], Any]] = None,
+) -> List[RunResult]:
+    """Many simulate() calls in parallel (GIL released): a list of dicts of
+    simulate's keyword arguments; results in order, identical to serial."""
+
 def run_suite(
     scenarios: Optional[Sequence[Union[ScenarioName, Scenario]]] = None,
     controllers: Optional[Sequence[ControllerName]] = None,
