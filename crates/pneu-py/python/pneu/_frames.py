@@ -5,6 +5,7 @@ python-control (behind ``RunResult.to_pandas``, ``to_xarray`` and
 
 from __future__ import annotations
 
+import inspect
 import json
 from typing import TYPE_CHECKING, Any, Dict, List, Tuple
 
@@ -127,9 +128,7 @@ def to_control(result: "RunResult") -> Any:
     n_axes = result.axes
     outputs: List[str] = [f"x{i + 1}" for i in range(n_axes)]
     inputs: List[str] = [f"u{i + 1}" for i in range(n_axes)]
-    return ct.TimeResponseData(
-        result.t,
-        np.ascontiguousarray(result.x.T),
+    kwargs: Dict[str, Any] = dict(
         inputs=np.ascontiguousarray(result.u.T),
         output_labels=outputs,
         input_labels=inputs,
@@ -138,3 +137,8 @@ def to_control(result: "RunResult") -> Any:
         success=result.completed,
         message=None if result.completed else str(result.outcome.get("reason")),
     )
+    # Older python-control (0.9.x, the newest for CPython 3.9) knows only
+    # some of these: pass what this version's TimeResponseData accepts.
+    accepted = inspect.signature(ct.TimeResponseData.__init__).parameters
+    kwargs = {k: v for k, v in kwargs.items() if k in accepted}
+    return ct.TimeResponseData(result.t, np.ascontiguousarray(result.x.T), **kwargs)
