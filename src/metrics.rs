@@ -76,6 +76,14 @@ pub struct Metrics {
     pub load_phase: Option<LoadPhase>,
     /// Valve activity and air use.
     pub valve: ValveActivity,
+    /// Time in a sustained oscillation (10 Hz or faster, swings of 0.5 mm
+    /// or more, five cycles or more) of some axis's tracking error, s;
+    /// 0: no limit cycle (`pneu_sim::metrics::Summary::limit_cycle_s`).
+    #[serde(default)]
+    pub limit_cycle_s: f64,
+    /// Frequency of the longest such oscillation, Hz (0 without one).
+    #[serde(default)]
+    pub limit_cycle_hz: f64,
     /// What the sensor-fault guard did (runs with a guard only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub guard: Option<GuardSummary>,
@@ -151,6 +159,8 @@ pub fn from_summary<const N: usize>(
             mean_abs_du: s.mean_abs_du,
             air_g_per_s: s.air_rate * 1e3,
         },
+        limit_cycle_s: s.limit_cycle_s,
+        limit_cycle_hz: s.limit_cycle_hz,
         guard: None,
     }
 }

@@ -133,6 +133,16 @@ pub fn render(results: &[RunResult]) -> String {
                     } else {
                         String::new()
                     };
+                    let extra = if m.limit_cycle_s > 0.0 {
+                        format!(
+                            "{extra}{}LIMIT CYCLE {:.2} s at {:.0} Hz",
+                            if extra.is_empty() { "" } else { "; " },
+                            m.limit_cycle_s,
+                            m.limit_cycle_hz
+                        )
+                    } else {
+                        extra
+                    };
                     let extra = match &m.guard {
                         None => extra,
                         Some(g) => format!(

@@ -144,3 +144,31 @@ fn the_guard_never_fires_on_the_fault_free_suite() {
         assert!(r.record.guard_mode.iter().all(|m| *m == 0));
     }
 }
+
+/// The limit-cycle metric on real runs: none on the nominal sines with the
+/// tuned gains; the unguarded NaN bursts throw diarc-tuned into a ~15 Hz
+/// oscillation that the metric measures, and the guard prevents it.
+#[test]
+fn the_limit_cycle_metric_flags_the_unguarded_bursts_and_not_the_nominal_runs() {
+    let mk = |sc: Scenario, guard| RunOptions {
+        guard,
+        ..RunOptions::new(sc, ControllerKind::DiarcTuned)
+    };
+    let jobs = vec![
+        mk(Scenario::preset("sine-0.25").unwrap(), GuardSetting::Off),
+        mk(Scenario::preset("sine-0.5").unwrap(), GuardSetting::Off),
+        mk(file("velocity-nan-bursts"), GuardSetting::Off),
+        mk(file("velocity-nan-bursts"), GuardSetting::On),
+    ];
+    let r = run_all(&jobs, |_, _, _| {});
+    let m: Vec<_> = r.iter().map(|r| r.metrics.clone().unwrap()).collect();
+    assert_eq!(m[0].limit_cycle_s, 0.0);
+    assert_eq!(m[1].limit_cycle_s, 0.0);
+    assert!(m[2].limit_cycle_s > 1.0, "{}", m[2].limit_cycle_s);
+    assert!(
+        (10.0..25.0).contains(&m[2].limit_cycle_hz),
+        "{}",
+        m[2].limit_cycle_hz
+    );
+    assert_eq!(m[3].limit_cycle_s, 0.0);
+}

@@ -174,6 +174,10 @@ def test_the_guard_from_python():
     assert g["detections"] == 4 and g["final_mode"] == "normal"
     assert guarded.metrics()["max_sigma"] <= clean.metrics()["max_sigma"] + 0.5
     assert bare.metrics()["max_sigma"] > 3.0
+    # The limit-cycle metric names what the bursts do to the unguarded loop
+    # (a ~15 Hz oscillation of cylinder 1) and sees none with the guard.
+    assert bare.metrics()["limit_cycle_s"] > 1.0 and 10 < bare.metrics()["limit_cycle_hz"] < 25
+    assert guarded.metrics()["limit_cycle_s"] == 0.0
     # The mode per period: degraded during each burst (and its blend out).
     mode = guarded.guard_mode
     assert mode[2500] == 1 and mode[2000] == 0

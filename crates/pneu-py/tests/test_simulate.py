@@ -25,7 +25,8 @@ def test_result_arrays():
     assert (r.air[1:] >= r.air[:-1]).all()
     m = r.metrics()
     assert set(m) == {"settle_s", "l2_e", "max_e", "l2_sigma", "max_sigma", "l2_sigma_pairs",
-                      "max_sigma_pairs", "end_of_dwell", "load_phase", "valve"}
+                      "max_sigma_pairs", "end_of_dwell", "load_phase", "valve", "limit_cycle_s",
+                      "limit_cycle_hz"}
     # What the sensors measured, beside the truth: noise of the configured size.
     dx = r.x_measured - r.x
     assert 1e-6 < dx.std() < 4e-6  # 2 um rms noise plus 1 um quantisation

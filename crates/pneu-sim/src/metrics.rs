@@ -43,6 +43,117 @@ pub const MAX_DWELLS: usize = 32;
 /// A command within this of a range limit counts as at the limit, V.
 pub const AT_LIMIT_TOLERANCE: f64 = 1e-9;
 
+/// Limit-cycle detector: an extremum of e_i is confirmed once the error has
+/// moved back from it by this much, m.
+pub const CYCLE_HYSTERESIS: f64 = 0.2e-3;
+/// Smallest swing (peak to peak between consecutive extrema) that counts, m.
+pub const CYCLE_MIN_SWING: f64 = 0.5e-3;
+/// Longest time between consecutive extrema of an oscillation, s (half a
+/// period: oscillations at 10 Hz and faster).
+pub const CYCLE_MAX_HALF_PERIOD: f64 = 0.05;
+/// Consecutive qualifying swings that make a sustained oscillation (five
+/// cycles).
+pub const CYCLE_MIN_SWINGS: u32 = 10;
+
+/// Detector of sustained oscillations of one signal (see [`Summary::limit_cycle_s`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct CycleDetector<T> {
+    /// The running extreme since the last confirmed extremum and its time.
+    run: Option<(T, f64)>,
+    /// Direction of the current run: +1 rising, -1 falling, 0 unknown.
+    dir: i8,
+    /// The last confirmed extremum.
+    last: Option<(T, f64)>,
+    /// Qualifying swings in a row, and when the chain started.
+    chain: u32,
+    chain_start: f64,
+    /// Time already counted for the current chain, s.
+    counted: f64,
+    /// Total time in sustained oscillation, s.
+    total: f64,
+    /// Swings in the longest sustained chain and its duration.
+    best: (u32, f64),
+}
+
+impl<T: RealField + Copy> CycleDetector<T> {
+    fn new() -> Self {
+        Self {
+            run: None,
+            dir: 0,
+            last: None,
+            chain: 0,
+            chain_start: 0.0,
+            counted: 0.0,
+            total: 0.0,
+            best: (0, 0.0),
+        }
+    }
+
+    fn push(&mut self, t: f64, v: T) {
+        let h: T = c(CYCLE_HYSTERESIS);
+        let Some((x, tx)) = self.run else {
+            self.run = Some((v, t));
+            return;
+        };
+        match self.dir {
+            // No direction yet: the first move by more than h sets it.
+            0 => {
+                if v - x > h {
+                    self.dir = 1;
+                    self.run = Some((v, t));
+                } else if x - v > h {
+                    self.dir = -1;
+                    self.run = Some((v, t));
+                }
+            }
+            1 => {
+                if v > x {
+                    self.run = Some((v, t));
+                } else if x - v > h {
+                    self.extremum(x, tx);
+                    self.dir = -1;
+                    self.run = Some((v, t));
+                }
+            }
+            _ => {
+                if v < x {
+                    self.run = Some((v, t));
+                } else if v - x > h {
+                    self.extremum(x, tx);
+                    self.dir = 1;
+                    self.run = Some((v, t));
+                }
+            }
+        }
+    }
+
+    fn extremum(&mut self, x: T, t: f64) {
+        let swing: T = c(CYCLE_MIN_SWING);
+        let qualifies = match self.last {
+            Some((p, tp)) => (x - p).abs() >= swing && t - tp <= CYCLE_MAX_HALF_PERIOD,
+            None => false,
+        };
+        if qualifies {
+            if self.chain == 0 {
+                self.chain_start = self.last.map(|(_, tp)| tp).unwrap_or(t);
+                self.counted = 0.0;
+            }
+            self.chain += 1;
+            if self.chain >= CYCLE_MIN_SWINGS {
+                let d = t - self.chain_start;
+                self.total += d - self.counted;
+                self.counted = d;
+                if d > self.best.1 {
+                    self.best = (self.chain, d);
+                }
+            }
+        } else {
+            self.chain = 0;
+        }
+        self.last = Some((x, t));
+    }
+}
+
 /// The buffer length the end-of-dwell metric needs at period `ts`.
 pub fn dwell_window_len(ts: f64) -> usize {
     let n = DWELL_AVERAGE / ts;
@@ -247,6 +358,18 @@ pub struct Summary<T, const N: usize> {
     pub end_of_dwell: Option<EndOfDwell<T>>,
     /// Load-phase metric, for a run with a load window.
     pub load_phase: Option<LoadPhase<T>>,
+    /// Time in a sustained oscillation of some axis's tracking error within
+    /// the metrics window, s (the largest over the axes): at least
+    /// [`CYCLE_MIN_SWINGS`] consecutive swings of at least
+    /// [`CYCLE_MIN_SWING`] between alternating extrema at most
+    /// [`CYCLE_MAX_HALF_PERIOD`] apart (10 Hz and faster), extrema confirmed
+    /// with a hysteresis of [`CYCLE_HYSTERESIS`]. 0: no limit cycle. Slow
+    /// tracking errors (the references' 0.25-0.6 Hz) and sensor noise
+    /// (microns) never qualify; stick-slip hunting and a piston thrown into
+    /// oscillation do.
+    pub limit_cycle_s: f64,
+    /// Frequency of the longest sustained oscillation, Hz (0 without one).
+    pub limit_cycle_hz: f64,
 }
 
 /// The number of ring pairs of N axes.
@@ -293,6 +416,8 @@ pub struct MetricsCore<'w, T: RealField + Copy, const N: usize> {
     // Load phase.
     load: RmsMax<T>,
     recovery: [Recovery<T>; 2],
+    // Limit cycles, per axis.
+    cycles: [CycleDetector<T>; N],
 }
 
 impl<'w, T: RealField + Copy, const N: usize> MetricsCore<'w, T, N> {
@@ -323,6 +448,7 @@ impl<'w, T: RealField + Copy, const N: usize> MetricsCore<'w, T, N> {
             },
             load: RmsMax::new(),
             recovery: [Recovery::new(a, b), Recovery::new(b, f64::INFINITY)],
+            cycles: [CycleDetector::new(); N],
         }
     }
 
@@ -354,6 +480,9 @@ impl<'w, T: RealField + Copy, const N: usize> MetricsCore<'w, T, N> {
                 self.du_n += N;
             }
             self.u_prev = Some(*u);
+            for i in 0..N {
+                self.cycles[i].push(t, e[i]);
+            }
             if self.air_start.is_none() {
                 self.air_start = Some(air);
             }
@@ -454,7 +583,21 @@ impl<'w, T: RealField + Copy, const N: usize> MetricsCore<'w, T, N> {
                 ],
             }
         });
+        let (mut lc_s, mut lc_best) = (0.0f64, (0u32, 0.0f64));
+        for d in self.cycles.iter() {
+            lc_s = lc_s.max(d.total);
+            if d.best.1 > lc_best.1 {
+                lc_best = d.best;
+            }
+        }
         Summary {
+            limit_cycle_s: lc_s,
+            limit_cycle_hz: if lc_best.1 > 0.0 {
+                // `swings` half-periods in `duration` s.
+                lc_best.0 as f64 / (2.0 * lc_best.1)
+            } else {
+                0.0
+            },
             l2_e: core::array::from_fn(|i| self.e[i].rms()),
             max_e: core::array::from_fn(|i| self.e[i].max()),
             l2_sigma: core::array::from_fn(|i| self.sigma[i].rms()),

@@ -65,3 +65,49 @@ fn end_of_dwell_averages_the_last_tenth_of_a_second() {
     assert_eq!(d.count, 1);
     assert!((d.max - 3e-3).abs() < 1e-15, "{}", d.max);
 }
+
+fn cycle_metric(e: impl Fn(f64) -> f64) -> (f64, f64) {
+    let mut core = MetricsCore::<f64, 2>::new(setup(), &mut []);
+    for k in 0..20_000 {
+        let t = k as f64 * 1e-3;
+        core.push(
+            k,
+            0.1,
+            &Vector2::new(e(t), 0.0),
+            &Vector2::new(5.0, 5.0),
+            0.0,
+        );
+    }
+    let s = core.summary();
+    (s.limit_cycle_s, s.limit_cycle_hz)
+}
+
+/// The limit-cycle metric: a 15 Hz, +-2 mm oscillation of one axis for 2 s
+/// counts for about 2 s at 15 Hz; a slow 1 mm tracking error at 0.5 Hz,
+/// a single fast spike and micron noise count nothing.
+#[test]
+fn the_limit_cycle_metric_sees_sustained_fast_oscillations_only() {
+    use core::f64::consts::PI;
+    let (s, hz) = cycle_metric(|t| {
+        let slow = 1e-3 * (PI * t).sin();
+        let burst = if (10.0..12.0).contains(&t) {
+            2e-3 * (2.0 * PI * 15.0 * t).sin()
+        } else {
+            0.0
+        };
+        slow + burst
+    });
+    assert!((s - 2.0).abs() < 0.2, "{s} s");
+    assert!((hz - 15.0).abs() < 1.0, "{hz} Hz");
+    let (s, _) = cycle_metric(|t| 1e-3 * (PI * t).sin() + 2e-6 * (7919.0 * t).sin());
+    assert_eq!(s, 0.0);
+    // Four fast swings (two cycles) are a transient, not a limit cycle.
+    let (s, _) = cycle_metric(|t| {
+        if (5.0..5.14).contains(&t) {
+            2e-3 * (2.0 * PI * 15.0 * t).sin()
+        } else {
+            0.0
+        }
+    });
+    assert_eq!(s, 0.0);
+}

@@ -96,6 +96,8 @@ class Metrics(TypedDict, total=False):
     end_of_dwell: Optional[EndOfDwell]
     load_phase: Optional[LoadPhase]
     valve: ValveActivity
+    limit_cycle_s: float
+    limit_cycle_hz: float
     guard: GuardSummary
 
 
