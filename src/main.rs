@@ -231,6 +231,9 @@ struct SuiteArgs {
     /// scenario's own, 2 s for the presets).
     #[arg(long)]
     settle: Option<f64>,
+    /// No progress on stderr (it is shown, with an ETA, only on a terminal).
+    #[arg(long, short)]
+    quiet: bool,
     /// Write every run's time series as CSV into this directory.
     #[arg(long, value_name = "DIR")]
     csv: Option<PathBuf>,
@@ -507,19 +510,45 @@ fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
         }
     }
     let started = std::time::Instant::now();
-    let results: Vec<RunResult> = runner::run_all(&jobs, |done, total, r| {
-        eprintln!(
-            "[{done:>2}/{total}] {:<12} {:<16} {}",
-            r.options.scenario.name,
-            r.options.controller.label(),
-            r.outcome.describe()
-        );
+    use std::io::IsTerminal;
+    let bar = (!cli.quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(jobs.len() as u64);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} runs, {elapsed} elapsed, ETA {eta} {msg}",
+        ) {
+            b.set_style(style);
+        }
+        b
     });
-    eprintln!(
-        "{} runs in {:.1} s",
-        results.len(),
-        started.elapsed().as_secs_f64()
-    );
+    let results: Vec<RunResult> = runner::run_all(&jobs, |_, _, r| {
+        if let Some(b) = &bar {
+            b.set_message(format!(
+                "{} {} {}",
+                r.options.scenario.name,
+                r.options.controller.label(),
+                r.outcome.describe()
+            ));
+            b.inc(1);
+        }
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    if !cli.quiet {
+        for r in results.iter().filter(|r| !r.outcome.completed()) {
+            eprintln!(
+                "{} {}: {}",
+                r.options.scenario.name,
+                r.options.controller.label(),
+                r.outcome.describe()
+            );
+        }
+        eprintln!(
+            "{} runs in {:.1} s",
+            results.len(),
+            started.elapsed().as_secs_f64()
+        );
+    }
     if let Some(dir) = &cli.csv {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -543,7 +572,9 @@ fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
                 .write_csv(std::io::BufWriter::new(f))
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         }
-        eprintln!("CSV written to {}", dir.display());
+        if !cli.quiet {
+            eprintln!("CSV written to {}", dir.display());
+        }
     }
     match cli.format {
         Format::Table => print!("{}", table::render(&results)),

@@ -171,12 +171,21 @@ impl Record {
         h.join(",")
     }
 
-    /// Write the record as CSV (header with units + one row per period).
-    pub fn write_csv<W: std::io::Write>(&self, mut w: W) -> std::io::Result<()> {
-        writeln!(w, "{}", self.csv_header())?;
+    /// Write the record as CSV (the `csv` crate): a header with units,
+    /// then one row per period; values with 7 significant digits (the exact
+    /// values are in Python's `RunResult` and the JSON metrics).
+    pub fn write_csv<W: std::io::Write>(&self, w: W) -> std::io::Result<()> {
+        let mut out = csv::Writer::from_writer(w);
+        let header = self.csv_header();
+        out.write_record(header.split(','))?;
         let get = |v: &Vec<f64>, k: usize| v.get(k).copied().unwrap_or(f64::NAN);
+        let mut row: Vec<String> = Vec::new();
         for k in 0..self.len() {
-            let mut row: Vec<f64> = vec![self.t[k], self.x_d[k], self.xdot_d[k]];
+            row.clear();
+            let mut push = |v: f64| row.push(format!("{v:.6e}"));
+            push(self.t[k]);
+            push(self.x_d[k]);
+            push(self.xdot_d[k]);
             for cols in [
                 &self.x,
                 &self.xdot,
@@ -189,26 +198,21 @@ impl Record {
                 &self.u,
                 &self.e,
             ] {
-                row.extend(cols.iter().map(|c| get(c, k)));
+                cols.iter().for_each(|c| push(get(c, k)));
             }
-            row.push(self.sigma[k]);
+            push(self.sigma[k]);
             for th in &self.theta1 {
-                row.extend(th.iter().map(|c| get(c, k)));
+                th.iter().for_each(|c| push(get(c, k)));
             }
             for cols in [&self.theta2, &self.dc1, &self.dc2, &self.load] {
-                row.extend(cols.iter().map(|c| get(c, k)));
+                cols.iter().for_each(|c| push(get(c, k)));
             }
-            row.push(self.air[k]);
-            let text: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
-            writeln!(
-                w,
-                "{},{},{}",
-                text.join(","),
-                self.fault.get(k).copied().unwrap_or(0),
-                self.guard_mode.get(k).copied().unwrap_or(0)
-            )?;
+            push(self.air[k]);
+            row.push(self.fault.get(k).copied().unwrap_or(0).to_string());
+            row.push(self.guard_mode.get(k).copied().unwrap_or(0).to_string());
+            out.write_record(&row)?;
         }
-        Ok(())
+        out.flush()
     }
 }
 

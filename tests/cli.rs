@@ -49,8 +49,19 @@ fn json_output_has_the_documented_schema() {
     assert_eq!(run["controller_config"]["kind"], "diarc");
     assert_eq!(run["controller_config"]["config"]["beta"][0], 0.3);
     assert_eq!(run["rig_config"]["config"]["axes"][1]["stiction"], 110.0);
-    // Progress goes to stderr, results to stdout.
-    assert!(String::from_utf8_lossy(&out.stderr).contains("sine-0.25"));
+    // Results on stdout; on stderr (not a terminal here: no progress bar)
+    // only the summary line, and nothing with --quiet.
+    assert!(String::from_utf8_lossy(&out.stderr).contains("1 runs in"));
+    let quiet = pneu(&[
+        "-s",
+        "sine-0.25",
+        "-c",
+        "pid",
+        "--quiet",
+        "--format",
+        "json",
+    ]);
+    assert!(quiet.status.success() && quiet.stderr.is_empty());
 }
 
 #[test]
