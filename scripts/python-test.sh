@@ -153,7 +153,7 @@ for entry in "${TEST_PYTHONS[@]}"; do
   say "CPython $ver ($python): fresh environment, the wheel, the test tools"
   PY="$(make_venv "$python" "$VENV_BASE-$ver" | tail -1)"
   "$PY" -m pip install --quiet --progress-bar off ${PNEU_PIP_FLAGS:-} "$WHEEL" \
-    pytest matplotlib "dask[distributed]" tqdm pandas xarray control
+    pytest matplotlib "dask[distributed]" tqdm pandas xarray control pyarrow
   "$PY" -c 'import numpy, matplotlib, pytest, distributed, tqdm, pandas, xarray, control; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__, "tqdm", tqdm.__version__, "pandas", pandas.__version__, "xarray", xarray.__version__, "control", control.__version__)'
   (cd "$WORK" && "$PY" -c 'import pneu, sys; print("pneu", pneu.__version__, "from", pneu.__file__, "on", sys.version.split()[0]); sys.exit(0 if "site-packages" in pneu.__file__ else 1)') \
     || die "pneu was not imported from the virtual environment"

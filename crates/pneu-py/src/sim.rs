@@ -649,6 +649,16 @@ impl PyRunResult {
         Self::delegate(slf, "pneu._frames", "to_pandas", None)
     }
 
+    /// Write `to_pandas()` as a Parquet file (units and metrics as JSON in
+    /// its metadata). Needs pandas and pyarrow.
+    fn to_parquet<'py>(slf: &Bound<'py, Self>, path: &Bound<'py, PyAny>) -> PyResult<()> {
+        slf.py()
+            .import("pneu._frames")?
+            .getattr("to_parquet")?
+            .call1((slf, path))?;
+        Ok(())
+    }
+
     /// An xarray Dataset with dimensions time and axis (theta1 also
     /// parameter), units in the variables' attrs. Needs xarray.
     fn to_xarray<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {

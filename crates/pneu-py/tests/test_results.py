@@ -3,6 +3,7 @@ python-control, pickling, plot(ax=...), the measured signals."""
 
 from __future__ import annotations
 
+import json
 import pickle
 
 import numpy as np
@@ -232,3 +233,13 @@ def test_run_suite_reports_progress():
                          progress=lambda done, total: seen.append((done, total)))
     assert len(res) == 2 and seen and seen[-1] == (2, 2)
     assert all(t == 2 for _, t in seen)
+
+
+def test_to_parquet_round_trip(res, tmp_path):
+    pd = pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    p = tmp_path / "run.parquet"
+    res.to_parquet(p)
+    df = pd.read_parquet(p)
+    np.testing.assert_array_equal(df["x1 [m]"].to_numpy(), res.x[:, 0])
+    assert json.loads(df.attrs["units"])["x1 [m]"] == "m"

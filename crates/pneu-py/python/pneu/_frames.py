@@ -97,6 +97,14 @@ def to_pandas(result: "RunResult") -> Any:
     return df
 
 
+def to_parquet(result: "RunResult", path: Any) -> None:
+    _need("pyarrow", "to_parquet", "pyarrow")
+    df = to_pandas(result)
+    # Parquet keeps string metadata: the units (and what ran) as JSON.
+    df.attrs = {"units": json.dumps(df.attrs["units"]), "metrics": json.dumps(df.attrs["metrics"])}
+    df.to_parquet(path)
+
+
 def to_xarray(result: "RunResult") -> Any:
     xr = _need("xarray", "to_xarray", "xarray")
     units = result.units
