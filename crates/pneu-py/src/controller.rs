@@ -192,6 +192,36 @@ pub fn reset_any(c: &mut AnyController) {
     }
 }
 
+/// Below this a finite pressure is a unit error, Pa absolute: no chamber
+/// of a pneumatic axis is ever at 0.1 bar absolute, while a value in bar
+/// (`pa = 5`) or in bar gauge lands here.
+const PRESSURE_FLOOR: f64 = 1e4;
+
+/// A clear error for pressures that are not absolute pascals (NaN and
+/// infinities are not unit errors: the controller reports them as faults).
+fn check_pressure_units(m: &pneu_model::Measurement<f64, 2>) -> PyResult<()> {
+    let named = [
+        ("pa", m.pa[0], 0),
+        ("pa", m.pa[1], 1),
+        ("pb", m.pb[0], 0),
+        ("pb", m.pb[1], 1),
+    ];
+    for (name, v, i) in named {
+        if v.is_finite() && v < PRESSURE_FLOOR {
+            return Err(value_error(format!(
+                "{name}[{i}] = {v} Pa: pressures are absolute, in Pa (1 bar = 1e5 Pa; was it bar?)"
+            )));
+        }
+    }
+    if m.p_supply.is_finite() && m.p_supply < PRESSURE_FLOOR {
+        return Err(value_error(format!(
+            "p_supply = {} Pa: pressures are absolute, in Pa (1 bar = 1e5 Pa; was it bar?)",
+            m.p_supply
+        )));
+    }
+    Ok(())
+}
+
 /// A reference: a 4-sequence (x, xdot, xddot, xdddot), a single float (hold
 /// at that position), or a dict / object with those names.
 pub fn extract_reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference<f64>> {
@@ -449,7 +479,9 @@ impl PyController {
     /// xddot, xdddot) in; the two valve commands (V, in [0, 10]) out.
     ///
     /// Non-finite inputs do not raise: the controller centres the valves
-    /// and reports a `fault` in `diagnostics`.
+    /// and reports a `fault` in `diagnostics`. A finite pressure below
+    /// 1e4 Pa (0.1 bar absolute) raises ValueError: pressures are absolute
+    /// pascals, and such a value is a unit error (bar, or gauge).
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -457,6 +489,7 @@ impl PyController {
         reference: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let m = extract_measurement(measurement, self.supply)?;
+        check_pressure_units(&m)?;
         let r = extract_reference(reference)?;
         let u = self.ctrl.step(&m, &r);
         if let AnyController::Pid(_) = &self.ctrl {

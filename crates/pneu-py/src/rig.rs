@@ -244,10 +244,27 @@ impl PyRig {
         })
     }
 
-    /// Advance one period `ts` with valve commands `u` (V, one per axis);
-    /// commands are clamped to the valve's range and NaN centres the valve.
+    /// Advance one period `ts` with valve commands `u` (V, one per axis,
+    /// inside the valve's range [0, 10] V). A non-finite command or one
+    /// outside the range raises ValueError naming the axis (the Rust rig
+    /// itself clamps and centres on NaN; from Python such a command is a
+    /// caller's mistake).
     fn step(&mut self, u: &Bound<'_, PyAny>) -> PyResult<()> {
         let u = axes(u, "commands")?;
+        let v = self.rig.config().model.valve;
+        for (i, x) in u.iter().enumerate() {
+            if !x.is_finite() {
+                return Err(value_error(format!(
+                    "commands[{i}] = {x}: a valve command must be finite"
+                )));
+            }
+            if *x < v.command_min - 1e-9 || *x > v.command_max + 1e-9 {
+                return Err(value_error(format!(
+                    "commands[{i}] = {x} V is outside the valve's range [{}, {}] V",
+                    v.command_min, v.command_max
+                )));
+            }
+        }
         self.rig.step(&Vector2::from(u));
         Ok(())
     }

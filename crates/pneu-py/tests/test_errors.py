@@ -149,3 +149,25 @@ def test_divergence_is_reported_not_raised():
     assert res.outcome["status"] == "diverged" and "end stop" in res.outcome["reason"]
     assert res.metrics() == {} and res.to_json()["metrics"] is None
     assert len(res) >= 1
+
+
+def test_unit_and_range_mistakes_raise_naming_the_field():
+    ctrl = pneu.Controller()
+    m = {"x": [0.0, 0.0], "xdot": [0.0, 0.0], "pa": [5.0, 5.0], "pb": [5e5, 5e5]}
+    with pytest.raises(ValueError, match=r"pa\[0\] = 5.*absolute, in Pa"):
+        ctrl.step(m, (0.0, 0.0, 0.0, 0.0))
+    assert ctrl.steps == 0
+    # NaN stays a reported fault, not an exception.
+    m["pa"] = [math.nan, 5e5]
+    ctrl.step(m, (0.0, 0.0, 0.0, 0.0))
+    assert ctrl.diagnostics["fault"] is not None
+    rig = pneu.Rig()
+    with pytest.raises(ValueError, match=r"commands\[0\] = NaN: .*finite"):
+        rig.step([math.nan, 5.0])
+    with pytest.raises(ValueError, match=r"commands\[1\] = 20.*outside the valve's range"):
+        rig.step([5.0, 20.0])
+    assert rig.steps == 0
+    with pytest.raises(ValueError, match="frequency_hz"):
+        pneu.Trajectory.sine(0.1, -0.5)
+    with pytest.raises(ValueError, match="outside the stroke"):
+        pneu.simulate(pneu.Trajectory.sine(0.3, 0.25), duration=3.0, settle=1.0)
