@@ -1144,7 +1144,6 @@ pub fn run_suite<'py>(
     axes: usize,
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Vec<PyRunResult>> {
-    let mut reporter = crate::analysis::Reporter::new(py, progress, "runs")?;
     let ts = check_ts(ts)?;
     let axes = axes_arg(axes)?;
     let seed = match seed {
@@ -1192,14 +1191,7 @@ pub fn run_suite<'py>(
             });
         }
     }
-    let results = crate::analysis::interruptible(py, &mut reporter, move |hooks| {
-        runner::run_all(&jobs, |done, total, _| {
-            if let Some(p) = &hooks.progress {
-                p(done, total);
-            }
-        })
-    })?;
-    Ok(results.into_iter().map(PyRunResult::from_runner).collect())
+    run_batch(py, jobs, progress)
 }
 
 /// Run many closed loops in parallel on all cores, without the GIL: `runs`
@@ -1278,6 +1270,16 @@ pub fn simulate_many<'py>(
             ))
         })?);
     }
+    run_batch(py, jobs, progress)
+}
+
+/// `runner::run_all` on all cores without the GIL, interruptible, with
+/// progress (the batch behind `run_suite` and `simulate_many`).
+fn run_batch<'py>(
+    py: Python<'py>,
+    jobs: Vec<RunOptions>,
+    progress: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Vec<PyRunResult>> {
     let mut reporter = crate::analysis::Reporter::new(py, progress, "runs")?;
     let results = crate::analysis::interruptible(py, &mut reporter, move |hooks| {
         runner::run_all(&jobs, |done, total, _| {
