@@ -31,7 +31,9 @@
 #    instructions per controller period <= PNEU_FW_BUDGET (default 10000). Instruction counts
 #    under -icount are deterministic for a given binary.
 #
-# Environment: PNEU_PERIODS (controller periods, default 10000 = 10 s; the
+# Environment: PNEU_PERIODS_10KHZ (periods of the 10 kHz run, default 30000
+# = 3 s; its metrics ignore the first 10000), PNEU_PERIODS (controller
+# periods, default 10000 = 10 s; the
 # metrics ignore the first 2000), PNEU_FW_BUDGET, PNEU_FW_TIMEOUT (s, 120).
 # Exit status: 0 on success, 1 on firmware failure, mismatch or budget.
 set -euo pipefail
@@ -133,7 +135,8 @@ compare_lines() {   # $1: the line prefix (a grep pattern), $2: label
 }
 compare_lines 'metrics f32:' "DIARC"
 compare_lines 'metrics f32 extended:' "extended controller"
-say "firmware and host metrics agree bit for bit (DIARC and the extended controller)"
+compare_lines 'metrics f32 10khz:' "DIARC at 10 kHz"
+say "firmware and host metrics agree bit for bit (DIARC, the extended controller, DIARC at 10 kHz)"
 
 # ---- 5. instruction counts --------------------------------------------------------
 grep '^instructions\|^calibration\|^footprint\|^stack' "$OUT/firmware.out"
@@ -149,3 +152,12 @@ if [ "$ext_avg" -gt "$BUDGET" ]; then
     die "extended controller: $ext_avg instructions per period on average, budget $BUDGET"
 fi
 say "extended controller: $ext_avg instructions per period on average (budget $BUDGET)"
+ctrl10="$(sed -n 's/^instructions controller 10khz: avg=\([0-9]*\)\..*/\1/p' "$OUT/firmware.out")"
+[ -n "$ctrl10" ] || die "no 10 kHz controller instruction count"
+# 0.1 ms at 168 MHz = 16,800 cycles. Instructions are not cycles: with the
+# call mix of firmware/tools/mix.py (about 70 vdiv.f32 at 14 cycles, loads
+# and taken branches at 2) a period costs 1.3-1.7 cycles per instruction.
+if [ "$ctrl10" -gt 16800 ]; then
+    die "10 kHz: controller $ctrl10 instructions per period, more than the 16800 cycles of a 168 MHz 0.1 ms period"
+fi
+say "10 kHz: controller $ctrl10 instructions per period = $((ctrl10 * 100 / 16800)) % of the 16800 cycles of a 0.1 ms period at 168 MHz (at 1.3-1.7 cycles per instruction: $((ctrl10 * 130 / 16800))-$((ctrl10 * 170 / 16800)) % of the period)"

@@ -34,16 +34,16 @@ step "no_std build of the core crates for thumbv7em-none-eabihf"
 cargo build --release -p pneu-model -p rlse -p diarc -p pneu-sim --target thumbv7em-none-eabihf
 
 step "cargo package (core crates)"
-# The publishable crates, packaged together (cargo resolves diarc's
-# dependencies on pneu-model and rlse through a local overlay of the other
-# two) and each built from its .crate contents. A clean checkout (CI) needs
+# The publishable crates, packaged together (cargo resolves the path
+# dependencies between them through a local overlay of the others)
+# and each built from its .crate contents. A clean checkout (CI) needs
 # no flag; a working tree with uncommitted changes packages them as they are.
 package_flags=()
 if [ -n "$(git status --porcelain 2>/dev/null)" ]; then
   echo "(uncommitted changes in the working tree: --allow-dirty)"
   package_flags+=(--allow-dirty)
 fi
-cargo package -p pneu-model -p rlse -p diarc ${package_flags[@]+"${package_flags[@]}"}
+cargo package -p pneu-fpu -p pneu-model -p rlse -p diarc ${package_flags[@]+"${package_flags[@]}"}
 
 if [ -f tests/soak.rs ]; then
   step "soak: one simulated hour, release build"

@@ -376,14 +376,15 @@ fn summarize(b: &Blocked, bound: f64) -> BlockedSummary {
 /// 2 mm (6-7 ms after the block at 0.3 m/s); cylinder 1 then needs another
 /// 13-17 ms and 2-4 mm to brake (the chamber pressures reverse at the
 /// valve's full opening), so its peak distance from cylinder 2 depends on
-/// the phase of the bang-bang pressure loop at the block: with seed 1 it is
-/// 4.3 mm, over seeds 1-6 4.2-6.4 mm (printed). It then waits 1-3 mm from
-/// cylinder 2 until the release.
+/// the phase of the bang-bang pressure loop at the block: over seeds 1-6
+/// 4.2-6.4 mm (printed; asserted: each below 7 mm, the median below 5 mm).
+/// It then waits 1-3 mm from cylinder 2 until the release.
 #[test]
 fn blocked_cylinder_2_makes_cylinder_1_wait_and_both_resume() {
     let cfg = DiarcConfig::<f64, 2>::paper();
     let bound = cfg.supervisor.hold_above;
     let mut z_with = 0.0;
+    let mut peaks = Vec::new();
     for seed in 1..=6 {
         let b = blocked_run(cfg, true, seed);
         let s = summarize(&b, bound);
@@ -410,9 +411,9 @@ fn blocked_cylinder_2_makes_cylinder_1_wait_and_both_resume() {
             s.sync
         );
         if seed == 1 {
-            assert!(s.peak < 5e-3, "peak {:e}", s.peak);
             z_with = b.z_at_release;
         }
+        peaks.push(s.peak);
         assert!(s.reaction <= 8);
         assert!(s.peak < 7e-3, "seed {seed}: peak {:e}", s.peak);
         assert!(s.wait_max < 5e-3, "seed {seed}: wait {:e}", s.wait_max);
@@ -423,6 +424,16 @@ fn blocked_cylinder_2_makes_cylinder_1_wait_and_both_resume() {
             s.sync
         );
     }
+
+    // The peak depends on the phase of the bang-bang loop at the block
+    // (chaotic): judged by its median over the seeds.
+    peaks.sort_by(f64::total_cmp);
+    let median = (peaks[2] + peaks[3]) / 2.0;
+    println!(
+        "peak |x1 - x2| over seeds 1-6: median {:.2} mm",
+        median * 1e3
+    );
+    assert!(median < 5e-3, "median peak {median:e}");
 
     // Without the supervisor cylinder 1 runs away from the blocked one.
     let free = blocked_run(cfg, false, 1);

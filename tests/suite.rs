@@ -90,24 +90,37 @@ fn sine_half_hertz_peaks_stay_in_their_measured_band() {
     assert!(m.l2_e[0] < 0.4 && m.l2_e[1] < 0.4, "{:?}", m.l2_e);
 }
 
+/// The paper's law under the load steps is a stick-slip loop that falls
+/// into limit cycles: its L2[sigma] varies by 2x from seed to seed
+/// (docs/model.md, erratum on chaotic peaks), so coupled and uncoupled are
+/// compared by their medians over seeds 1-8, not on one seed (measured:
+/// whole run 0.84 vs 0.92 mm, load phase 1.49 vs 1.69 mm; on single seeds
+/// either can win).
 #[test]
 fn cross_coupling_lowers_the_synchronization_error_under_a_load_step() {
-    let coupled = run(&opts("disturbance", ControllerKind::Diarc))
-        .metrics
-        .unwrap();
-    let uncoupled = run(&opts("disturbance", ControllerKind::DiarcUncoupled))
-        .metrics
-        .unwrap();
-    let (lc, lu) = (
-        coupled.load_phase.clone().unwrap(),
-        uncoupled.load_phase.clone().unwrap(),
-    );
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2 - 1] + v[v.len() / 2]) / 2.0
+    };
+    let over_seeds = |kind: ControllerKind| {
+        let (mut whole, mut load) = (Vec::new(), Vec::new());
+        for seed in 1..=8 {
+            let mut o = opts("disturbance", kind);
+            o.seed = seed;
+            let m = run(&o).metrics.unwrap();
+            whole.push(m.l2_sigma);
+            load.push(m.load_phase.clone().unwrap().l2_sigma_mm);
+        }
+        println!("{kind:?}: L2[sigma] {whole:.3?}, load phase {load:.3?}");
+        (median(whole), median(load))
+    };
+    let (cw, cl) = over_seeds(ControllerKind::Diarc);
+    let (uw, ul) = over_seeds(ControllerKind::DiarcUncoupled);
     println!(
-        "disturbance: L2[sigma] {:.3} coupled vs {:.3} uncoupled; load phase {:.3} vs {:.3}",
-        coupled.l2_sigma, uncoupled.l2_sigma, lc.l2_sigma_mm, lu.l2_sigma_mm
+        "disturbance, median over seeds 1-8: L2[sigma] {cw:.3} coupled vs {uw:.3} uncoupled; load phase {cl:.3} vs {ul:.3}"
     );
-    assert!(coupled.l2_sigma < uncoupled.l2_sigma);
-    assert!(lc.l2_sigma_mm < lu.l2_sigma_mm);
+    assert!(cw < uw);
+    assert!(cl < ul);
     // On the sines coupling changes little: both axes already track closely.
     let s_c = run(&opts("sine-0.25", ControllerKind::Diarc))
         .metrics

@@ -47,6 +47,16 @@ const PERIODS: u32 = match option_env!("PNEU_PERIODS") {
     None => LoopSetup::FIRMWARE.periods,
 };
 
+/// Periods of the 10 kHz run: `PNEU_PERIODS_10KHZ` at build time, else
+/// [`LoopSetup::FIRMWARE_10KHZ`]'s 30 000 (3 s).
+const PERIODS_10KHZ: u32 = match option_env!("PNEU_PERIODS_10KHZ") {
+    Some(s) => parse_u32(s),
+    None => LoopSetup::FIRMWARE_10KHZ.periods,
+};
+
+/// Cycles of one 0.1 ms period of a 168 MHz Cortex-M4F.
+const CYCLES_10KHZ: u64 = 16_800;
+
 const fn parse_u32(s: &str) -> u32 {
     let b = s.as_bytes();
     assert!(!b.is_empty(), "PNEU_PERIODS must be a decimal number");
@@ -389,6 +399,37 @@ fn main() -> ! {
         INSTRUCTIONS_PER_TICK
     );
     line.flush();
+    // The 10 kHz loop: DIARC with the paper's gains at Ts = 0.1 ms against
+    // the rig at 0.1 ms.
+    let setup10 = LoopSetup::FIRMWARE_10KHZ.with_periods(PERIODS_10KHZ);
+    let mut probe10 = SysTickProbe {
+        start: 0,
+        stats: [Stat::ZERO; 5],
+    };
+    let m10 = match run_paper_sine::<f32, _>(&setup10, &mut probe10) {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(line, "configuration error (10 kHz): {e}");
+            line.flush();
+            fail("configuration error")
+        }
+    };
+    let _ = write_metrics_tagged(&mut line, " 10khz", &setup10, &m10);
+    let _ = line.write_str("\n");
+    line.flush();
+    let st = &probe10.stats[slot(Section::Controller)];
+    let avg = st.avg_tenths();
+    let _ = writeln!(
+        line,
+        "instructions controller 10khz: avg={}.{} max={} per period (n={}, 1 tick = {} instructions); {} cycles per 0.1 ms period at 168 MHz",
+        avg / 10,
+        avg % 10,
+        st.max as u64 * INSTRUCTIONS_PER_TICK,
+        st.count,
+        INSTRUCTIONS_PER_TICK,
+        CYCLES_10KHZ
+    );
+    line.flush();
     let _ = writeln!(line, "stack peak: {} bytes", stack_peak());
     line.flush();
     libm_costs(&mut line);
@@ -396,7 +437,7 @@ fn main() -> ! {
     let sane = |m: &pneu_sim::LoopMetrics<f32>| {
         m.is_finite() && m.samples > 0 && m.rms_e1 < 5e-3 && m.rms_e2 < 5e-3 && m.rms_sigma < 5e-3
     };
-    let ok = (100..=101).contains(&calibration) && sane(&metrics) && sane(&ext);
+    let ok = (100..=101).contains(&calibration) && sane(&metrics) && sane(&ext) && sane(&m10);
     if ok {
         debug::exit(debug::EXIT_SUCCESS);
     } else {

@@ -244,6 +244,7 @@ pub unsafe extern "C" fn pneu_metrics_init(
         seed: r.seed,
         periods: 0,
         settle_periods,
+        period_us: 1_000,
     };
     let valve = r.rig.config().model.valve;
     let msetup = MetricsSetup {
@@ -400,6 +401,7 @@ pub unsafe extern "C" fn pneu_metrics_write(
         seed: m.seed,
         periods: s.periods,
         settle_periods: m.settle_periods,
+        period_us: 1_000,
     };
     let mut w = Buf { buf: out, len: 0 };
     if write_metrics(&mut w, &setup, &s).is_err() {

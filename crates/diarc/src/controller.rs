@@ -15,6 +15,7 @@ use crate::trajectory::{Reference, Trajectory};
 use nalgebra::{RealField, SVector, Vector3};
 use pneu_model::{
     convert as c, known_pressure_term, ChamberConditions, FlowLaw, Measurement, PathCoefficients,
+    PolytropicLaw,
 };
 use rlse::{RegressorFilter, Rls};
 
@@ -237,6 +238,8 @@ pub struct Diarc<T: RealField + Copy, const N: usize> {
     pub(crate) inv_mass: T,
     /// The orifice law with its constants evaluated once (C1 costs a pow).
     pub(crate) flow_law: FlowLaw<T>,
+    /// Eq. 6 with its constants evaluated once.
+    polytropic: PolytropicLaw<T>,
     bounds: Bounds<T>,
 }
 
@@ -372,6 +375,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             inv_area: T::one() / cfg.model.cylinder.area,
             inv_mass: T::one() / cfg.model.mass,
             flow_law: cfg.model.gas.flow_law(),
+            polytropic: PolytropicLaw::new(cfg.model.gas.t_supply, cfg.model.polytropic_exponent),
             bounds: Bounds::new(
                 &cfg.limits,
                 cfg.model.cylinder.half_stroke(),
@@ -429,8 +433,9 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     /// axis.
     pub fn conditions(&self, m: &Measurement<T, N>) -> [ChamberConditions<T>; N] {
         core::array::from_fn(|i| {
-            ChamberConditions::from_measurement(
+            ChamberConditions::with_law(
                 &self.cfg.model,
+                &self.polytropic,
                 m.x[i],
                 m.xdot[i],
                 m.pa[i],
@@ -479,9 +484,11 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let known_rate = SVector::<T, N>::from_fn(|i, _| {
             paths[i].load_flow(&model.valve.open_port_areas(state.u_prev[i])) + f_p[i]
         });
+        let shapes = self.coulomb_shapes(&m.xdot, reference);
         let inputs: [EstimatorInput<T>; N] = core::array::from_fn(|i| EstimatorInput {
             x: m.x[i],
             xdot: m.xdot[i],
+            coulomb_shape: shapes.measured[i],
             p_load: p_load[i],
             known_rate: known_rate[i],
         });
@@ -500,8 +507,9 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let theta2 = state.theta2();
 
         // Step 1.
-        let demand =
-            self.load_pressure_demand(&m.x, &m.xdot, &theta1, &state.dc1, &state.z, reference);
+        let demand = self.load_pressure_demand(
+            &m.x, &m.xdot, &theta1, &state.dc1, &state.z, reference, &shapes,
+        );
         let err = demand.errors;
         // Anti-windup: which axes are stalled, and in which direction (from
         // the previous commands, this velocity and this E).
@@ -529,6 +537,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             &theta1_rate,
             &dc1_rate,
             reference,
+            &shapes,
         );
         // Step 2.
         let flow = self.load_flow_demand(
@@ -549,13 +558,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         }
         // Step 3.
         let mut valve = self.valve_command(&flow.q_ld, &paths);
-        let u_unclamped = SVector::<T, N>::from_fn(|i, _| {
-            let o = model.valve.offset_for_area(valve.area[i]);
-            match valve.direction[i] {
-                ValveDirection::TowardsA => model.valve.centre + o,
-                ValveDirection::TowardsB => model.valve.centre - o,
-            }
-        });
+        let u_unclamped = valve.u_unclamped;
         for i in 0..N {
             if valve.invalid[i] {
                 valve.u[i] = cfg.fault_policy.safe_command[i];

@@ -35,7 +35,6 @@
 //! channels restart at rest.
 
 use nalgebra::{RealField, Vector1, Vector3};
-use pneu_model::smooth_sign;
 use rlse::{FilterState, RegressorFilter, Rls};
 
 /// What the estimator of one axis is fed in one period.
@@ -45,6 +44,9 @@ pub struct EstimatorInput<T> {
     pub x: T,
     /// Velocity xd, m/s.
     pub xdot: T,
+    /// S_f(xd), the smooth Coulomb shape of the regressor (computed once
+    /// per period by the controller; [`pneu_model::smooth_sign`]).
+    pub coulomb_shape: T,
     /// Load pressure pL = pa - pb, Pa.
     pub p_load: T,
     /// The known part of the load-pressure rate, q_L + F_p, Pa/s (q_L from
@@ -56,6 +58,7 @@ impl<T: RealField + Copy> EstimatorInput<T> {
     fn is_finite(&self) -> bool {
         self.x.is_finite()
             && self.xdot.is_finite()
+            && self.coulomb_shape.is_finite()
             && self.p_load.is_finite()
             && self.known_rate.is_finite()
     }
@@ -124,7 +127,7 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         }
         self.x = FilterState::at_rest(input.x);
         self.p_load = FilterState::at_rest(input.p_load);
-        self.friction = FilterState::at_rest(smooth_sign(input.xdot));
+        self.friction = FilterState::at_rest(input.coulomb_shape);
         self.one = FilterState::at_rest(T::one());
         self.flow = FilterState::at_rest(input.known_rate);
     }
@@ -159,8 +162,13 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         }
         filter.step(&mut self.x, input.x);
         filter.step(&mut self.p_load, input.p_load);
-        filter.step(&mut self.friction, smooth_sign(input.xdot));
-        filter.step(&mut self.one, T::one());
+        filter.step(&mut self.friction, input.coulomb_shape);
+        // The constant channel is at rest from `start` on (`at_rest(1)`),
+        // where a step is the identity bit for bit: it is only stepped
+        // when it is not (never started).
+        if self.one != FilterState::at_rest(T::one()) {
+            filter.step(&mut self.one, T::one());
+        }
         filter.step(&mut self.flow, input.known_rate);
         let ok = self.x.is_finite()
             && self.p_load.is_finite()

@@ -10,8 +10,8 @@ use crate::trajectory::Reference;
 use nalgebra::{RealField, SVector, Vector3};
 
 pub use crate::terms::{
-    LoadFlowDemand, LoadFlowTerms, LoadPressureDemand, LoadPressureRate, LoadPressureTerms,
-    SyncErrors, ValveDemand, ValveDirection,
+    CoulombShapes, LoadFlowDemand, LoadFlowTerms, LoadPressureDemand, LoadPressureRate,
+    LoadPressureTerms, SyncErrors, ValveDemand, ValveDirection,
 };
 use pneu_model::{smooth_sign, smooth_sign_derivative, PathCoefficients};
 
@@ -44,11 +44,42 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
 
     /// phi1^T theta1_hat per axis, phi1 = [-xd, -S_f(xd), 1] (E1).
     pub fn model_force(xdot: &SVector<T, N>, theta1: &[Vector3<T>; N]) -> SVector<T, N> {
+        Self::shaped_model_force(xdot, &xdot.map(smooth_sign), theta1)
+    }
+
+    /// [`Diarc::model_force`] with `S_f(xd)` given (`shape`).
+    fn shaped_model_force(
+        xdot: &SVector<T, N>,
+        shape: &SVector<T, N>,
+        theta1: &[Vector3<T>; N],
+    ) -> SVector<T, N> {
         SVector::from_fn(|i, _| {
             let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
-            let v = xdot[i];
-            -v * th.x - smooth_sign(v) * th.y + th.z
+            -xdot[i] * th.x - shape[i] * th.y + th.z
         })
+    }
+
+    /// S_f of the measured and of the compensation velocity, evaluated once
+    /// per period (each is an `atan`; the law and the estimator use them
+    /// four times per axis).
+    pub fn coulomb_shapes(
+        &self,
+        xdot: &SVector<T, N>,
+        reference: &Reference<T>,
+    ) -> CoulombShapes<T, N> {
+        let measured = xdot.map(smooth_sign);
+        let (compensation_velocity, compensation) = match self.opts.compensation_velocity {
+            CompensationVelocity::Measured => (*xdot, measured),
+            CompensationVelocity::Desired => (
+                SVector::repeat(reference.xdot),
+                SVector::repeat(smooth_sign(reference.xdot)),
+            ),
+        };
+        CoulombShapes {
+            measured,
+            compensation_velocity,
+            compensation,
+        }
     }
 
     /// The model force in xdd_hat = (A pL + f) / M: `phi1^T theta1_hat` at
@@ -58,6 +89,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     fn model_force_for_acceleration(
         &self,
         xdot: &SVector<T, N>,
+        shapes: &CoulombShapes<T, N>,
         theta1: &[Vector3<T>; N],
         reference: &Reference<T>,
     ) -> SVector<T, N> {
@@ -67,7 +99,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
                 -xdot[i] * th.x + th.z
             })
         } else {
-            Self::model_force(xdot, theta1)
+            Self::shaped_model_force(xdot, &shapes.measured, theta1)
         }
     }
 
@@ -86,7 +118,8 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
 
     /// Step 1 (Eqs. 19, 23, 24, 28; E2, E7): the desired load pressure as a
     /// pure function of the measured `x`, `xdot`, the estimates `theta1`
-    /// (one per axis), `dc1` = dc1_hat, the integral `z` = Z and the
+    /// (one per axis), `dc1` = dc1_hat, the integral `z` = Z, the
+    /// reference and `shapes` = [`Diarc::coulomb_shapes`] of `xdot` and the
     /// reference.
     ///
     /// ```text
@@ -95,6 +128,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     /// A p_Lds1 = -K_p∘r
     /// A p_Lds2 = -(h1^2 / (4 eta1))∘r
     /// ```
+    #[allow(clippy::too_many_arguments)]
     pub fn load_pressure_demand(
         &self,
         x: &SVector<T, N>,
@@ -103,6 +137,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         dc1: &SVector<T, N>,
         z: &SVector<T, N>,
         reference: &Reference<T>,
+        shapes: &CoulombShapes<T, N>,
     ) -> LoadPressureDemand<T, N> {
         let c = &self.cfg;
         let errors = self.sync_errors(x, xdot, z, reference);
@@ -112,8 +147,11 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let accel = (-c.beta.component_mul(&g_ed) - c.lambda.component_mul(&errors.e_c_dot))
             .add_scalar(reference.xddot)
             * m;
-        let v_comp = self.compensation_velocity(xdot, reference);
-        let model = (-Self::model_force(&v_comp, theta1) + accel
+        let model = (-Self::shaped_model_force(
+            &shapes.compensation_velocity,
+            &shapes.compensation,
+            theta1,
+        ) + accel
             - c.k_sigma.component_mul(&c.coupling.back(&errors.sigma)))
             * inv_a;
         let terms = LoadPressureTerms {
@@ -132,7 +170,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     /// docs/model.md §4.3: the calculable derivative of p_Ld, with the unknown
     /// acceleration replaced by xdd_hat = (A pL + phi1^T theta1_hat) / M,
     /// the estimator rate `theta1_rate` and the compensation rate
-    /// `dc1_rate`. With K_r = K_p + h1^2/(4 eta1), G = T^T T and
+    /// `dc1_rate` (`shapes` = [`Diarc::coulomb_shapes`]). With K_r = K_p + h1^2/(4 eta1), G = T^T T and
     /// edd_hat = xdd_hat - xdd_d:
     ///
     /// ```text
@@ -151,6 +189,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         theta1_rate: &[Vector3<T>; N],
         dc1_rate: &SVector<T, N>,
         reference: &Reference<T>,
+        shapes: &CoulombShapes<T, N>,
     ) -> LoadPressureRate<T, N> {
         let c = &self.cfg;
         let a = c.model.cylinder.area;
@@ -162,13 +201,14 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let e_c_dot = e_dot
             + c.beta
                 .component_mul(&(c.coupling.back(&c.coupling.sync_error(&e))));
-        let xddot_hat = (p_load * a + self.model_force_for_acceleration(xdot, theta1, reference))
+        let xddot_hat = (p_load * a
+            + self.model_force_for_acceleration(xdot, shapes, theta1, reference))
             * self.inv_mass;
         let e_ddot = xddot_hat.add_scalar(-reference.xddot);
         // d/dt (phi1^T theta1_hat) through the compensation velocity (xd
         // with the model acceleration xdd_hat, or xd_d with the known
         // xdd_d), and phi1^T thetadot1_hat.
-        let v_comp = self.compensation_velocity(xdot, reference);
+        let v_comp = &shapes.compensation_velocity;
         let measured = self.opts.compensation_velocity == CompensationVelocity::Measured;
         let phi_dot_theta = SVector::<T, N>::from_fn(|i, _| {
             let th = theta1.get(i).copied().unwrap_or_else(Vector3::zeros);
@@ -179,7 +219,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             };
             (-th.x - th.y * smooth_sign_derivative(v_comp[i])) * accel
         });
-        let phi_theta_dot = Self::model_force(&v_comp, theta1_rate);
+        let phi_theta_dot = Self::shaped_model_force(v_comp, &shapes.compensation, theta1_rate);
         let beta_g_ed = c.beta.component_mul(&g_ed);
         let accel = (-c.beta.component_mul(&(g * e_ddot))
             - c.lambda.component_mul(&(e_ddot + beta_g_ed)))
@@ -253,6 +293,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         let zero = T::zero();
         let mut out = ValveDemand {
             u: SVector::repeat(valve.centre),
+            u_unclamped: SVector::repeat(valve.centre),
             area: SVector::zeros(),
             direction: [ValveDirection::TowardsA; N],
             invalid: [false; N],
@@ -285,7 +326,8 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             };
             out.area[i] = area;
             let offset = valve.offset_for_area(area);
-            out.u[i] = valve.clamp_command(valve.centre + sign * offset);
+            out.u_unclamped[i] = valve.centre + sign * offset;
+            out.u[i] = valve.clamp_command(out.u_unclamped[i]);
         }
         out
     }

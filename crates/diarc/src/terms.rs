@@ -6,6 +6,19 @@
 
 use nalgebra::{RealField, SVector};
 
+/// The smooth Coulomb shape S_f(v) = (2/pi) atan(1000 v) of the velocities
+/// the law uses in one period, evaluated once ([`crate::Diarc::coulomb_shapes`]).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct CoulombShapes<T: RealField + Copy, const N: usize> {
+    /// S_f(xd) of the measured velocity (the estimator's regressor, xdd_hat).
+    pub measured: SVector<T, N>,
+    /// The velocity of Step 1's model compensation (measured, or the
+    /// reference's with desired compensation).
+    pub compensation_velocity: SVector<T, N>,
+    /// S_f of it.
+    pub compensation: SVector<T, N>,
+}
+
 /// The errors of docs/model.md §3 (Eqs. 12-15).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct SyncErrors<T: RealField + Copy, const N: usize> {
@@ -121,6 +134,8 @@ pub enum ValveDirection {
 pub struct ValveDemand<T: RealField + Copy, const N: usize> {
     /// Command u, V, clamped to the valve's range ([0, 10] V).
     pub u: SVector<T, N>,
+    /// The command before the clamp, `u0 +- u_map^-1(A_v)`, V.
+    pub u_unclamped: SVector<T, N>,
     /// Effective area demanded of the open paths, m^2, before the valve map
     /// and the clamp (it can exceed the full opening). A demand the model
     /// cannot size (zero or non-finite denominator) is reported as the full

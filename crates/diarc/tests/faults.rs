@@ -235,10 +235,13 @@ fn law_with_held_states(
     let f_p = SVector::<f64, 2>::from_fn(|i, _| known_pressure_term(model, &cond[i]));
     let p_load = m.pa - m.pb;
     let theta1 = s.theta1();
-    let demand = d.load_pressure_demand(&m.x, &m.xdot, &theta1, s.dc1(), s.integral(), r);
+    let shapes = d.coulomb_shapes(&m.xdot, r);
+    let demand = d.load_pressure_demand(&m.x, &m.xdot, &theta1, s.dc1(), s.integral(), r, &shapes);
     let dc1_rate = projected_rates(s.dc1(), &demand.errors.r, &cfg.gamma_c1, &cfg.dc1_max);
     let zero = [nalgebra::Vector3::zeros(); 2];
-    let rate = d.load_pressure_rate(&m.x, &m.xdot, &p_load, &theta1, &zero, &dc1_rate, r);
+    let rate = d.load_pressure_rate(
+        &m.x, &m.xdot, &p_load, &theta1, &zero, &dc1_rate, r, &shapes,
+    );
     let flow = d.load_flow_demand(
         &p_load,
         &demand.p_ld,

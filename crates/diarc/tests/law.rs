@@ -122,12 +122,22 @@ fn check_pdot_ldc(cfg: DiarcConfig<f64, 2>, opts: LawOptions<f64>) {
         let (z_end, dc_end) = integrate(&d, &tr, z_mid, dc_mid, t0, t0 + h, 50);
         let p_ld = |t: f64, z: &Vector2<f64>, dc: &Vector2<f64>| {
             let p = point(&d, t);
-            d.load_pressure_demand(&p.x, &p.xd, &p.theta, dc, z, &tr.at(t))
-                .p_ld
+            d.load_pressure_demand(
+                &p.x,
+                &p.xd,
+                &p.theta,
+                dc,
+                z,
+                &tr.at(t),
+                &d.coulomb_shapes(&p.xd, &tr.at(t)),
+            )
+            .p_ld
         };
         let fd = (p_ld(t0 + h, &z_end, &dc_end) - p_ld(t0 - h, &z_start, &dc_start)) / (2.0 * h);
         let p = point(&d, t0);
-        let dem = d.load_pressure_demand(&p.x, &p.xd, &p.theta, &dc_mid, &z_mid, &tr.at(t0));
+        let shapes = d.coulomb_shapes(&p.xd, &tr.at(t0));
+        let dem =
+            d.load_pressure_demand(&p.x, &p.xd, &p.theta, &dc_mid, &z_mid, &tr.at(t0), &shapes);
         assert!(dc_mid.amax() < 10.0, "dc1 must stay inside its bound here");
         let dc1_rate = d.config().gamma_c1.component_mul(&dem.errors.r);
         let rate = d.load_pressure_rate(
@@ -138,6 +148,7 @@ fn check_pdot_ldc(cfg: DiarcConfig<f64, 2>, opts: LawOptions<f64>) {
             &THETA_RATE.map(Vector3::from),
             &dc1_rate,
             &tr.at(t0),
+            &shapes,
         );
         // The model acceleration is exact on this motion.
         let m = motion(t0);

@@ -142,23 +142,47 @@ impl<T: RealField + Copy> FlowLaw<T> {
         }
     }
 
+    /// [`FlowLaw::mass_flux`] with `sqrt(T_u)` given instead of `T_u` (the
+    /// controller has it from [`crate::PolytropicLaw`]; saves a square root
+    /// per path).
+    #[inline]
+    pub fn mass_flux_root(&self, p_up: T, p_down: T, root_t_up: T) -> T {
+        if p_down > p_up {
+            -self.forward_flux_root(p_down, p_up, root_t_up)
+        } else {
+            self.forward_flux_root(p_up, p_down, root_t_up)
+        }
+    }
+
     /// The flow law for `p_up >= p_down`.
     fn forward_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
+        if !(t_up > T::zero()) {
+            return T::zero();
+        }
+        self.forward_flux_root(p_up, p_down, t_up.sqrt())
+    }
+
+    /// The flow law for `p_up >= p_down`, from `sqrt(T_u)`.
+    #[inline(always)]
+    fn forward_flux_root(&self, p_up: T, p_down: T, root_t_up: T) -> T {
         let zero = T::zero();
         // Guard clauses written so that NaN also lands on "no flow".
-        let valid =
-            p_up > zero && p_down >= zero && t_up > zero && p_up.is_finite() && t_up.is_finite();
+        let valid = p_up > zero
+            && p_down >= zero
+            && root_t_up > zero
+            && p_up.is_finite()
+            && root_t_up.is_finite();
         if !valid {
             return zero;
         }
         let one = T::one();
-        let choked = self.c1 * p_up / t_up.sqrt();
+        let choked = self.c1 * p_up / root_t_up;
         let ratio = p_down / p_up;
         if ratio <= self.critical_ratio {
             choked
         } else if ratio <= self.laminar_ratio {
             let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
-            choked * (one - q * q).max(zero).sqrt()
+            choked * crate::num::sqrt((one - q * q).max(zero))
         } else {
             choked * self.laminar_slope * (one - ratio).max(zero)
         }

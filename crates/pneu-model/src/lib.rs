@@ -82,10 +82,10 @@ pub use friction::{smooth_sign, smooth_sign_derivative};
 pub use gas::{FlowLaw, Gas};
 pub use measurement::Measurement;
 pub use model::PlantModel;
-pub use num::{c as convert, clamp};
+pub use num::{c as convert, clamp, sqrt};
 pub use pressure::{known_pressure_term, load_flow, ChamberConditions, PathCoefficients};
 pub use rig::{AxisSnapshot, AxisTruth, FrictionModel, Rig, RigConfig, Sensors, Thermodynamics};
-pub use thermo::{chamber_pressure_rate, polytropic_temperature};
+pub use thermo::{chamber_pressure_rate, polytropic_temperature, PolytropicLaw};
 pub use valve::{PortAreas, ValveMap};
 
 /// The scalar types the crate works with (f32 and f64).

@@ -2,6 +2,11 @@
 
 use nalgebra::RealField;
 
+/// `sqrt(x)`, correctly rounded, on the FPU where there is one
+/// ([`pneu_fpu::sqrt`]: `vsqrt.f32` on the Cortex-M4F, same bits as the
+/// host's).
+pub use pneu_fpu::sqrt;
+
 /// Convert an `f64` literal to the scalar type.
 #[inline]
 pub fn c<T: RealField + Copy>(x: f64) -> T {

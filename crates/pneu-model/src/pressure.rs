@@ -4,7 +4,7 @@
 
 use crate::gas::FlowLaw;
 use crate::model::PlantModel;
-use crate::thermo::polytropic_temperature;
+use crate::thermo::PolytropicLaw;
 use crate::valve::PortAreas;
 use nalgebra::RealField;
 
@@ -27,6 +27,12 @@ pub struct ChamberConditions<T> {
     pub ta: T,
     /// Chamber b temperature T_b, K.
     pub tb: T,
+    /// sqrt(T_a), sqrt(K) (for the orifice law).
+    pub root_ta: T,
+    /// sqrt(T_b), sqrt(K).
+    pub root_tb: T,
+    /// sqrt(T_s), sqrt(K).
+    pub root_ts: T,
     /// Chamber a volume V_a, m^3.
     pub va: T,
     /// Chamber b volume V_b, m^3.
@@ -44,17 +50,35 @@ impl<T: RealField + Copy> ChamberConditions<T> {
         pb: T,
         p_supply: T,
     ) -> Self {
-        let ts = model.gas.t_supply;
-        let n = model.polytropic_exponent;
+        let law = PolytropicLaw::new(model.gas.t_supply, model.polytropic_exponent);
+        Self::with_law(model, &law, x, xdot, pa, pb, p_supply)
+    }
+
+    /// The same with Eq. 6's constants evaluated beforehand (hot loops).
+    #[inline]
+    pub fn with_law(
+        model: &PlantModel<T>,
+        law: &PolytropicLaw<T>,
+        x: T,
+        xdot: T,
+        pa: T,
+        pb: T,
+        p_supply: T,
+    ) -> Self {
         let (va, vb) = model.cylinder.volumes(x);
+        let (ta, root_ta) = law.temperature_and_root(pa, p_supply);
+        let (tb, root_tb) = law.temperature_and_root(pb, p_supply);
         Self {
             x,
             xdot,
             pa,
             pb,
             p_supply,
-            ta: polytropic_temperature(pa, p_supply, ts, n),
-            tb: polytropic_temperature(pb, p_supply, ts, n),
+            ta,
+            tb,
+            root_ta,
+            root_tb,
+            root_ts: law.sqrt_t_supply(),
             va,
             vb,
         }
@@ -95,10 +119,10 @@ impl<T: RealField + Copy> PathCoefficients<T> {
         let ts = g.t_supply;
         let p0 = g.p_exhaust;
         Self {
-            supply_a: grt * ts * law.mass_flux(k.p_supply, k.pa, ts) / k.va,
-            a_exhaust: grt * k.ta * law.mass_flux(k.pa, p0, k.ta) / k.va,
-            supply_b: grt * ts * law.mass_flux(k.p_supply, k.pb, ts) / k.vb,
-            b_exhaust: grt * k.tb * law.mass_flux(k.pb, p0, k.tb) / k.vb,
+            supply_a: grt * ts * law.mass_flux_root(k.p_supply, k.pa, k.root_ts) / k.va,
+            a_exhaust: grt * k.ta * law.mass_flux_root(k.pa, p0, k.root_ta) / k.va,
+            supply_b: grt * ts * law.mass_flux_root(k.p_supply, k.pb, k.root_ts) / k.vb,
+            b_exhaust: grt * k.tb * law.mass_flux_root(k.pb, p0, k.root_tb) / k.vb,
         }
     }
 

@@ -47,10 +47,30 @@ fn main() {
     line.clear();
     write_metrics_tagged(&mut line, " extended", &setup, &x).expect("format");
     println!("{line}");
+    let mut setup10 = LoopSetup::FIRMWARE_10KHZ;
+    if let Ok(p) = std::env::var("PNEU_PERIODS_10KHZ") {
+        match p.parse() {
+            Ok(p) => setup10 = setup10.with_periods(p),
+            Err(_) => {
+                eprintln!("PNEU_PERIODS_10KHZ must be a decimal number, got {p:?}");
+                std::process::exit(2);
+            }
+        }
+    }
+    let k = match run_paper_sine::<f32, _>(&setup10, &mut NoProbe) {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("configuration error: {e}");
+            std::process::exit(2);
+        }
+    };
+    line.clear();
+    write_metrics_tagged(&mut line, " 10khz", &setup10, &k).expect("format");
+    println!("{line}");
     line.clear();
     write_footprint(&mut line).expect("format");
     println!("{line}");
-    if !m.is_finite() || !x.is_finite() {
+    if !m.is_finite() || !x.is_finite() || !k.is_finite() {
         eprintln!("run did not complete with finite metrics");
         std::process::exit(1);
     }

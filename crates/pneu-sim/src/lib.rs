@@ -43,7 +43,7 @@ use diarc::trajectory::Sine;
 use diarc::{Controller, DiarcConfig, SyncController, Trajectory};
 use metrics::{MetricsCore, MetricsSetup};
 use nalgebra::RealField;
-use pneu_model::{convert as c, Rig};
+use pneu_model::{convert as c, Rig, RigConfig};
 
 /// Number of axes (the paper's two cylinders).
 pub const N: usize = 2;
@@ -57,6 +57,9 @@ pub struct LoopSetup {
     pub periods: u32,
     /// Periods at the start left out of the metrics.
     pub settle_periods: u32,
+    /// The sample period of the controller and the rig, microseconds
+    /// (1000: the paper's 1 ms; 100: a 10 kHz loop).
+    pub period_us: u32,
 }
 
 impl LoopSetup {
@@ -67,7 +70,23 @@ impl LoopSetup {
         seed: 1,
         periods: 10_000,
         settle_periods: 2_000,
+        period_us: 1_000,
     };
+
+    /// The 10 kHz loop (Ts = 0.1 ms): seed 1, 3 s (30 000 periods),
+    /// settling window 1 s, so the metrics cover t in [1 s, 3 s): half a
+    /// period of the 0.25 Hz sine, through its fastest part.
+    pub const FIRMWARE_10KHZ: Self = Self {
+        seed: 1,
+        periods: 30_000,
+        settle_periods: 10_000,
+        period_us: 100,
+    };
+
+    /// The sample period, s.
+    pub fn ts(&self) -> f64 {
+        self.period_us as f64 / 1e6
+    }
 
     /// The same run with another number of periods (the settling window
     /// stays).
@@ -78,12 +97,12 @@ impl LoopSetup {
 
     /// The settling window, s.
     pub fn settle_s(&self) -> f64 {
-        self.settle_periods as f64 * TS
+        self.settle_periods as f64 * self.ts()
     }
 
     /// The run's duration, s.
     pub fn duration_s(&self) -> f64 {
-        self.periods as f64 * TS
+        self.periods as f64 * self.ts()
     }
 }
 
@@ -158,28 +177,42 @@ impl<T: RealField + Copy> LoopMetrics<T> {
 }
 
 /// Run the DIARC controller (paper gains, N = 2) against
-/// `Rig::<T, 2>::paper_like().with_seed(setup.seed)` on the 0.25 Hz sine.
+/// `Rig::<T, 2>::paper_like().with_seed(setup.seed)` on the 0.25 Hz sine,
+/// both at the setup's period (`DiarcConfig::paper().with_ts(..)`: the
+/// law is continuous-time, its integrators are forward Euler and the
+/// regressor filter is discretized for that period, so the gains carry
+/// over; the rig takes its period too).
 ///
-/// Errors only if the paper configuration does not validate.
+/// Errors if the configuration does not validate (a zero `period_us`
+/// names `ts`).
 pub fn run_paper_sine<T: RealField + Copy, P: Probe>(
     setup: &LoopSetup,
     probe: &mut P,
 ) -> Result<LoopMetrics<T>, diarc::Error> {
-    let controller = Controller::<T, N>::new(DiarcConfig::paper())?;
-    let rig = Rig::<T, N>::paper_like().with_seed(setup.seed);
+    let ts: T = c(setup.ts());
+    let controller = Controller::<T, N>::new(DiarcConfig::paper().with_ts(ts))?;
+    let mut rig_config = RigConfig::paper_like();
+    rig_config.ts = ts;
+    let rig = Rig::<T, N>::new(rig_config, setup.seed).map_err(diarc::Error::Model)?;
     Ok(run_loop(controller, rig, &Sine::spec_025(), setup, probe))
 }
 
 /// Run the extended controller (`diarc::extended`,
 /// `ExtendedConfig::paper_like()`: the paper's gains with desired
 /// compensation, speed-gated estimation and integral action) in the same
-/// loop as [`run_paper_sine`].
+/// loop as [`run_paper_sine`], at 1 ms only (its stick and dwell timers
+/// count 1 ms periods).
 ///
-/// Errors only if the configuration does not validate.
+/// Errors if the configuration does not validate and, naming
+/// `period_us`, for any other period.
 pub fn run_extended_sine<T: RealField + Copy, P: Probe>(
     setup: &LoopSetup,
     probe: &mut P,
 ) -> Result<LoopMetrics<T>, diarc::Error> {
+    if setup.period_us != 1_000 {
+        // Its stick / dwell timers count 1 ms periods.
+        return Err(diarc::Error::OutOfRange("period_us"));
+    }
     let controller = Extended::<T, N>::paper_like()?;
     let rig = Rig::<T, N>::paper_like().with_seed(setup.seed);
     Ok(run_loop(controller, rig, &Sine::spec_025(), setup, probe))
@@ -203,14 +236,14 @@ where
 {
     let valve = rig.config().model.valve;
     let msetup = MetricsSetup {
-        ts: TS,
+        ts: setup.ts(),
         settle: setup.settle_s(),
         load_window: None,
         u_min: valve.command_min,
         u_max: valve.command_max,
     };
     let mut core = MetricsCore::<T, N>::new(msetup, &mut []);
-    let plan = Plan::plain(setup.periods as usize, TS);
+    let plan = Plan::plain(setup.periods as usize, setup.ts());
     let outcome = engine::run(
         &plan,
         |_, t| Ok::<_, core::convert::Infallible>(reference.at(c(t))),

@@ -42,7 +42,7 @@ fn check_sane<T: Into<f64> + Copy + core::fmt::Debug>(
     );
     let du: f64 = m.mean_abs_du.into();
     assert!((1.0..=2.0).contains(&du), "{name}: mean |du| {du} V");
-    let air_g_s = m.air.into() * 1e3 / (m.samples as f64 * pneu_sim::TS);
+    let air_g_s = m.air.into() * 1e3 / (m.samples as f64 * setup.ts());
     assert!(
         (20.0..=28.0).contains(&air_g_s),
         "{name}: air {air_g_s} g/s"
@@ -73,6 +73,44 @@ fn f32_and_f64_runs_are_sane_and_close() {
     s.clear();
     write_metrics(&mut s, &setup, &m32).unwrap();
     println!("{s}");
+}
+
+/// The 10 kHz loop: the paper's gains at Ts = 0.1 ms (the law is
+/// continuous-time; Z, dc1, dc2 are integrated by forward Euler and the
+/// regressor filter is discretized for the period) against the rig at
+/// 0.1 ms track as well as at 1 ms over the same window, t in [1 s, 3 s)
+/// of the 0.25 Hz sine, and stay sane: the gains carry over.
+#[test]
+fn ten_khz_loop_tracks_like_the_1_ms_loop() {
+    let fast = LoopSetup::FIRMWARE_10KHZ;
+    let slow = LoopSetup {
+        periods: 3_000,
+        settle_periods: 1_000,
+        ..LoopSetup::FIRMWARE
+    };
+    assert_eq!(fast.duration_s(), slow.duration_s());
+    assert_eq!(fast.settle_s(), slow.settle_s());
+    for seed in 1..=3 {
+        let f = run_paper_sine::<f64, _>(&LoopSetup { seed, ..fast }, &mut NoProbe).unwrap();
+        let s = run_paper_sine::<f64, _>(&LoopSetup { seed, ..slow }, &mut NoProbe).unwrap();
+        println!("seed {seed}\n 10 kHz {f:?}\n 1 kHz {s:?}");
+        assert!(f.completed && f.is_finite());
+        assert_eq!(f.samples, 20_000);
+        for (a, b, what) in [
+            (f.rms_e1, s.rms_e1, "rms e1"),
+            (f.rms_e2, s.rms_e2, "rms e2"),
+            (f.rms_sigma, s.rms_sigma, "rms sigma"),
+        ] {
+            println!("  {what}: 10 kHz {:.3} mm, 1 kHz {:.3} mm", a / MM, b / MM);
+            assert!(a < 1.25 * b, "seed {seed} {what}: 10 kHz {a} vs 1 kHz {b}");
+            assert!(a < 0.5 * MM, "seed {seed} {what}: {a}");
+        }
+        assert!(
+            f.max_sigma < 3.0 * MM,
+            "seed {seed}: max sigma {}",
+            f.max_sigma
+        );
+    }
 }
 
 #[test]

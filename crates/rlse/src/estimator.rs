@@ -1,7 +1,7 @@
 //! Recursive least squares with projection, rate limit and covariance bound
 //! (docs/model.md §5.2).
 
-use nalgebra::{convert, linalg::Cholesky, RealField, SMatrix, SVector};
+use nalgebra::{convert, RealField, SMatrix, SVector};
 
 use crate::error::{BadData, Error};
 
@@ -150,6 +150,9 @@ pub struct Rls<T, const P: usize> {
     cfg: RlsConfig<T, P>,
     /// ||thetadot_M||
     rate_limit_norm: T,
+    /// ||thetadot_M|| / (2 sqrt(P)): a rate whose largest component is at
+    /// most this cannot exceed the limit (exact shortcut of sat(.)).
+    unsaturated_below: T,
     /// delta (relative covariance floor)
     floor: T,
     theta: SVector<T, P>,
@@ -167,9 +170,12 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
             _ => return Err(Error::NonFinite("rate_limit")),
         };
         let floor = convert::<f64, T>(FLOOR_EPS) * machine_epsilon::<T>();
+        let unsaturated_below =
+            rate_limit_norm / (convert::<f64, T>(2.0) * convert::<f64, T>(P as f64).sqrt());
         Ok(Self {
             cfg,
             rate_limit_norm,
+            unsaturated_below,
             floor,
             theta: cfg.theta0,
             gamma: SMatrix::from_diagonal(&cfg.gamma0),
@@ -216,12 +222,17 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         //   eps/s = psi^T theta - y/s,   1 + nu phi^T G phi = s^2 (1/s^2 + nu psi^T G psi),
         //   tau = -phi eps / (1 + nu phi^T G phi) = -psi (eps/s) / den,
         //   G phi phi^T G / (1 + nu phi^T G phi) = (G psi)(G psi)^T / den.
+        // With s = 1 (every |phi_i| <= 1, the usual case: the regressors are
+        // normalised) the divisions by s are exact and skipped.
         let amax = max_abs(phi);
-        let s = if amax > one { amax } else { one };
-        let psi = phi / s;
-        let r = one / s;
-        let r2 = r * r;
-        let e_s = psi.dot(&self.theta) - y / s;
+        let (s, psi, r2, e_s) = if amax > one {
+            let s = amax;
+            let psi = phi / s;
+            let r = one / s;
+            (s, psi, r * r, psi.dot(&self.theta) - y / s)
+        } else {
+            (one, *phi, one, phi.dot(&self.theta) - y)
+        };
         let eps = e_s * s;
         if !eps.is_finite() {
             return None;
@@ -239,8 +250,11 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         // m_e / den (or the product) overflows, or den underflowed to 0, the
         // update is "infinitely" large along dir: sat(.) then only needs the
         // direction (Proj depends only on the signs) and saturates.
-        let m_e = if e_s.abs() > one { e_s.abs() } else { one };
-        let dir = g * (-(e_s / m_e));
+        let (m_e, dir) = if e_s.abs() > one {
+            (e_s.abs(), g * (-(e_s / e_s.abs())))
+        } else {
+            (one, g * (-e_s))
+        };
         let mut unbounded = true;
         let mut proj = dir;
         if den > zero {
@@ -269,21 +283,28 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         if !m.is_finite() {
             return None;
         }
-        let (unit, unit_norm) = if m > zero {
-            let u = proj / m;
-            let n = u.norm(); // in [1, sqrt(P)]
-            (u, n)
+        // ||proj|| = m * unit_norm with unit_norm in [1, sqrt(P)]: below
+        // `unsaturated_below` (half of ||thetadot_M|| / sqrt(P)) the rate
+        // cannot saturate and the norm is not needed.
+        let (rate_saturated, rate) = if !unbounded && m <= self.unsaturated_below {
+            (false, proj)
         } else {
-            (SVector::zeros(), one)
-        };
-        // ||proj|| = m * unit_norm
-        let rate_saturated = m > zero && (unbounded || m > self.rate_limit_norm / unit_norm);
-        let rate = if rate_saturated {
-            unit * (self.rate_limit_norm / unit_norm)
-        } else if unbounded {
-            SVector::zeros()
-        } else {
-            proj
+            let (unit, unit_norm) = if m > zero {
+                let u = proj / m;
+                let n = pneu_fpu::sqrt(u.norm_squared()); // in [1, sqrt(P)]
+                (u, n)
+            } else {
+                (SVector::zeros(), one)
+            };
+            let saturated = m > zero && (unbounded || m > self.rate_limit_norm / unit_norm);
+            let rate = if saturated {
+                unit * (self.rate_limit_norm / unit_norm)
+            } else if unbounded {
+                SVector::zeros()
+            } else {
+                proj
+            };
+            (saturated, rate)
         };
 
         // theta_hat += Ts thetadot_hat, then clamp into the box.
@@ -346,13 +367,38 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         let zero = T::zero();
         let shifted =
             self.gamma - SMatrix::<T, P, P>::identity() * (self.floor * self.gamma.trace());
-        let Some(chol) = Cholesky::new(shifted) else {
-            return zero;
-        };
-        let Some(h) = chol.l().solve_lower_triangular(g) else {
-            return zero;
-        };
-        let sden = h.norm_squared();
+        // g^T S^-1 g from the LDL^T factorisation of S = shifted (no square
+        // roots; S is positive definite iff every pivot d_j is positive):
+        // L y = g, g^T S^-1 g = sum_j y_j^2 / d_j.
+        let mut l = SMatrix::<T, P, P>::identity();
+        let mut inv_d = SVector::<T, P>::zeros();
+        let mut d = SVector::<T, P>::zeros();
+        for j in 0..P {
+            let mut dj = shifted[(j, j)];
+            for k in 0..j {
+                dj -= l[(j, k)] * l[(j, k)] * d[k];
+            }
+            if !(dj > zero && dj.is_finite()) {
+                return zero;
+            }
+            d[j] = dj;
+            inv_d[j] = T::one() / dj;
+            for i in (j + 1)..P {
+                let mut v = shifted[(i, j)];
+                for k in 0..j {
+                    v -= l[(i, k)] * l[(j, k)] * d[k];
+                }
+                l[(i, j)] = v * inv_d[j];
+            }
+        }
+        let mut y = *g;
+        let mut sden = zero;
+        for i in 0..P {
+            for k in 0..i {
+                y[i] = y[i] - l[(i, k)] * y[k];
+            }
+            sden += y[i] * y[i] * inv_d[i];
+        }
         if sden.is_finite() && sden > zero {
             let c = convert::<f64, T>(KAPPA) * a / sden;
             if c.is_finite() {
