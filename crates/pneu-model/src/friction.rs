@@ -19,8 +19,20 @@ pub fn smooth_sign_derivative<T: RealField + Copy>(v: T) -> T {
     c::<T>(2.0) / T::pi() * k / (T::one() + kv * kv)
 }
 
+/// `(v/v_s)^2` beyond which [`stribeck_magnitude`] skips the `exp`: there
+/// `(F_s - F_c) exp(-(v/v_s)^2)` is below a quarter of `F_c`'s last bit
+/// (f32 and f64, for `F_s - F_c <= 1000 F_c`), so the sum rounds to `F_c`
+/// exactly and skipping it changes no bit. `exp(-45) = 2.9e-20`, and
+/// `1000 * 2.9e-20 < 2^-52 / 4 = 5.6e-17`.
+pub const STRIBECK_EXP_CUTOFF: f64 = 45.0;
+
 /// Magnitude of the rig's Stribeck friction at sliding speed `v` (without the
 /// viscous term): `F_c + (F_s - F_c) exp(-(v/v_s)^2)`.
+///
+/// At high speed (`(v/v_s)^2 > 45`, 67 mm/s for v_s = 10 mm/s) the exp
+/// term is below the last bit of `F_c` and is not computed (the result is
+/// the same to the bit; see [`STRIBECK_EXP_CUTOFF`]).
+#[inline]
 pub fn stribeck_magnitude<T: RealField + Copy>(
     v: T,
     coulomb: T,
@@ -28,5 +40,10 @@ pub fn stribeck_magnitude<T: RealField + Copy>(
     stribeck_velocity: T,
 ) -> T {
     let q = v / stribeck_velocity;
-    coulomb + (stiction - coulomb) * (-(q * q)).exp()
+    let q2 = q * q;
+    let excess = stiction - coulomb;
+    if q2 > c(STRIBECK_EXP_CUTOFF) && excess <= coulomb * c(1000.0) && excess >= T::zero() {
+        return coulomb;
+    }
+    coulomb + excess * (-q2).exp()
 }

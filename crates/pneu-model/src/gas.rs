@@ -142,6 +142,138 @@ impl<T: RealField + Copy> FlowLaw<T> {
         }
     }
 
+    /// [`FlowLaw::path_flux`] and its partial derivatives with respect to
+    /// `p1` and `p2` (temperatures held): `(flux, d flux/d p1, d flux/d p2)`.
+    /// The flux is the same value, to the bit, as `path_flux`'s. The
+    /// derivatives are those of the branch the pressures lie on (the law's
+    /// slope jumps at `lambda`: there the branch below is taken); zero where
+    /// the flux is zero for bad input. The rig's linearly implicit
+    /// integrator uses them (the stiff laminar branch).
+    #[inline]
+    pub fn path_flux_slopes(&self, p1: T, t1: T, p2: T, t2: T) -> (T, T, T) {
+        self.path_flux_sqrt::<true>(p1, t1, t1.sqrt(), p2, t2, t2.sqrt())
+    }
+
+    /// `path_flux` (and with `SLOPES` its pressure derivatives, else zeros)
+    /// with the square roots of both temperatures given (the rig computes
+    /// each once per evaluation); the same values as `path_flux`.
+    #[inline]
+    pub(crate) fn path_flux_sqrt<const SLOPES: bool>(
+        &self,
+        p1: T,
+        t1: T,
+        sqrt_t1: T,
+        p2: T,
+        t2: T,
+        sqrt_t2: T,
+    ) -> (T, T, T) {
+        if p2 > p1 {
+            let (k, d_up, d_down) = self.forward_flux_sqrt::<SLOPES>(p2, p1, t2, sqrt_t2);
+            (-k, -d_down, -d_up)
+        } else {
+            self.forward_flux_sqrt::<SLOPES>(p1, p2, t1, sqrt_t1)
+        }
+    }
+
+    /// `path_flux` (with `SLOPES` also its pressure derivatives) for the
+    /// rig's inner loop, from precomputed per-node quantities: each node's
+    /// pressure `p`, its reciprocal `1/p` and `base = c1 / sqrt(t)` of its
+    /// temperature (`base > 0`). No division; agrees with `path_flux` to a
+    /// few ulps (the same law, reassociated).
+    #[inline]
+    pub(crate) fn path_flux_fast<const SLOPES: bool>(
+        &self,
+        p1: T,
+        inv_p1: T,
+        base1: T,
+        p2: T,
+        inv_p2: T,
+        base2: T,
+    ) -> (T, T, T) {
+        if p2 > p1 {
+            let (k, d_up, d_down) = self.forward_flux_fast::<SLOPES>(p2, inv_p2, base2, p1);
+            (-k, -d_down, -d_up)
+        } else {
+            self.forward_flux_fast::<SLOPES>(p1, inv_p1, base1, p2)
+        }
+    }
+
+    #[inline]
+    fn forward_flux_fast<const SLOPES: bool>(
+        &self,
+        p_up: T,
+        inv_p_up: T,
+        base: T,
+        p_down: T,
+    ) -> (T, T, T) {
+        let zero = T::zero();
+        let valid = p_up > zero && p_down >= zero && base > zero && p_up.is_finite();
+        if !valid {
+            return (zero, zero, zero);
+        }
+        let one = T::one();
+        let choked = base * p_up;
+        let ratio = p_down * inv_p_up;
+        if ratio <= self.critical_ratio {
+            (choked, base, zero)
+        } else if ratio <= self.laminar_ratio {
+            let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
+            let e = (one - q * q).max(zero).sqrt();
+            if SLOPES && e > zero {
+                let fp = -q / e * self.inv_subsonic_span;
+                (choked * e, base * (e - ratio * fp), base * fp)
+            } else {
+                (choked * e, zero, zero)
+            }
+        } else {
+            let k = choked * self.laminar_slope * (one - ratio).max(zero);
+            let d = base * self.laminar_slope;
+            (k, d, -d)
+        }
+    }
+
+    /// `forward_flux` with `sqrt(t_up)` given, and with `SLOPES` the
+    /// derivatives with respect to `p_up` and `p_down`.
+    #[inline]
+    fn forward_flux_sqrt<const SLOPES: bool>(
+        &self,
+        p_up: T,
+        p_down: T,
+        t_up: T,
+        sqrt_t_up: T,
+    ) -> (T, T, T) {
+        let zero = T::zero();
+        let valid =
+            p_up > zero && p_down >= zero && t_up > zero && p_up.is_finite() && t_up.is_finite();
+        if !valid {
+            return (zero, zero, zero);
+        }
+        let one = T::one();
+        // The same operations, in the same order, as `forward_flux`.
+        let choked = self.c1 * p_up / sqrt_t_up;
+        let base = if SLOPES { self.c1 / sqrt_t_up } else { zero };
+        let ratio = p_down / p_up;
+        if ratio <= self.critical_ratio {
+            (choked, base, zero)
+        } else if ratio <= self.laminar_ratio {
+            let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
+            let e = (one - q * q).max(zero).sqrt();
+            if SLOPES && e > zero {
+                // f = e, f' = -q / e * span; d/dp_down = base f',
+                // d/dp_up = base (f - ratio f').
+                let fp = -q / e * self.inv_subsonic_span;
+                (choked * e, base * (e - ratio * fp), base * fp)
+            } else {
+                (choked * e, zero, zero)
+            }
+        } else {
+            let k = choked * self.laminar_slope * (one - ratio).max(zero);
+            // f = slope (1 - ratio): d/dp_down = -base slope, d/dp_up = base slope.
+            let d = base * self.laminar_slope;
+            (k, d, -d)
+        }
+    }
+
     /// The flow law for `p_up >= p_down`.
     fn forward_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
         let zero = T::zero();

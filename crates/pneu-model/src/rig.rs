@@ -56,14 +56,14 @@
 //! variant (the controller's own `A_f S_f(v)` shape) is used by the ideal rig.
 
 use crate::error::{check, Error};
-use crate::friction::{smooth_sign, stribeck_magnitude};
+use crate::friction::{smooth_sign, smooth_sign_derivative, stribeck_magnitude};
 use crate::gas::{FlowLaw, Gas};
 use crate::measurement::Measurement;
 use crate::model::PlantModel;
 use crate::noise::Noise;
 use crate::num::{c, clamp};
 use crate::thermo::{chamber_pressure_rate, polytropic_temperature};
-use crate::valve::ValveMap;
+use crate::valve::{PortAreas, ValveMap};
 use nalgebra::{RealField, SVector};
 
 /// Friction law of one axis.
@@ -92,6 +92,24 @@ pub enum Thermodynamics {
     IdealGas,
     /// The controller's polytropic estimate (ideal rig).
     Polytropic,
+}
+
+/// The integration scheme of the rig (see the module docs, "Integration").
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Integrator {
+    /// The default: the two-stage linearly implicit W-method ROS2 (order 2,
+    /// L-stable) on position, velocity, pressures, masses and air counters,
+    /// with the stiff diagonal (chamber pressure on itself through the
+    /// orifice, the friction slope) in its matrix, and the spool's linear
+    /// 2nd-order dynamics discretised exactly.
+    #[default]
+    Ros2,
+    /// Classical RK4 on the whole state (the rig's scheme before issue 19;
+    /// needs sub-steps <= ~0.28 ms for the laminar branch, <= 0.14 ms for
+    /// the `Smooth` friction's slope). For comparison studies.
+    Rk4,
 }
 
 /// The true parameters of one axis.
@@ -217,8 +235,12 @@ pub struct RigConfig<T: RealField + Copy, const N: usize> {
     /// The period of one `step`, s (the controller's sample period).
     pub ts: T,
     /// Longest integration sub-step, s; each period is split into
-    /// `ceil(ts / max_substep)` equal RK4 steps.
+    /// `ceil(ts / max_substep)` equal steps of the integrator.
     pub max_substep: T,
+    /// The integration scheme (files without the field: the default,
+    /// [`Integrator::Ros2`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub integrator: Integrator,
 }
 
 /// The true parameters that differ between the axes of
@@ -278,7 +300,8 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
             thermodynamics: Thermodynamics::IdealGas,
             valve_leakage: true,
             ts: c(1e-3),
-            max_substep: c(2e-4),
+            max_substep: c(DEFAULT_SUBSTEP),
+            integrator: Integrator::Ros2,
         }
     }
 
@@ -318,10 +341,9 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         cfg.sensors = Sensors::perfect();
         cfg.thermodynamics = Thermodynamics::Polytropic;
         // The smooth friction's slope at rest, A_f (2/pi) 1000 = 5.1e4 N s/m
-        // over 2.6 kg, is stiff: h*lambda = 1.96 at 0.1 ms, inside RK4's
-        // real-axis bound 2.78 (at the default 0.2 ms it was 3.9 and the
-        // velocity chattered near zero).
-        cfg.max_substep = c(1e-4);
+        // over 2.6 kg, is stiff (h*lambda = 4.9 at 0.25 ms): the W-method
+        // carries it in its matrix (see "Integration"), so the default
+        // sub-step serves. With `Integrator::Rk4` set `max_substep` <= 0.1 ms.
         cfg
     }
 
@@ -355,6 +377,127 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         }
         n
     }
+}
+
+/// Default `RigConfig::max_substep` of the presets, s (4 steps of the
+/// W-method per 1 ms period).
+pub const DEFAULT_SUBSTEP: f64 = 2.5e-4;
+
+/// gamma of ROS2, 1 + 1/sqrt(2) (L-stable, order 2 for any matrix).
+const ROS2_GAMMA: f64 = 1.0 + core::f64::consts::FRAC_1_SQRT_2;
+
+/// Exact transition over one sub-step of the spool's linear 2nd-order
+/// dynamics `s'' = wn^2 (u - s) - 2 zeta wn s'` for a held command `u`:
+/// `(s - u, s')` is multiplied by `[[a, b], [c, d]]`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct SpoolStep<T> {
+    a: T,
+    b: T,
+    c: T,
+    d: T,
+}
+
+impl<T: RealField + Copy> SpoolStep<T> {
+    fn new(frequency: T, damping: T, h: T) -> Self {
+        let one = T::one();
+        let wn = c::<T>(2.0) * T::pi() * frequency;
+        let zw = damping * wn;
+        let e = (-zw * h).exp();
+        let disc = one - damping * damping;
+        let wd = disc.abs().sqrt() * wn;
+        let x = wd * h;
+        if disc > T::zero() && x > T::zero() {
+            // Underdamped.
+            let (sn, cs) = (x.sin(), x.cos());
+            Self {
+                a: e * (cs + zw / wd * sn),
+                b: e * sn / wd,
+                c: -e * wn * wn / wd * sn,
+                d: e * (cs - zw / wd * sn),
+            }
+        } else if disc < T::zero() && x > T::zero() && x <= one {
+            // Overdamped, small wd h: sinh and cosh (no cancellation).
+            let (sh, ch) = (x.sinh(), x.cosh());
+            Self {
+                a: e * (ch + zw / wd * sh),
+                b: e * sh / wd,
+                c: -e * wn * wn / wd * sh,
+                d: e * (ch - zw / wd * sh),
+            }
+        } else if disc < T::zero() && x > one {
+            // Overdamped: the two real eigenvalues r1 > r2 (no overflow).
+            let (r1, r2) = (-zw + wd, -zw - wd);
+            let (e1, e2) = ((r1 * h).exp(), (r2 * h).exp());
+            let span = r1 - r2;
+            Self {
+                a: (r1 * e2 - r2 * e1) / span,
+                b: (e1 - e2) / span,
+                c: r1 * r2 * (e2 - e1) / span,
+                d: (r1 * e1 - r2 * e2) / span,
+            }
+        } else {
+            // Critically damped.
+            Self {
+                a: e * (one + wn * h),
+                b: e * h,
+                c: -e * wn * wn * h,
+                d: e * (one - wn * h),
+            }
+        }
+    }
+
+    /// (spool, rate) after one sub-step from (spool, rate) with command u.
+    #[inline]
+    fn advance(&self, spool: T, rate: T, u: T) -> (T, T) {
+        let dx = spool - u;
+        (u + self.a * dx + self.b * rate, self.c * dx + self.d * rate)
+    }
+}
+
+/// The spool transitions over a step and over its first half.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct SpoolSteps<T> {
+    full: SpoolStep<T>,
+    half: SpoolStep<T>,
+}
+
+impl<T: RealField + Copy> SpoolSteps<T> {
+    fn new(frequency: T, damping: T, h: T) -> Self {
+        Self {
+            full: SpoolStep::new(frequency, damping, h),
+            half: SpoolStep::new(frequency, damping, h * c(0.5)),
+        }
+    }
+}
+
+/// The diagonal of the Jacobian that the W-method's matrix carries, for one
+/// axis: per chamber the pressure's slope on itself (`dp/dt` over `p`,
+/// through the orifices and the compression), the mass rate's slope on the
+/// pressure, the supply and exhaust flows' slopes on the pressure; the
+/// acceleration's slope on the velocity (damping: viscous and the friction
+/// slope where it damps).
+#[derive(Copy, Clone, Debug)]
+struct Slopes<T> {
+    pa: T,
+    pb: T,
+    in_a: T,
+    out_a: T,
+    in_b: T,
+    out_b: T,
+    v: T,
+}
+
+/// Constants of the inner loop, derived from the configuration.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Consts<T> {
+    ps: T,
+    inv_ps: T,
+    p0: T,
+    inv_p0: T,
+    /// c1 / sqrt(T_s).
+    base_supply: T,
+    gamma_r: T,
+    gamma_m1: T,
 }
 
 /// Motion mode of one axis for the stick-slip friction.
@@ -422,6 +565,15 @@ pub struct Rig<T: RealField + Copy, const N: usize> {
     seed: u64,
     steps: u64,
     substeps: usize,
+    /// Length of one sub-step, s.
+    h: T,
+    /// sqrt(T_s).
+    sqrt_t_supply: T,
+    /// The exact spool transitions over one sub-step and half of it, per axis.
+    spool_steps: [SpoolSteps<T>; N],
+    /// 1 / mass per axis.
+    inv_mass: [T; N],
+    consts: Consts<T>,
 }
 
 impl<T: RealField + Copy, const N: usize> Rig<T, N> {
@@ -446,9 +598,55 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             seed,
             steps: 0,
             substeps: config.substeps(),
+            h: config.ts,
+            sqrt_t_supply: config.model.gas.t_supply.sqrt(),
+            spool_steps: [SpoolSteps::new(T::one(), T::one(), config.ts); N],
+            inv_mass: [T::one(); N],
+            consts: Consts {
+                ps: T::one(),
+                inv_ps: T::one(),
+                p0: T::one(),
+                inv_p0: T::one(),
+                base_supply: T::one(),
+                gamma_r: T::one(),
+                gamma_m1: T::one(),
+            },
         };
+        rig.precompute();
         rig.reset();
         rig
+    }
+
+    /// The constants derived from the configuration: sub-step length, the
+    /// valve maps, the spool transitions.
+    fn precompute(&mut self) {
+        let cfg = &self.config;
+        let mut inv = T::one();
+        let mut k = 1usize;
+        while k < self.substeps {
+            inv += T::one();
+            k += 1;
+        }
+        self.h = cfg.ts / inv;
+        self.sqrt_t_supply = cfg.model.gas.t_supply.sqrt();
+        let g = &cfg.model.gas;
+        let one = T::one();
+        self.law = g.flow_law();
+        self.consts = Consts {
+            ps: cfg.model.supply_pressure,
+            inv_ps: one / cfg.model.supply_pressure,
+            p0: g.p_exhaust,
+            inv_p0: one / g.p_exhaust,
+            base_supply: self.law.c1 / self.sqrt_t_supply,
+            gamma_r: g.gamma * g.r,
+            gamma_m1: g.gamma - one,
+        };
+        self.inv_mass = core::array::from_fn(|i| one / cfg.axes[i].mass);
+        self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        let h = self.h;
+        self.spool_steps = core::array::from_fn(|i| {
+            SpoolSteps::new(cfg.axes[i].valve_frequency, cfg.axes[i].valve_damping, h)
+        });
     }
 
     /// docs/model.md §2.7's default rig, noise seed 0.
@@ -563,7 +761,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         cfg.axes = axes;
         cfg.validate()?;
         self.config = cfg;
-        self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        self.precompute();
         Ok(())
     }
 
@@ -578,6 +776,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         cfg.model.supply_pressure = p;
         cfg.validate()?;
         self.config = cfg;
+        self.precompute();
         Ok(())
     }
 
@@ -676,35 +875,50 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
     /// clamped to the valve's range and NaN centres the valve.
     pub fn step(&mut self, u: &SVector<T, N>) {
         let n = self.substeps;
-        let mut h = self.config.ts;
-        let mut k = 1usize;
-        let mut inv = T::one();
-        while k < n {
-            inv += T::one();
-            k += 1;
-        }
-        h /= inv;
+        let h = self.h;
         for i in 0..N {
             self.command[i] = self.config.model.valve.clamp_command(u[i]);
-            for _ in 0..n {
-                self.substep(i, h);
+            match self.config.integrator {
+                Integrator::Rk4 => {
+                    for _ in 0..n {
+                        self.substep(i, h);
+                    }
+                }
+                Integrator::Ros2 => {
+                    let mut areas = self.areas_at(i, self.state[i][SPOOL]);
+                    for _ in 0..n {
+                        areas = self.substep_ros2(i, h, areas);
+                    }
+                }
             }
         }
         self.steps += 1;
     }
 
-    fn applied_force(&self, i: usize, s: &State<T>) -> T {
-        self.config.model.cylinder.area * (s[PA] - s[PB]) - self.load[i]
+    /// The four path areas of axis `i` at spool position `spool` (the
+    /// command itself without spool dynamics).
+    #[inline]
+    fn areas_at(&self, i: usize, spool: T) -> PortAreas<T> {
+        let spool = if self.config.axes[i].spool_dynamics {
+            spool
+        } else {
+            self.command[i]
+        };
+        if self.config.valve_leakage {
+            self.maps[i].port_areas(spool)
+        } else {
+            self.maps[i].open_port_areas(spool)
+        }
     }
 
-    fn substep(&mut self, i: usize, h: T) {
+    /// Breakaway check for a stuck piston at the start of a sub-step; the
+    /// motion mode for the sub-step.
+    fn update_motion(&mut self, i: usize, s: &State<T>) -> Motion<T> {
         let axis = self.config.axes[i];
         let half = self.config.model.cylinder.half_stroke();
-        let s = self.state[i];
-        // Breakaway check for a stuck piston.
         if axis.friction == FrictionModel::Stribeck || self.blocked[i] {
             if let Motion::Stuck = self.motion[i] {
-                let f = self.applied_force(i, &s);
+                let f = self.applied_force(i, s);
                 let into_upper = s[X] >= half && f > T::zero();
                 let into_lower = s[X] <= -half && f < T::zero();
                 let breaks = match axis.friction {
@@ -719,15 +933,14 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         } else {
             self.motion[i] = Motion::Sliding(T::one());
         }
-        let mode = self.motion[i];
-        let k1 = self.derivative(i, &s, mode);
-        let half_h = h * c(0.5);
-        let k2 = self.derivative(i, &(s + k1 * half_h), mode);
-        let k3 = self.derivative(i, &(s + k2 * half_h), mode);
-        let k4 = self.derivative(i, &(s + k3 * h), mode);
-        let two: T = c(2.0);
-        let sixth: T = h / c::<T>(6.0);
-        let mut n: State<T> = s + (k1 + (k2 + k3) * two + k4) * sixth;
+        self.motion[i]
+    }
+
+    /// After a sub-step from `s` to `n` in mode `mode`: sticking, end stops,
+    /// obstacles; stores the state.
+    fn finish_substep(&mut self, i: usize, s: &State<T>, mut n: State<T>, mode: Motion<T>) {
+        let axis = self.config.axes[i];
+        let half = self.config.model.cylinder.half_stroke();
         // Sliding -> stuck when the velocity reaches zero within the sub-step.
         if axis.friction == FrictionModel::Stribeck {
             if let Motion::Sliding(dir) = mode {
@@ -761,6 +974,322 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             self.motion[i] = Motion::Stuck;
         }
         self.state[i] = n;
+    }
+
+    /// One sub-step of axis `i` with the W-method (areas: the path areas at
+    /// its start); returns the path areas at its end.
+    ///
+    /// Events inside the sub-step are located and the sub-step is split
+    /// there (the split costs two extra W-steps, only at events): a stuck
+    /// piston whose applied force passes the breakaway force within the
+    /// sub-step starts sliding at the crossing; a sliding piston that
+    /// reaches an end stop stops there; a sliding (stick-slip) piston whose
+    /// velocity reaches zero sticks there. The crossing is linear
+    /// interpolation between the sub-step's ends. Without the split these
+    /// events would fall on the sub-step grid (a first-order timing error:
+    /// at 2.5 m/s into a stop, 0.1 ms late is 0.25 mm of extra stroke
+    /// compressed into the chamber's pressure).
+    fn substep_ros2(&mut self, i: usize, h: T, areas0: PortAreas<T>) -> PortAreas<T> {
+        let s = self.state[i];
+        let mode = self.update_motion(i, &s);
+        let step = self.spool_steps[i];
+        let (n, areas1) = self.ros2(i, &s, h, mode, &areas0, &step);
+        let axis = self.config.axes[i];
+        let half = self.config.model.cylinder.half_stroke();
+        let zero = T::zero();
+        let one = T::one();
+        // The event and where in the sub-step it falls.
+        let mut theta = one;
+        let mut next = mode;
+        match mode {
+            Motion::Stuck => {
+                if axis.friction == FrictionModel::Stribeck && !self.blocked[i] {
+                    let (f0, f1) = (self.applied_force(i, &s), self.applied_force(i, &n));
+                    let into_upper = s[X] >= half && f1 > zero;
+                    let into_lower = s[X] <= -half && f1 < zero;
+                    if f1.abs() > axis.stiction && !into_upper && !into_lower {
+                        let limit = if f1 > zero {
+                            axis.stiction
+                        } else {
+                            -axis.stiction
+                        };
+                        theta = (limit - f0) / (f1 - f0);
+                        next = Motion::Sliding(if f1 > zero { one } else { -one });
+                    }
+                }
+            }
+            Motion::Sliding(dir) => {
+                if n[X] > half && s[X] < half {
+                    theta = (half - s[X]) / (n[X] - s[X]);
+                } else if n[X] < -half && s[X] > -half {
+                    theta = (-half - s[X]) / (n[X] - s[X]);
+                }
+                if axis.friction == FrictionModel::Stribeck
+                    && n[V] * dir <= zero
+                    && s[V] * dir > zero
+                {
+                    theta = theta.min(s[V] / (s[V] - n[V]));
+                }
+                next = if axis.friction == FrictionModel::Stribeck {
+                    Motion::Stuck
+                } else {
+                    mode
+                };
+            }
+        }
+        if !(theta > zero && theta < one) {
+            self.finish_substep(i, &s, n, mode);
+            return areas1;
+        }
+        // Split: up to the event, the event, the rest in the new mode.
+        let h1 = h * theta;
+        let h2 = h - h1;
+        let (f, z) = (axis.valve_frequency, axis.valve_damping);
+        let (mut m, areas_m) = self.ros2(i, &s, h1, mode, &areas0, &SpoolSteps::new(f, z, h1));
+        if let Motion::Sliding(_) = mode {
+            if m[X] >= half || m[X] <= -half || n[X] >= half || n[X] <= -half {
+                // The stop (interpolation puts the piston near it).
+                let at_upper = n[X] > zero;
+                m[X] = if at_upper { half } else { -half };
+                if (at_upper && m[V] > zero) || (!at_upper && m[V] < zero) {
+                    m[V] = zero;
+                }
+                if axis.friction != FrictionModel::Stribeck {
+                    next = mode;
+                }
+            }
+            if axis.friction == FrictionModel::Stribeck {
+                m[V] = zero;
+            }
+        }
+        self.motion[i] = next;
+        let (n2, areas2) = self.ros2(i, &m, h2, next, &areas_m, &SpoolSteps::new(f, z, h2));
+        self.finish_substep(i, &s, n2, next);
+        areas2
+    }
+
+    /// One W-step (ROS2) of length `h` of axis `i` from `s` in mode `mode`
+    /// (`areas0`: the path areas at the start, `step`: the spool transition
+    /// over `h`): the state at its end and the path areas there.
+    fn ros2(
+        &self,
+        i: usize,
+        s: &State<T>,
+        h: T,
+        mode: Motion<T>,
+        areas0: &PortAreas<T>,
+        step: &SpoolSteps<T>,
+    ) -> (State<T>, PortAreas<T>) {
+        // The spool, exactly, at the middle and the end of the step; the
+        // path areas averaged over the step (Simpson): the spool sweeps the
+        // valve map's kinks within a sub-step under bang-bang commands, and
+        // the mean area is what the flow integrates (areas at the two
+        // stages' times alone were off by ~200 Pa there).
+        let (spool1, rate1, areas1, mean) = if self.config.axes[i].spool_dynamics {
+            let u = self.command[i];
+            let (spool1, rate1) = step.full.advance(s[SPOOL], s[SPOOL_RATE], u);
+            let (spool_m, _) = step.half.advance(s[SPOOL], s[SPOOL_RATE], u);
+            let areas1 = self.areas_at(i, spool1);
+            let am = self.areas_at(i, spool_m);
+            let w = c::<T>(1.0 / 6.0);
+            let four = c::<T>(4.0);
+            let avg = |a0: T, a_m: T, a1: T| (a0 + four * a_m + a1) * w;
+            let mean = PortAreas {
+                supply_a: avg(areas0.supply_a, am.supply_a, areas1.supply_a),
+                a_exhaust: avg(areas0.a_exhaust, am.a_exhaust, areas1.a_exhaust),
+                supply_b: avg(areas0.supply_b, am.supply_b, areas1.supply_b),
+                b_exhaust: avg(areas0.b_exhaust, am.b_exhaust, areas1.b_exhaust),
+            };
+            (spool1, rate1, areas1, mean)
+        } else {
+            (s[SPOOL], s[SPOOL_RATE], *areas0, *areas0)
+        };
+        let gh = h * c::<T>(ROS2_GAMMA);
+        let (f0, j) = self.rhs::<true>(i, s, &mean, mode);
+        let one = T::one();
+        // W = I - gamma h J with J's lower-triangular pattern per block:
+        // (p, m, air_in, air_out) on p, and (x, v) on v.
+        let wpa = one / (one - gh * j.pa);
+        let wpb = one / (one - gh * j.pb);
+        let wv = one / (one - gh * j.v);
+        let solve = |r: &State<T>| -> State<T> {
+            let mut k = *r;
+            k[PA] = r[PA] * wpa;
+            k[PB] = r[PB] * wpb;
+            let (ga, gb) = (gh * k[PA], gh * k[PB]);
+            k[MA] = r[MA] + (j.in_a - j.out_a) * ga;
+            k[MB] = r[MB] + (j.in_b - j.out_b) * gb;
+            k[AIR_IN] = r[AIR_IN] + j.in_a * ga + j.in_b * gb;
+            k[AIR_OUT] = r[AIR_OUT] + j.out_a * ga + j.out_b * gb;
+            k[V] = r[V] * wv;
+            k[X] = r[X] + gh * k[V];
+            k
+        };
+        let k1 = solve(&f0);
+        let mut s1 = *s + k1 * h;
+        s1[SPOOL] = spool1;
+        s1[SPOOL_RATE] = rate1;
+        let (f1, _) = self.rhs::<false>(i, &s1, &mean, mode);
+        let k2 = solve(&(f1 - k1 * c::<T>(2.0)));
+        let mut n = *s + (k1 * c::<T>(1.5) + k2 * c::<T>(0.5)) * h;
+        n[SPOOL] = spool1;
+        n[SPOOL_RATE] = rate1;
+        (n, areas1)
+    }
+
+    /// The right-hand side of axis `i` (spool entries zero: the spool is
+    /// advanced exactly) and, with `JAC`, the slopes the W-method uses.
+    #[inline]
+    fn rhs<const JAC: bool>(
+        &self,
+        i: usize,
+        s: &State<T>,
+        areas: &PortAreas<T>,
+        mode: Motion<T>,
+    ) -> (State<T>, Slopes<T>) {
+        let m = &self.config.model;
+        let axis = &self.config.axes[i];
+        let g: &Gas<T> = &m.gas;
+        let cyl = &m.cylinder;
+        let zero = T::zero();
+        let one = T::one();
+        let ts = g.t_supply;
+        let k = &self.consts;
+        let (va, vb) = cyl.volumes(s[X]);
+        let (iva, ivb) = (one / va, one / vb);
+        let (ta, tb) = match self.config.thermodynamics {
+            Thermodynamics::Polytropic => (self.polytropic(s[PA]), self.polytropic(s[PB])),
+            Thermodynamics::IdealGas => {
+                let t = |p: T, v: T, mass: T| {
+                    let t = p * v / (mass * g.r);
+                    if t > zero && t.is_finite() {
+                        t
+                    } else {
+                        ts
+                    }
+                };
+                (t(s[PA], va, s[MA]), t(s[PB], vb, s[MB]))
+            }
+        };
+        let law = &self.law;
+        let (ba, bb) = (law.c1 / ta.sqrt(), law.c1 / tb.sqrt());
+        let (ipa, ipb) = (one / s[PA], one / s[PB]);
+        let (ps, ips, bs) = (k.ps, k.inv_ps, k.base_supply);
+        let (p0, ip0) = (k.p0, k.inv_p0);
+        // Per path: (flux, d/d node 1, d/d node 2).
+        let (k_sa, _, d_sa) = law.path_flux_fast::<JAC>(ps, ips, bs, s[PA], ipa, ba);
+        let (k_ae, d_ae, _) = law.path_flux_fast::<JAC>(s[PA], ipa, ba, p0, ip0, bs);
+        let (k_sb, _, d_sb) = law.path_flux_fast::<JAC>(ps, ips, bs, s[PB], ipb, bb);
+        let (k_be, d_be, _) = law.path_flux_fast::<JAC>(s[PB], ipb, bb, p0, ip0, bs);
+        let m_sa = areas.supply_a * k_sa;
+        let m_ae = areas.a_exhaust * k_ae;
+        let m_sb = areas.supply_b * k_sb;
+        let m_be = areas.b_exhaust * k_be;
+        // Enthalpy carried at the upstream temperature.
+        let up = |mdot: T, t_pos: T, t_neg: T| if mdot >= zero { t_pos } else { t_neg };
+        let (t_sa, t_ae) = (up(m_sa, ts, ta), up(m_ae, ta, ts));
+        let (t_sb, t_be) = (up(m_sb, ts, tb), up(m_be, tb, ts));
+        let ha = m_sa * t_sa - m_ae * t_ae;
+        let hb = m_sb * t_sb - m_be * t_be;
+        let (sa, sb) = cyl.heat_areas(s[X]);
+        let qa = m.heat_transfer * sa * (ts - ta);
+        let qb = m.heat_transfer * sb * (ts - tb);
+        let v = s[V];
+        let av = cyl.area * v;
+        let mut d = State::zeros();
+        // docs/model.md §2.3 (thermo::chamber_pressure_rate), times 1/V.
+        d[PA] = (k.gamma_r * ha - g.gamma * av * s[PA] + k.gamma_m1 * qa) * iva;
+        d[PB] = (k.gamma_r * hb + g.gamma * av * s[PB] + k.gamma_m1 * qb) * ivb;
+        d[MA] = m_sa - m_ae;
+        d[MB] = m_sb - m_be;
+        d[AIR_IN] = m_sa + m_sb;
+        d[AIR_OUT] = m_ae + m_be;
+        let f = cyl.area * (s[PA] - s[PB]) - self.load[i];
+        let mut damping = zero;
+        match (axis.friction, mode) {
+            (_, Motion::Stuck) => {}
+            (FrictionModel::Stribeck, Motion::Sliding(dir)) => {
+                let fr = axis.viscous * v
+                    + dir
+                        * stribeck_magnitude(
+                            v.abs(),
+                            axis.coulomb,
+                            axis.stiction,
+                            axis.stribeck_velocity,
+                        );
+                d[X] = v;
+                d[V] = (f - fr) * self.inv_mass[i];
+                // The Stribeck slope is negative (it does not damp): only
+                // the viscous part goes into the matrix.
+                damping = axis.viscous;
+            }
+            (FrictionModel::StribeckTanh, Motion::Sliding(_)) => {
+                let shape = (v / c::<T>(1e-4)).tanh();
+                let mag = stribeck_magnitude(
+                    v.abs(),
+                    axis.coulomb,
+                    axis.stiction,
+                    axis.stribeck_velocity,
+                );
+                let fr = axis.viscous * v + shape * mag;
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+                if JAC {
+                    damping = axis.viscous + mag * (T::one() - shape * shape) * c::<T>(1e4);
+                }
+            }
+            (FrictionModel::Smooth, Motion::Sliding(_)) => {
+                let fr = axis.viscous * v + axis.coulomb * smooth_sign(v);
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+                if JAC {
+                    damping = axis.viscous + axis.coulomb * smooth_sign_derivative(v);
+                }
+            }
+        }
+        let slopes = if JAC {
+            let grv = k.gamma_r;
+            let (g_sa, g_ae) = (areas.supply_a * d_sa, areas.a_exhaust * d_ae);
+            let (g_sb, g_be) = (areas.supply_b * d_sb, areas.b_exhaust * d_be);
+            Slopes {
+                pa: (grv * (t_sa * g_sa - t_ae * g_ae) - g.gamma * av) * iva,
+                pb: (grv * (t_sb * g_sb - t_be * g_be) + g.gamma * av) * ivb,
+                in_a: g_sa,
+                out_a: g_ae,
+                in_b: g_sb,
+                out_b: g_be,
+                v: -damping * self.inv_mass[i],
+            }
+        } else {
+            Slopes {
+                pa: zero,
+                pb: zero,
+                in_a: zero,
+                out_a: zero,
+                in_b: zero,
+                out_b: zero,
+                v: zero,
+            }
+        };
+        (d, slopes)
+    }
+
+    fn applied_force(&self, i: usize, s: &State<T>) -> T {
+        self.config.model.cylinder.area * (s[PA] - s[PB]) - self.load[i]
+    }
+
+    fn substep(&mut self, i: usize, h: T) {
+        let s = self.state[i];
+        let mode = self.update_motion(i, &s);
+        let k1 = self.derivative(i, &s, mode);
+        let half_h = h * c(0.5);
+        let k2 = self.derivative(i, &(s + k1 * half_h), mode);
+        let k3 = self.derivative(i, &(s + k2 * half_h), mode);
+        let k4 = self.derivative(i, &(s + k3 * h), mode);
+        let two: T = c(2.0);
+        let sixth: T = h / c::<T>(6.0);
+        let n: State<T> = s + (k1 + (k2 + k3) * two + k4) * sixth;
+        self.finish_substep(i, &s, n, mode);
     }
 
     fn temperatures(&self, s: &State<T>) -> (T, T) {

@@ -150,6 +150,9 @@ fn full_open_valve_drives_into_the_end_stop_and_holds_it() {
     assert!(s.pa > 6.9e5 && s.pb < 1.1e5, "{} {}", s.pa, s.pb);
 }
 
+/// The default integrator (W-method, 4 sub-steps per period) at half its
+/// sub-step: the end state of a 2 s open-loop run within 1 um and 100 Pa
+/// (the whole trajectory and other commands: tests/integrator.rs).
 #[test]
 fn halving_the_substep_changes_a_two_second_run_by_less_than_a_micrometre() {
     let coarse = RigConfig::<f64, 2>::paper_like();
@@ -394,9 +397,15 @@ fn paper_like_axes_are_distinct_up_to_four() {
 /// convergence check must cover that slope, not only the laminar flow
 /// branch: the stiffness bound, and halving the sub-step on a run that
 /// crosses zero velocity slowly (a centred valve, a piston creeping to rest).
+///
+/// Since issue 19 the default integrator is the W-method, which carries
+/// that slope in its matrix (tests/integrator.rs); this test keeps the
+/// RK4 option's bound at 0.1 ms.
 #[test]
 fn the_ideal_rigs_friction_slope_is_inside_rk4s_stability_and_converges_near_rest() {
-    let cfg = RigConfig::<f64, 2>::ideal();
+    let mut cfg = RigConfig::<f64, 2>::ideal();
+    cfg.integrator = pneu_model::rig::Integrator::Rk4;
+    cfg.max_substep = 1e-4;
     for a in cfg.axes.iter() {
         let slope = a.coulomb * 2.0 / std::f64::consts::PI
             * pneu_model::friction::SMOOTH_SIGN_SLOPE
