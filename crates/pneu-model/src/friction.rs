@@ -47,3 +47,20 @@ pub fn stribeck_magnitude<T: RealField + Copy>(
     }
     coulomb + excess * (-q2).exp()
 }
+
+/// [`stribeck_magnitude`] with `1 / v_s` given (the rig's inner loop).
+#[inline]
+pub(crate) fn stribeck_magnitude_inv<T: RealField + Copy>(
+    v: T,
+    coulomb: T,
+    stiction: T,
+    inv_stribeck_velocity: T,
+) -> T {
+    let q = v * inv_stribeck_velocity;
+    let q2 = q * q;
+    let excess = stiction - coulomb;
+    if q2 > c(STRIBECK_EXP_CUTOFF) && excess <= coulomb * c(1000.0) && excess >= T::zero() {
+        return coulomb;
+    }
+    coulomb + excess * (-q2).exp()
+}

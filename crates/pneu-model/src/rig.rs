@@ -29,20 +29,70 @@
 //! distinct axes; beyond four the table repeats.
 //!
 //! # Integration
-//! Classical RK4 with a fixed sub-step (`RigConfig::max_substep`, default
-//! 0.2 ms, so 5 sub-steps per 1 ms period). The stiffest mode is the laminar
-//! branch of the orifice near pressure equilibrium (eigenvalue ~1e4 1/s with
-//! the smallest chamber, docs/model.md §2.7): h*lambda ~ 2, inside RK4's real-axis
-//! stability limit of 2.78; the 150 Hz spool gives h*lambda ~ 0.2. Measured
-//! (example `rig_probe`, 2 s open loop against 25 us sub-steps): 0.2 ms is off
-//! by < 0.2 um and 15 Pa on a smooth command, and by 140 Pa (0.03 % of the
-//! pressure, half the sensor noise) under bang-bang commands against the
-//! stops; 0.1 ms by 30 Pa there, at twice the cost (4.4 against 2.2 us per
-//! period for two axes). The convergence test halves the sub-step and
-//! asserts the change of a 2 s open-loop run (< 1 um, < 100 Pa). Users who
-//! want more margin set `max_substep` (any value; the period is split into
-//! `ceil(ts / max_substep)` equal steps).
+//! Default ([`Integrator::Ros2`]): per axis, each period is split into
+//! `ceil(ts / max_substep)` equal sub-steps (default 0.25 ms, 4 per 1 ms
+//! period) of the two-stage linearly implicit W-method ROS2 (Verwer et al.
+//! 1999, gamma = 1 + 1/sqrt 2): `(I - gamma h J) k1 = f(y)`,
+//! `(I - gamma h J) k2 = f(y + h k1) - 2 k1`, `y' = y + h (3 k1 + k2) / 2`.
+//! Two evaluations of the right-hand side per sub-step (instead of RK4's
+//! four) and no iteration.
 //!
+//! * **Why it is stable.** ROS2 is L-stable and of order 2 for *any*
+//!   matrix J, so J only has to hold the stiff part, and it holds it
+//!   exactly: per chamber the pressure's slope on itself through the four
+//!   orifice paths and the compression (`d pdot / d p`, from the flow law's
+//!   analytic slopes, [`FlowLaw::path_flux_slopes`]; the laminar branch near
+//!   pressure equilibrium gives ~ -9e3 1/s with the smallest chamber, h
+//!   lambda ~ -2.2 at 0.25 ms: an explicit two-stage scheme (real-axis
+//!   limit 2) would be unstable there, RK4 needs h <= 0.28 ms; in J it is
+//!   stable at any h),
+//!   with the mass and air-counter rates' slopes on the pressure in the
+//!   same column (so the mass stays consistent with the pressure and the
+//!   air accounting exact); and the acceleration's slope on the velocity
+//!   where it damps: viscous, plus for [`FrictionModel::Smooth`] the slope
+//!   `A_f S_f'(v)` (5.1e4 N s/m at rest, -2e4 1/s: h lambda = -4.9) and for
+//!   [`FrictionModel::StribeckTanh`] `F(|v|) / 1e-4 m/s (1 - tanh^2)`
+//!   (~ -3.5e5 1/s). J is lower triangular in blocks ((p; m, air) on p, x on
+//!   v), so `I - gamma h J` is solved with three divisions. The Stribeck
+//!   drop's negative slope (a physical instability, < 1200 1/s) is left
+//!   explicit. The remaining dynamics (piston on its gas springs, ~60 rad/s;
+//!   heat transfer; temperature effects) are slow: h omega < 0.02.
+//! * **Spool.** The linear 2nd-order spool is discretised exactly (its
+//!   2x2 transition matrix over a sub-step, computed once), and the four
+//!   path areas enter each sub-step as their Simpson mean over the spool's
+//!   exact path (start, middle, end): under bang-bang commands the spool
+//!   sweeps the valve map's kinks within a sub-step, and areas taken at the
+//!   two stage times alone were off by ~200 Pa there.
+//! * **Events.** Breakaway (the applied force passing F_s), reaching an end
+//!   stop, and sticking (the velocity reaching zero) are located inside the
+//!   sub-step by linear interpolation and the sub-step is split there
+//!   (two extra W-steps, only at events). On the sub-step grid these were
+//!   first-order errors: a piston arriving at a stop at 2.5 m/s 0.1 ms late
+//!   compresses 0.25 mm of stroke too much into its chamber.
+//! * **Per evaluation**, one division per chamber (1/(p V m) gives 1/p, 1/V,
+//!   1/m), the flow law without divisions ([`FlowLaw::path_flux_slopes`]'s
+//!   values to a few ulps), and the Stribeck `exp` skipped at speeds where
+//!   it cannot change a bit ([`crate::friction::STRIBECK_EXP_CUTOFF`]).
+//!
+//! Measured accuracy (tests/integrator.rs, 2 s open loop, maxima over every
+//! period of both axes, against the same scheme at 31 us): smooth command
+//! 5.5 um and 20 Pa; slow command with 13 stick/breakaway cycles 5.9 um,
+//! 20 Pa; full-open bang-bang into the stops 9 um, 760 Pa (the pressure
+//! jumps by ~1e5 Pa within a millisecond at impact); bang-bang every
+//! period 52 um, 584 Pa (a breakaway 30 us apart, then 1.7 m/s). Against
+//! the old RK4 at 25 us: 5.6 um / 44 Pa, 6.0 um / 21 Pa, 19 um / 780 Pa,
+//! 53 um / 584 Pa. The old RK4 at its 0.2 ms default was off by 2.5 um /
+//! 206 Pa, -, 107 um / 1230 Pa, 102 um / 1346 Pa on the same runs. Against
+//! an independent SciPy Radau solution of the same equations over a
+//! sliding interval (crates/pneu-py/tests/test_rig_radau.py): 1.4 um,
+//! 14 Pa. Cost: ~0.8 us per period for two axes (f64), against 3.0 us with
+//! RK4 at 0.2 ms.
+//!
+//! [`Integrator::Rk4`] keeps the previous scheme: classical RK4 on the whole
+//! state at a fixed sub-step, events on the sub-step grid. It needs
+//! `max_substep` <= ~0.28 ms for the laminar branch and <= 0.14 ms for the
+//! smooth friction's slope.
+
 //! # Friction: why stick-slip instead of a tanh-smoothed sign
 //! docs/model.md §2.7 lists "tanh smoothing at 1e-4 m/s". Near rest that smoothing is a
 //! viscous slope of F_s/1e-4 = 9e5 N s/m, an eigenvalue of 3.4e5 1/s on a
@@ -51,12 +101,15 @@
 //! smoothing exactly instead (Karnopp-style): a piston at rest stays stuck
 //! while the applied force |A p_L - F_L| is at most F_s; it breaks away in
 //! the direction of the force; a sliding piston whose velocity reaches zero
-//! within a sub-step sticks. During sliding the friction direction is fixed
-//! per sub-step, so RK4 sees smooth dynamics. The [`FrictionModel::Smooth`]
+//! within a sub-step sticks (the default integrator at the located
+//! crossing). During sliding the friction direction is fixed per sub-step,
+//! so the integrator sees smooth dynamics. The [`FrictionModel::Smooth`]
 //! variant (the controller's own `A_f S_f(v)` shape) is used by the ideal rig.
 
 use crate::error::{check, Error};
-use crate::friction::{smooth_sign, smooth_sign_derivative, stribeck_magnitude};
+use crate::friction::{
+    smooth_sign, smooth_sign_derivative, stribeck_magnitude, stribeck_magnitude_inv,
+};
 use crate::gas::{FlowLaw, Gas};
 use crate::measurement::Measurement;
 use crate::model::PlantModel;
@@ -76,10 +129,11 @@ pub enum FrictionModel {
     /// Viscous + `coulomb * S_f(v)`, the controller's model (docs/model.md §2.1).
     Smooth,
     /// Viscous + Stribeck with the sign smoothed as `tanh(v / 1e-4 m/s)`,
-    /// docs/model.md §2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s): it
-    /// needs `max_substep` <= 5 us for RK4 to be stable; with the default
-    /// sub-step RK4 is unstable there and the friction chatters (see the
-    /// crate docs). For comparison studies only.
+    /// docs/model.md §2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s):
+    /// with [`Integrator::Rk4`] it needs `max_substep` <= 5 us to be stable
+    /// (at larger sub-steps the friction chatters); the default W-method
+    /// carries the slope in its matrix, but its accuracy near rest is not
+    /// tested. For comparison studies only.
     StribeckTanh,
 }
 
@@ -291,7 +345,8 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
     /// are docs/model.md §2.7's, axes 3 and 4 lie within their spread, further axes
     /// repeat the table), a 150 Hz spool with damping 0.7, Stribeck
     /// velocity 10 mm/s; [`Sensors::paper_like`], ideal-gas chambers,
-    /// leaking valves, 1 ms period in 0.2 ms sub-steps.
+    /// leaking valves, 1 ms period in 0.25 ms sub-steps of the W-method
+    /// ([`Integrator::Ros2`]).
     pub fn paper_like() -> Self {
         Self {
             model: PlantModel::paper(),
@@ -363,7 +418,7 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         Ok(())
     }
 
-    /// Number of RK4 sub-steps per period.
+    /// Number of integrator sub-steps per period.
     pub fn substeps(&self) -> usize {
         // The small shrink keeps rounding (1e-3f32 / 2e-4f32 = 5.0000005) from
         // adding a sub-step.
@@ -498,6 +553,7 @@ struct Consts<T> {
     base_supply: T,
     gamma_r: T,
     gamma_m1: T,
+    inv_r: T,
 }
 
 /// Motion mode of one axis for the stick-slip friction.
@@ -573,6 +629,8 @@ pub struct Rig<T: RealField + Copy, const N: usize> {
     spool_steps: [SpoolSteps<T>; N],
     /// 1 / mass per axis.
     inv_mass: [T; N],
+    /// 1 / Stribeck velocity per axis.
+    inv_vs: [T; N],
     consts: Consts<T>,
 }
 
@@ -602,6 +660,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             sqrt_t_supply: config.model.gas.t_supply.sqrt(),
             spool_steps: [SpoolSteps::new(T::one(), T::one(), config.ts); N],
             inv_mass: [T::one(); N],
+            inv_vs: [T::one(); N],
             consts: Consts {
                 ps: T::one(),
                 inv_ps: T::one(),
@@ -610,6 +669,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
                 base_supply: T::one(),
                 gamma_r: T::one(),
                 gamma_m1: T::one(),
+                inv_r: T::one(),
             },
         };
         rig.precompute();
@@ -640,8 +700,10 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             base_supply: self.law.c1 / self.sqrt_t_supply,
             gamma_r: g.gamma * g.r,
             gamma_m1: g.gamma - one,
+            inv_r: one / g.r,
         };
         self.inv_mass = core::array::from_fn(|i| one / cfg.axes[i].mass);
+        self.inv_vs = core::array::from_fn(|i| one / cfg.axes[i].stribeck_velocity);
         self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
         let h = self.h;
         self.spool_steps = core::array::from_fn(|i| {
@@ -878,6 +940,8 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         let h = self.h;
         for i in 0..N {
             self.command[i] = self.config.model.valve.clamp_command(u[i]);
+        }
+        for i in 0..N {
             match self.config.integrator {
                 Integrator::Rk4 => {
                     for _ in 0..n {
@@ -1109,9 +1173,12 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         let one = T::one();
         // W = I - gamma h J with J's lower-triangular pattern per block:
         // (p, m, air_in, air_out) on p, and (x, v) on v.
-        let wpa = one / (one - gh * j.pa);
-        let wpb = one / (one - gh * j.pb);
-        let wv = one / (one - gh * j.v);
+        // Three reciprocals from one division (each factor is near or above
+        // 1: the slopes in J are <= 0 but for the compression's, |gamma A
+        // v / V| h < 0.1).
+        let (da, db, dv) = (one - gh * j.pa, one - gh * j.pb, one - gh * j.v);
+        let r = one / (da * db * dv);
+        let (wpa, wpb, wv) = (db * dv * r, da * dv * r, da * db * r);
         let solve = |r: &State<T>| -> State<T> {
             let mut k = *r;
             k[PA] = r[PA] * wpa;
@@ -1156,24 +1223,31 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         let ts = g.t_supply;
         let k = &self.consts;
         let (va, vb) = cyl.volumes(s[X]);
-        let (iva, ivb) = (one / va, one / vb);
-        let (ta, tb) = match self.config.thermodynamics {
-            Thermodynamics::Polytropic => (self.polytropic(s[PA]), self.polytropic(s[PB])),
-            Thermodynamics::IdealGas => {
-                let t = |p: T, v: T, mass: T| {
-                    let t = p * v / (mass * g.r);
+        let law = &self.law;
+        // Per chamber one division gives 1/V, 1/p and 1/m (from 1/(V p m));
+        // T = p V / (m R), base = c1 / sqrt(T).
+        let chamber = |p: T, v: T, mass: T| -> (T, T, T, T) {
+            let pv = p * v;
+            let r = one / (pv * mass);
+            let (inv_v, inv_p) = (p * mass * r, v * mass * r);
+            match self.config.thermodynamics {
+                Thermodynamics::IdealGas => {
+                    let t = pv * pv * r * k.inv_r;
                     if t > zero && t.is_finite() {
-                        t
+                        // 1/T = m R / (p V) = m^2 R r.
+                        (inv_v, inv_p, t, law.c1 * (mass * mass * r * g.r).sqrt())
                     } else {
-                        ts
+                        (one / v, one / p, ts, k.base_supply)
                     }
-                };
-                (t(s[PA], va, s[MA]), t(s[PB], vb, s[MB]))
+                }
+                Thermodynamics::Polytropic => {
+                    let t = self.polytropic(p);
+                    (one / v, one / p, t, law.c1 / t.sqrt())
+                }
             }
         };
-        let law = &self.law;
-        let (ba, bb) = (law.c1 / ta.sqrt(), law.c1 / tb.sqrt());
-        let (ipa, ipb) = (one / s[PA], one / s[PB]);
+        let (iva, ipa, ta, ba) = chamber(s[PA], va, s[MA]);
+        let (ivb, ipb, tb, bb) = chamber(s[PB], vb, s[MB]);
         let (ps, ips, bs) = (k.ps, k.inv_ps, k.base_supply);
         let (p0, ip0) = (k.p0, k.inv_p0);
         // Per path: (flux, d/d node 1, d/d node 2).
@@ -1211,11 +1285,11 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             (FrictionModel::Stribeck, Motion::Sliding(dir)) => {
                 let fr = axis.viscous * v
                     + dir
-                        * stribeck_magnitude(
+                        * stribeck_magnitude_inv(
                             v.abs(),
                             axis.coulomb,
                             axis.stiction,
-                            axis.stribeck_velocity,
+                            self.inv_vs[i],
                         );
                 d[X] = v;
                 d[V] = (f - fr) * self.inv_mass[i];
