@@ -14,7 +14,7 @@
 #    (`pneu-<version>-cp39-abi3-<platform>.whl`) serves every CPython >= 3.9.
 # 3. For every interpreter: a fresh virtual environment (PNEU_PY_VENV, default
 #    target/py-venv, gets the suffix -3.X), pip installs the wheel, pytest,
-#    matplotlib, dask[distributed], tqdm, pandas, xarray and control, then runs
+#    matplotlib, dask[distributed], tqdm, pandas, xarray, control, pyarrow and scipy, then runs
 #    the tests from outside the source tree (so they import the installed
 #    package). PNEU_PY_OLDEST=skip builds the oldest's environment and imports
 #    the wheel but skips its pytest.
@@ -153,7 +153,7 @@ for entry in "${TEST_PYTHONS[@]}"; do
   say "CPython $ver ($python): fresh environment, the wheel, the test tools"
   PY="$(make_venv "$python" "$VENV_BASE-$ver" | tail -1)"
   "$PY" -m pip install --quiet --progress-bar off ${PNEU_PIP_FLAGS:-} "$WHEEL" \
-    pytest matplotlib "dask[distributed]" tqdm pandas xarray control pyarrow
+    pytest matplotlib "dask[distributed]" tqdm pandas xarray control pyarrow scipy
   "$PY" -c 'import numpy, matplotlib, pytest, distributed, tqdm, pandas, xarray, control; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__, "tqdm", tqdm.__version__, "pandas", pandas.__version__, "xarray", xarray.__version__, "control", control.__version__)'
   (cd "$WORK" && "$PY" -c 'import pneu, sys; print("pneu", pneu.__version__, "from", pneu.__file__, "on", sys.version.split()[0]); sys.exit(0 if "site-packages" in pneu.__file__ else 1)') \
     || die "pneu was not imported from the virtual environment"

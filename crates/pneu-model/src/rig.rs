@@ -83,10 +83,11 @@
 //! the old RK4 at 25 us: 5.6 um / 44 Pa, 6.0 um / 21 Pa, 19 um / 780 Pa,
 //! 53 um / 584 Pa. The old RK4 at its 0.2 ms default was off by 2.5 um /
 //! 206 Pa, -, 107 um / 1230 Pa, 102 um / 1346 Pa on the same runs. Against
-//! an independent SciPy Radau solution of the same equations over a
-//! sliding interval (crates/pneu-py/tests/test_rig_radau.py): 1.4 um,
-//! 14 Pa. Cost: ~0.8 us per period for two axes (f64), against 3.0 us with
-//! RK4 at 0.2 ms.
+//! an independent SciPy Radau solution of the same equations over 0.3 s of
+//! sliding (crates/pneu-py/tests/test_rig_radau.py): 2.3 um, 2.4 Pa (at
+//! 25 us sub-steps 0.024 um, 0.025 Pa: second order). Cost (benches/rig.rs,
+//! 2 cores shared): ~0.9 us per period for two axes (f64), against 3.0 us
+//! with RK4 at 0.2 ms.
 //!
 //! [`Integrator::Rk4`] keeps the previous scheme: classical RK4 on the whole
 //! state at a fixed sub-step, events on the sub-step grid. It needs
@@ -1065,6 +1066,8 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         // The event and where in the sub-step it falls.
         let mut theta = one;
         let mut next = mode;
+        // Which stop the event is (+1 upper, -1 lower, 0: not a stop).
+        let mut stop = 0i8;
         match mode {
             Motion::Stuck => {
                 if axis.friction == FrictionModel::Stribeck && !self.blocked[i] {
@@ -1085,15 +1088,24 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             Motion::Sliding(dir) => {
                 if n[X] > half && s[X] < half {
                     theta = (half - s[X]) / (n[X] - s[X]);
+                    stop = 1;
                 } else if n[X] < -half && s[X] > -half {
                     theta = (-half - s[X]) / (n[X] - s[X]);
+                    stop = -1;
                 }
                 if axis.friction == FrictionModel::Stribeck
                     && n[V] * dir <= zero
                     && s[V] * dir > zero
                 {
-                    theta = theta.min(s[V] / (s[V] - n[V]));
+                    let at_rest = s[V] / (s[V] - n[V]);
+                    if at_rest < theta {
+                        theta = at_rest;
+                        stop = 0;
+                    }
                 }
+                // Stribeck: stuck after either event; the other laws slide on
+                // (they have no static friction; at a stop the next sub-step
+                // clamps again).
                 next = if axis.friction == FrictionModel::Stribeck {
                     Motion::Stuck
                 } else {
@@ -1111,18 +1123,20 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         let (f, z) = (axis.valve_frequency, axis.valve_damping);
         let (mut m, areas_m) = self.ros2(i, &s, h1, mode, &areas0, &SpoolSteps::new(f, z, h1));
         if let Motion::Sliding(_) = mode {
-            if m[X] >= half || m[X] <= -half || n[X] >= half || n[X] <= -half {
-                // The stop (interpolation puts the piston near it).
-                let at_upper = n[X] > zero;
+            if stop != 0 {
+                // At the stop (the interpolation puts the piston next to
+                // it): inelastic, the outward velocity is zeroed.
+                let at_upper = stop > 0;
                 m[X] = if at_upper { half } else { -half };
                 if (at_upper && m[V] > zero) || (!at_upper && m[V] < zero) {
                     m[V] = zero;
                 }
-                if axis.friction != FrictionModel::Stribeck {
-                    next = mode;
-                }
+            } else {
+                // At rest; stay inside the stroke.
+                m[X] = clamp(m[X], -half, half);
             }
             if axis.friction == FrictionModel::Stribeck {
+                // Stopped by the stop or at rest: stuck.
                 m[V] = zero;
             }
         }

@@ -330,7 +330,9 @@ fn stribeck_shortcut_is_exact() {
             );
         }
     }
-    assert!(STRIBECK_EXP_CUTOFF > 40.0);
+    // The bound behind the cutoff: up to F_s - F_c = 1000 F_c the skipped
+    // term is below a quarter of F_c's last bit.
+    assert!(1000.0 * ComplexField::exp(-STRIBECK_EXP_CUTOFF) < f64::EPSILON / 4.0);
 }
 
 /// A stuck piston breaks away exactly when the applied force exceeds the
