@@ -30,39 +30,43 @@
 //!
 //! # Integration
 //! Default ([`Integrator::Ros2`]): per axis, each period is split into
-//! `ceil(ts / max_substep)` equal sub-steps (default 0.25 ms, 4 per 1 ms
-//! period) of the two-stage linearly implicit W-method ROS2 (Verwer et al.
-//! 1999, gamma = 1 + 1/sqrt 2): `(I - gamma h J) k1 = f(y)`,
-//! `(I - gamma h J) k2 = f(y + h k1) - 2 k1`, `y' = y + h (3 k1 + k2) / 2`.
-//! Two evaluations of the right-hand side per sub-step (instead of RK4's
-//! four) and no iteration.
+//! `ceil(ts / max_substep)` equal sub-steps (default 1/3 ms, 3 per 1 ms
+//! period, [`DEFAULT_SUBSTEP`]) of the two-stage linearly implicit W-method
+//! ROS2 (Verwer, Spee, Blom, Hundsdorfer 1999; gamma = 1 + 1/sqrt 2):
+//! `(I - gamma h J) k1 = f(y)`, `(I - gamma h J) k2 = f(y + h k1) - 2 k1`,
+//! `y' = y + h (3 k1 + k2) / 2`. Two evaluations of the right-hand side per
+//! sub-step (RK4: four) and no iteration.
 //!
-//! * **Why it is stable.** ROS2 is L-stable and of order 2 for *any*
+//! * **Why it is stable.** ROS2 is L-stable, and of order 2 for *any*
 //!   matrix J, so J only has to hold the stiff part, and it holds it
 //!   exactly: per chamber the pressure's slope on itself through the four
 //!   orifice paths and the compression (`d pdot / d p`, from the flow law's
-//!   analytic slopes, [`FlowLaw::path_flux_slopes`]; the laminar branch near
-//!   pressure equilibrium gives ~ -9e3 1/s with the smallest chamber, h
-//!   lambda ~ -2.2 at 0.25 ms: an explicit two-stage scheme (real-axis
-//!   limit 2) would be unstable there, RK4 needs h <= 0.28 ms; in J it is
-//!   stable at any h),
-//!   with the mass and air-counter rates' slopes on the pressure in the
-//!   same column (so the mass stays consistent with the pressure and the
-//!   air accounting exact); and the acceleration's slope on the velocity
-//!   where it damps: viscous, plus for [`FrictionModel::Smooth`] the slope
-//!   `A_f S_f'(v)` (5.1e4 N s/m at rest, -2e4 1/s: h lambda = -4.9) and for
-//!   [`FrictionModel::StribeckTanh`] `F(|v|) / 1e-4 m/s (1 - tanh^2)`
+//!   analytic slopes, [`FlowLaw::path_flux_slopes`]). The laminar branch
+//!   near pressure equilibrium gives ~ -9e3 1/s with the smallest chamber,
+//!   h lambda ~ -3 at 1/3 ms: an explicit two-stage scheme (real-axis limit
+//!   2) or RK4 (2.78, h <= 0.28 ms) would be unstable there; with it in J the
+//!   step has no stability bound. The mass and air-counter rates' slopes
+//!   on the pressure sit in the same column, so the masses stay consistent
+//!   with the pressures and the air accounting exact. J also holds the
+//!   acceleration's slope on the velocity where it damps: viscous, plus for
+//!   [`FrictionModel::Smooth`] (the ideal rig) `A_f S_f'(v)` (5.1e4 N s/m at
+//!   rest, -2e4 1/s: h lambda = -6.5, RK4 chattered there at 0.2 ms) and for
+//!   [`FrictionModel::StribeckTanh`] `F(|v|) (1 - tanh^2) / 1e-4 m/s`
 //!   (~ -3.5e5 1/s). J is lower triangular in blocks ((p; m, air) on p, x on
-//!   v), so `I - gamma h J` is solved with three divisions. The Stribeck
-//!   drop's negative slope (a physical instability, < 1200 1/s) is left
-//!   explicit. The remaining dynamics (piston on its gas springs, ~60 rad/s;
-//!   heat transfer; temperature effects) are slow: h omega < 0.02.
+//!   v), so `I - gamma h J` is solved with one division. The Stribeck drop's
+//!   negative slope (a physical instability, < 1200 1/s) stays explicit.
+//!   The rest (piston on its gas springs ~60 rad/s, heat transfer,
+//!   temperatures) is slow: h omega < 0.03.
 //! * **Spool.** The linear 2nd-order spool is discretised exactly (its
-//!   2x2 transition matrix over a sub-step, computed once), and the four
-//!   path areas enter each sub-step as their Simpson mean over the spool's
-//!   exact path (start, middle, end): under bang-bang commands the spool
-//!   sweeps the valve map's kinks within a sub-step, and areas taken at the
-//!   two stage times alone were off by ~200 Pa there.
+//!   2x2 transition matrix over a quarter sub-step, computed once per
+//!   configuration). The flow integrates `A(t) K(t)`; the path areas `A`
+//!   are taken at the spool's exact positions at the five quarter points of
+//!   the sub-step, and the two stages use their composite-Simpson mean
+//!   minus and plus twice their first moment: with the stages' equal
+//!   weights that integrates `A K` exactly for K linear in t. Under
+//!   bang-bang commands the spool sweeps the valve map's kinks within a
+//!   sub-step: areas at the two stage times alone were off by ~200 Pa there
+//!   and drifted a breakaway by 0.2 ms (a 3-point rule: 250 um after it).
 //! * **Events.** Breakaway (the applied force passing F_s), reaching an end
 //!   stop, and sticking (the velocity reaching zero) are located inside the
 //!   sub-step by linear interpolation and the sub-step is split there
@@ -70,24 +74,26 @@
 //!   first-order errors: a piston arriving at a stop at 2.5 m/s 0.1 ms late
 //!   compresses 0.25 mm of stroke too much into its chamber.
 //! * **Per evaluation**, one division per chamber (1/(p V m) gives 1/p, 1/V,
-//!   1/m), the flow law without divisions ([`FlowLaw::path_flux_slopes`]'s
-//!   values to a few ulps), and the Stribeck `exp` skipped at speeds where
-//!   it cannot change a bit ([`crate::friction::STRIBECK_EXP_CUTOFF`]).
+//!   1/m), the flow law without divisions (the values of
+//!   [`FlowLaw::path_flux`] to a few ulps), the valve map with precomputed
+//!   segment slopes, and the Stribeck `exp` skipped where it cannot change a
+//!   bit ([`crate::friction::STRIBECK_EXP_CUTOFF`]).
 //!
-//! Measured accuracy (tests/integrator.rs, 2 s open loop, maxima over every
-//! period of both axes, against the same scheme at 31 us): smooth command
-//! 5.5 um and 20 Pa; slow command with 13 stick/breakaway cycles 5.9 um,
-//! 20 Pa; full-open bang-bang into the stops 9 um, 760 Pa (the pressure
-//! jumps by ~1e5 Pa within a millisecond at impact); bang-bang every
-//! period 52 um, 584 Pa (a breakaway 30 us apart, then 1.7 m/s). Against
-//! the old RK4 at 25 us: 5.6 um / 44 Pa, 6.0 um / 21 Pa, 19 um / 780 Pa,
-//! 53 um / 584 Pa. The old RK4 at its 0.2 ms default was off by 2.5 um /
-//! 206 Pa, -, 107 um / 1230 Pa, 102 um / 1346 Pa on the same runs. Against
-//! an independent SciPy Radau solution of the same equations over 0.3 s of
-//! sliding (crates/pneu-py/tests/test_rig_radau.py): 2.3 um, 2.4 Pa (at
-//! 25 us sub-steps 0.024 um, 0.025 Pa: second order). Cost (benches/rig.rs,
-//! 2 cores shared): ~0.9 us per period for two axes (f64), against 3.0 us
-//! with RK4 at 0.2 ms.
+//! Measured accuracy (tests/integrator.rs: 2 s open loop, maxima over every
+//! period of both axes; against the same scheme at 1/8 of the step, and
+//! against the old RK4 at 25 us): smooth command 9.3 um / 34 Pa and
+//! 9.5 um / 48 Pa; a slow command with 13 stick/breakaway cycles 9.9 um /
+//! 35 Pa and 10.1 um / 35 Pa; full-open bang-bang into the stops 15 um /
+//! 1220 Pa and 20 um / 1250 Pa (at impact the pressure jumps by ~1e5 Pa
+//! within a millisecond); bang-bang every period 51 um / 637 Pa and 50 um /
+//! 657 Pa (a breakaway ~30 us apart, then 1.7 m/s). The old RK4 at its
+//! 0.2 ms default, on the same runs against RK4 at 10 us: 2.5 um / 206 Pa,
+//! -, 107 um / 1230 Pa, 102 um / 1346 Pa. Against an independent SciPy
+//! Radau solution of the same equations over 0.3 s of sliding
+//! (crates/pneu-py/tests/test_rig_radau.py): see that file; it converges at
+//! order 2. With `max_substep = 0.25 ms` (4 sub-steps, ~15 % more cost):
+//! 5.5 um / 20 Pa, 5.9 um / 20 Pa, 8.7 um / 800 Pa, 22 um / 425 Pa against
+//! the fine step. Cost: benches/rig.rs.
 //!
 //! [`Integrator::Rk4`] keeps the previous scheme: classical RK4 on the whole
 //! state at a fixed sub-step, events on the sub-step grid. It needs
@@ -117,7 +123,7 @@ use crate::model::PlantModel;
 use crate::noise::Noise;
 use crate::num::{c, clamp};
 use crate::thermo::{chamber_pressure_rate, polytropic_temperature};
-use crate::valve::{PortAreas, ValveMap};
+use crate::valve::{PortAreas, ValveMap, MAX_POINTS};
 use nalgebra::{RealField, SVector};
 
 /// Friction law of one axis.
@@ -346,7 +352,7 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
     /// are docs/model.md §2.7's, axes 3 and 4 lie within their spread, further axes
     /// repeat the table), a 150 Hz spool with damping 0.7, Stribeck
     /// velocity 10 mm/s; [`Sensors::paper_like`], ideal-gas chambers,
-    /// leaking valves, 1 ms period in 0.25 ms sub-steps of the W-method
+    /// leaking valves, 1 ms period in 3 sub-steps of the W-method
     /// ([`Integrator::Ros2`]).
     pub fn paper_like() -> Self {
         Self {
@@ -397,7 +403,7 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         cfg.sensors = Sensors::perfect();
         cfg.thermodynamics = Thermodynamics::Polytropic;
         // The smooth friction's slope at rest, A_f (2/pi) 1000 = 5.1e4 N s/m
-        // over 2.6 kg, is stiff (h*lambda = 4.9 at 0.25 ms): the W-method
+        // over 2.6 kg, is stiff (h*lambda = 6.5 at 1/3 ms): the W-method
         // carries it in its matrix (see "Integration"), so the default
         // sub-step serves. With `Integrator::Rk4` set `max_substep` <= 0.1 ms.
         cfg
@@ -435,9 +441,9 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
     }
 }
 
-/// Default `RigConfig::max_substep` of the presets, s (4 steps of the
+/// Default `RigConfig::max_substep` of the presets, s (3 steps of the
 /// W-method per 1 ms period).
-pub const DEFAULT_SUBSTEP: f64 = 2.5e-4;
+pub const DEFAULT_SUBSTEP: f64 = 1e-3 / 3.0;
 
 /// gamma of ROS2, 1 + 1/sqrt(2) (L-stable, order 2 for any matrix).
 const ROS2_GAMMA: f64 = 1.0 + core::f64::consts::FRAC_1_SQRT_2;
@@ -510,18 +516,91 @@ impl<T: RealField + Copy> SpoolStep<T> {
     }
 }
 
-/// The spool transitions over a step and over its first half.
+/// The valve map of one axis (already scaled by its gain) with the
+/// slope of every segment precomputed: a lookup without a division (the
+/// rig looks the map up four times per sub-step). The same map as
+/// [`ValveMap::area`] / [`ValveMap::port_areas`] to rounding.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct FastMap<T> {
+    offsets: [T; MAX_POINTS],
+    areas: [T; MAX_POINTS],
+    slopes: [T; MAX_POINTS],
+    len: usize,
+    centre: T,
+}
+
+impl<T: RealField + Copy> FastMap<T> {
+    fn new(map: &ValveMap<T>) -> Self {
+        let mut f = Self {
+            offsets: [T::zero(); MAX_POINTS],
+            areas: [T::zero(); MAX_POINTS],
+            slopes: [T::zero(); MAX_POINTS],
+            len: map.offsets().len(),
+            centre: map.centre,
+        };
+        f.offsets[..f.len].copy_from_slice(map.offsets());
+        f.areas[..f.len].copy_from_slice(map.areas());
+        for k in 1..f.len {
+            // Offsets increase strictly (validated): no division by zero.
+            f.slopes[k] = (f.areas[k] - f.areas[k - 1]) / (f.offsets[k] - f.offsets[k - 1]);
+        }
+        f
+    }
+
+    /// `ValveMap::area`.
+    #[inline]
+    fn area(&self, offset: T) -> T {
+        let o = clamp(offset.abs(), T::zero(), self.offsets[self.len - 1]);
+        for k in 1..self.len {
+            if o <= self.offsets[k] {
+                return self.areas[k - 1] + self.slopes[k] * (o - self.offsets[k - 1]);
+            }
+        }
+        self.areas[self.len - 1]
+    }
+
+    /// `ValveMap::port_areas` (with leakage) or `open_port_areas`.
+    #[inline]
+    fn port_areas(&self, u: T, leakage: bool) -> PortAreas<T> {
+        let du = u - self.centre;
+        let open = self.area(du);
+        let zero = T::zero();
+        let leak = if leakage { self.areas[0] } else { zero };
+        if du > zero || (!leakage && du >= zero) {
+            PortAreas {
+                supply_a: open,
+                a_exhaust: leak,
+                supply_b: leak,
+                b_exhaust: open,
+            }
+        } else if du < zero || !leakage {
+            PortAreas {
+                supply_a: leak,
+                a_exhaust: open,
+                supply_b: open,
+                b_exhaust: leak,
+            }
+        } else {
+            PortAreas {
+                supply_a: leak,
+                a_exhaust: leak,
+                supply_b: leak,
+                b_exhaust: leak,
+            }
+        }
+    }
+}
+
+/// The spool transition over a quarter of a step.
 #[derive(Copy, Clone, Debug, PartialEq)]
 struct SpoolSteps<T> {
-    full: SpoolStep<T>,
-    half: SpoolStep<T>,
+    quarter: SpoolStep<T>,
 }
 
 impl<T: RealField + Copy> SpoolSteps<T> {
     fn new(frequency: T, damping: T, h: T) -> Self {
         Self {
-            full: SpoolStep::new(frequency, damping, h),
-            half: SpoolStep::new(frequency, damping, h * c(0.5)),
+            quarter: SpoolStep::new(frequency, damping, h * c(0.25)),
         }
     }
 }
@@ -626,8 +705,10 @@ pub struct Rig<T: RealField + Copy, const N: usize> {
     h: T,
     /// sqrt(T_s).
     sqrt_t_supply: T,
-    /// The exact spool transitions over one sub-step and half of it, per axis.
+    /// The exact spool transition over a quarter sub-step, per axis.
     spool_steps: [SpoolSteps<T>; N],
+    /// The valve maps with their slopes, per axis.
+    fast_maps: [FastMap<T>; N],
     /// 1 / mass per axis.
     inv_mass: [T; N],
     /// 1 / Stribeck velocity per axis.
@@ -660,6 +741,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             h: config.ts,
             sqrt_t_supply: config.model.gas.t_supply.sqrt(),
             spool_steps: [SpoolSteps::new(T::one(), T::one(), config.ts); N],
+            fast_maps: core::array::from_fn(|i| FastMap::new(&maps[i])),
             inv_mass: [T::one(); N],
             inv_vs: [T::one(); N],
             consts: Consts {
@@ -706,6 +788,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         self.inv_mass = core::array::from_fn(|i| one / cfg.axes[i].mass);
         self.inv_vs = core::array::from_fn(|i| one / cfg.axes[i].stribeck_velocity);
         self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        self.fast_maps = core::array::from_fn(|i| FastMap::new(&self.maps[i]));
         let h = self.h;
         self.spool_steps = core::array::from_fn(|i| {
             SpoolSteps::new(cfg.axes[i].valve_frequency, cfg.axes[i].valve_damping, h)
@@ -969,11 +1052,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         } else {
             self.command[i]
         };
-        if self.config.valve_leakage {
-            self.maps[i].port_areas(spool)
-        } else {
-            self.maps[i].open_port_areas(spool)
-        }
+        self.fast_maps[i].port_areas(spool, self.config.valve_leakage)
     }
 
     /// Breakaway check for a stuck piston at the start of a sub-step; the
@@ -1158,32 +1237,52 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         areas0: &PortAreas<T>,
         step: &SpoolSteps<T>,
     ) -> (State<T>, PortAreas<T>) {
-        // The spool, exactly, at the middle and the end of the step; the
-        // path areas averaged over the step (Simpson): the spool sweeps the
-        // valve map's kinks within a sub-step under bang-bang commands, and
-        // the mean area is what the flow integrates (areas at the two
-        // stages' times alone were off by ~200 Pa there).
-        let (spool1, rate1, areas1, mean) = if self.config.axes[i].spool_dynamics {
+        // The spool, exactly, at the quarters of the step, and the path
+        // areas there. Under bang-bang commands the spool sweeps the valve
+        // map's kinks within a sub-step; the flow integrates A(t) K(t), so
+        // the two stages take the areas' composite-Simpson mean over the
+        // step minus and plus 2 M1 (M1 its first moment about the middle,
+        // over h^2): with the stages' equal weights that integrates A K
+        // exactly for K linear in t. Areas at the stage times alone were
+        // off by ~200 Pa there, a 3-point rule by ~100 Pa. Both sets stay
+        // >= 0 for areas >= 0.
+        let (spool1, rate1, areas1, stage_areas) = if self.config.axes[i].spool_dynamics {
             let u = self.command[i];
-            let (spool1, rate1) = step.full.advance(s[SPOOL], s[SPOOL_RATE], u);
-            let (spool_m, _) = step.half.advance(s[SPOOL], s[SPOOL_RATE], u);
-            let areas1 = self.areas_at(i, spool1);
-            let am = self.areas_at(i, spool_m);
-            let w = c::<T>(1.0 / 6.0);
-            let four = c::<T>(4.0);
-            let avg = |a0: T, a_m: T, a1: T| (a0 + four * a_m + a1) * w;
-            let mean = PortAreas {
-                supply_a: avg(areas0.supply_a, am.supply_a, areas1.supply_a),
-                a_exhaust: avg(areas0.a_exhaust, am.a_exhaust, areas1.a_exhaust),
-                supply_b: avg(areas0.supply_b, am.supply_b, areas1.supply_b),
-                b_exhaust: avg(areas0.b_exhaust, am.b_exhaust, areas1.b_exhaust),
+            let (mut sp, mut rt) = (s[SPOOL], s[SPOOL_RATE]);
+            let mut a = [*areas0; 5];
+            for ak in a.iter_mut().skip(1) {
+                (sp, rt) = step.quarter.advance(sp, rt, u);
+                *ak = self.areas_at(i, sp);
+            }
+            let w = c::<T>(1.0 / 12.0);
+            let (two, four) = (c::<T>(2.0), c::<T>(4.0));
+            let pair = |v: [T; 5]| {
+                let mean = (v[0] + four * (v[1] + v[3]) + two * v[2] + v[4]) * w;
+                let moment = (v[4] - v[0] + two * (v[3] - v[1])) * w;
+                (mean - moment, mean + moment)
             };
-            (spool1, rate1, areas1, mean)
+            let (sa0, sa1) = pair(a.map(|x| x.supply_a));
+            let (ae0, ae1) = pair(a.map(|x| x.a_exhaust));
+            let (sb0, sb1) = pair(a.map(|x| x.supply_b));
+            let (be0, be1) = pair(a.map(|x| x.b_exhaust));
+            let first = PortAreas {
+                supply_a: sa0,
+                a_exhaust: ae0,
+                supply_b: sb0,
+                b_exhaust: be0,
+            };
+            let second = PortAreas {
+                supply_a: sa1,
+                a_exhaust: ae1,
+                supply_b: sb1,
+                b_exhaust: be1,
+            };
+            (sp, rt, a[4], (first, second))
         } else {
-            (s[SPOOL], s[SPOOL_RATE], *areas0, *areas0)
+            (s[SPOOL], s[SPOOL_RATE], *areas0, (*areas0, *areas0))
         };
         let gh = h * c::<T>(ROS2_GAMMA);
-        let (f0, j) = self.rhs::<true>(i, s, &mean, mode);
+        let (f0, j) = self.rhs::<true>(i, s, &stage_areas.0, mode);
         let one = T::one();
         // W = I - gamma h J with J's lower-triangular pattern per block:
         // (p, m, air_in, air_out) on p, and (x, v) on v.
@@ -1210,7 +1309,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         let mut s1 = *s + k1 * h;
         s1[SPOOL] = spool1;
         s1[SPOOL_RATE] = rate1;
-        let (f1, _) = self.rhs::<false>(i, &s1, &mean, mode);
+        let (f1, _) = self.rhs::<false>(i, &s1, &stage_areas.1, mode);
         let k2 = solve(&(f1 - k1 * c::<T>(2.0)));
         let mut n = *s + (k1 * c::<T>(1.5) + k2 * c::<T>(0.5)) * h;
         n[SPOOL] = spool1;

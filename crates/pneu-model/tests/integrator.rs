@@ -1,5 +1,5 @@
 //! Accuracy of the rig's integrator (issue 19): the default W-method (ROS2,
-//! 4 sub-steps per 1 ms period) against itself at a much finer step and
+//! 3 sub-steps per 1 ms period) against itself at a much finer step and
 //! against the old classical RK4 at 25 us, on 2 s open-loop runs with a
 //! smooth command, bang-bang commands against the end stops, and a slow
 //! command under which the pistons stick and break away repeatedly; the
@@ -110,9 +110,9 @@ fn with_substep(sub: f64, integrator: Integrator) -> RigConfig<f64, 2> {
 fn check(kind: Command, fine_dx: f64, fine_dp: f64, rk4_dx: f64, rk4_dp: f64) {
     let default = RigConfig::<f64, 2>::paper_like();
     assert_eq!(default.integrator, Integrator::Ros2);
-    assert_eq!(default.substeps(), 4);
+    assert_eq!(default.substeps(), 3);
     let a = run(kind, default);
-    // The same scheme at an 8x finer step (31.25 us).
+    // The same scheme at an 8x finer step (42 us).
     let fine = run(
         kind,
         with_substep(default.max_substep / 8.0, Integrator::Ros2),
@@ -152,24 +152,26 @@ fn check(kind: Command, fine_dx: f64, fine_dp: f64, rk4_dx: f64, rk4_dp: f64) {
 
 #[test]
 fn smooth_command_converges() {
-    // Measured: 5.6 um / 21 Pa against the fine step, 5.6 um / 35 Pa
+    // Measured: 9.3 um / 34 Pa against the fine step, 9.5 um / 48 Pa
     // against RK4 at 25 us (old RK4 at 0.2 ms: 2.5 um / 206 Pa).
-    check(Command::Smooth, 12e-6, 60.0, 12e-6, 80.0);
+    check(Command::Smooth, 20e-6, 80.0, 20e-6, 100.0);
 }
 
 #[test]
 fn bang_bang_against_the_stops_converges() {
-    // Measured: 14 um / 780 Pa (the impact at 2.5 m/s: the chamber
+    // Measured: 15 um / 1220 Pa (the impact at 2.5 m/s: the chamber
     // pressure jumps by ~1e5 Pa within a millisecond) against the fine
-    // step; old RK4 at 0.2 ms: 107 um / 1230 Pa.
-    check(Command::Stops, 30e-6, 1600.0, 30e-6, 1600.0);
+    // step, 20 um / 1250 Pa against RK4 at 25 us; old RK4 at 0.2 ms:
+    // 107 um / 1230 Pa.
+    check(Command::Stops, 30e-6, 2500.0, 40e-6, 2500.0);
 }
 
 #[test]
 fn bang_bang_every_period_converges() {
-    // Measured: 53 um / 581 Pa (a breakaway 30 us apart, then 1.7 m/s);
-    // old RK4 at 0.2 ms: 102 um / 1346 Pa.
-    check(Command::BangBang, 110e-6, 1200.0, 110e-6, 1200.0);
+    // Measured: 51 um / 637 Pa against the fine step, 50 um / 657 Pa
+    // against RK4 at 25 us (a breakaway ~30 us apart, then 1.7 m/s); old
+    // RK4 at 0.2 ms: 102 um / 1346 Pa.
+    check(Command::BangBang, 110e-6, 1300.0, 110e-6, 1300.0);
 }
 
 #[test]
@@ -181,12 +183,13 @@ fn stick_slip_near_rest_converges() {
         a.sticks,
         a.breakaways
     );
-    // Measured: 5 um / 16 Pa.
-    check(Command::StickSlip, 10e-6, 40.0, 10e-6, 40.0);
+    // Measured: 9.9 um / 35 Pa against the fine step, 10.1 um / 35 Pa
+    // against RK4 at 25 us.
+    check(Command::StickSlip, 20e-6, 80.0, 20e-6, 80.0);
 }
 
 /// The `ideal` preset's smooth friction has the slope `A_f (2/pi) 1000`
-/// N s/m at rest (h*lambda = 4.9 at 0.25 ms, beyond any explicit scheme's
+/// N s/m at rest (h*lambda = 6.5 at 1/3 ms, beyond any explicit scheme's
 /// bound; RK4 at 0.2 ms chattered there). The W-method carries that slope
 /// in its matrix: halving the sub-step on a run that decelerates through
 /// it (a small push, then the centred valve) changes nothing that matters

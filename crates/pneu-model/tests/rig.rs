@@ -150,11 +150,12 @@ fn full_open_valve_drives_into_the_end_stop_and_holds_it() {
     assert!(s.pa > 6.9e5 && s.pb < 1.1e5, "{} {}", s.pa, s.pb);
 }
 
-/// The default integrator (W-method, 4 sub-steps per period) at half its
-/// sub-step: the end state of a 2 s open-loop run within 1 um and 100 Pa
-/// (the whole trajectory and other commands: tests/integrator.rs).
+/// The default integrator (W-method, 3 sub-steps per period) at half its
+/// sub-step: the end state of a 2 s open-loop run within 3 um and 100 Pa
+/// (measured: 1.5 um; the whole trajectory and other commands:
+/// tests/integrator.rs).
 #[test]
-fn halving_the_substep_changes_a_two_second_run_by_less_than_a_micrometre() {
+fn halving_the_substep_changes_a_two_second_run_by_less_than_three_micrometres() {
     let coarse = RigConfig::<f64, 2>::paper_like();
     let mut fine = coarse;
     fine.max_substep = coarse.max_substep / 2.0;
@@ -163,7 +164,7 @@ fn halving_the_substep_changes_a_two_second_run_by_less_than_a_micrometre() {
     for i in 0..2 {
         let (sa, sb) = (a.axis(i).unwrap(), b.axis(i).unwrap());
         assert!(
-            (sa.x - sb.x).abs() < 1e-6,
+            (sa.x - sb.x).abs() < 3e-6,
             "axis {i}: x {} vs {}",
             sa.x,
             sb.x
