@@ -90,8 +90,8 @@
 //! 0.2 ms default, on the same runs against RK4 at 10 us: 2.5 um / 206 Pa,
 //! -, 107 um / 1230 Pa, 102 um / 1346 Pa. Against an independent SciPy
 //! Radau solution of the same equations over 0.3 s of sliding
-//! (crates/pneu-py/tests/test_rig_radau.py): see that file; it converges at
-//! order 2. With `max_substep = 0.25 ms` (4 sub-steps, ~15 % more cost):
+//! (crates/pneu-py/tests/test_rig_radau.py): 4.1 um / 4.3 Pa, 4x closer at
+//! half the step (order 2), 0.024 um / 0.025 Pa at 25 us. With `max_substep = 0.25 ms` (4 sub-steps, ~15 % more cost):
 //! 5.5 um / 20 Pa, 5.9 um / 20 Pa, 8.7 um / 800 Pa, 22 um / 425 Pa against
 //! the fine step. Cost: benches/rig.rs.
 //!

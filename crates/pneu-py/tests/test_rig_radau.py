@@ -14,10 +14,9 @@ test asserts it does not). The start state is the Rust rig's at the start
 of the interval, the parameters are read from its configuration.
 
 Measured (2026-12), over 0.3 s of sliding (maxima over the periods): the
-default rig (W-method, 4 sub-steps of 0.25 ms per period) is within 2.3 um
-and 2.4 Pa of Radau; at 0.125 ms within 0.59 um and 0.62 Pa, at 25 us
-within 0.024 um and 0.025 Pa: the rig converges to the independent solution
-at its order, 2.
+default rig (W-method, 3 sub-steps of 1/3 ms per period) is within 4.1 um
+and 4.3 Pa of Radau; at 1/6 ms within 1.03 um and 1.08 Pa (4x closer for
+half the step: order 2), at 25 us within 0.024 um and 0.025 Pa.
 """
 
 from __future__ import annotations
@@ -245,14 +244,21 @@ def spool_from_history(axis: Axis, k0: int) -> tuple[float, float]:
 
 def test_default_rig_agrees_with_radau_while_sliding() -> None:
     dx, dp, n = compare(None)
-    # Measured: 2.3 um, 2.4 Pa.
-    assert dx < 5e-6, f"position off by {dx * 1e6:.2f} um over {n} periods"
+    # Measured: 4.1 um, 4.3 Pa.
+    assert dx < 8e-6, f"position off by {dx * 1e6:.2f} um over {n} periods"
     assert dp < 10.0, f"pressure off by {dp:.1f} Pa over {n} periods"
+
+
+def test_rig_converges_to_radau_at_second_order() -> None:
+    dx1, dp1, _ = compare(1e-3 / 3.0)
+    dx2, dp2, _ = compare(1e-3 / 6.0)
+    # Measured: 3.95x and 3.95x for half the step (order 2 gives 4).
+    assert dx1 / dx2 > 3.0 and dp1 / dp2 > 3.0, (dx1, dx2, dp1, dp2)
 
 
 def test_fine_step_rig_converges_to_radau() -> None:
     dx, dp, n = compare(2.5e-5)
     # Measured: 0.024 um, 0.025 Pa: the Rust rig converges to the
-    # independent solution as its step shrinks (10x shorter, ~100x closer).
+    # independent solution as its step shrinks.
     assert dx < 0.1e-6, f"position off by {dx * 1e6:.3f} um over {n} periods"
     assert dp < 0.2, f"pressure off by {dp:.3f} Pa over {n} periods"
