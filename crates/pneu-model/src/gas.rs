@@ -180,7 +180,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
     /// pressure `p`, its reciprocal `1/p` and `base = c1 / sqrt(t)` of its
     /// temperature (`base > 0`). No division; agrees with `path_flux` to a
     /// few ulps (the same law, reassociated).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn path_flux_fast<const SLOPES: bool>(
         &self,
         p1: T,
@@ -198,7 +198,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn forward_flux_fast<const SLOPES: bool>(
         &self,
         p_up: T,

@@ -547,16 +547,17 @@ impl<T: RealField + Copy> FastMap<T> {
         f
     }
 
-    /// `ValveMap::area`.
+    /// `ValveMap::area`. The segment is found by counting the points below
+    /// the offset (no data-dependent branch: the spool sweeps the table).
     #[inline]
     fn area(&self, offset: T) -> T {
-        let o = clamp(offset.abs(), T::zero(), self.offsets[self.len - 1]);
-        for k in 1..self.len {
-            if o <= self.offsets[k] {
-                return self.areas[k - 1] + self.slopes[k] * (o - self.offsets[k - 1]);
-            }
+        let last = self.len - 1;
+        let o = clamp(offset.abs(), T::zero(), self.offsets[last]);
+        let mut k = 1usize;
+        for &p in self.offsets[1..last].iter() {
+            k += usize::from(o > p);
         }
-        self.areas[self.len - 1]
+        self.areas[k - 1] + self.slopes[k] * (o - self.offsets[k - 1])
     }
 
     /// `ValveMap::port_areas` (with leakage) or `open_port_areas`.
