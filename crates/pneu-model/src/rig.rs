@@ -93,7 +93,10 @@
 //! (crates/pneu-py/tests/test_rig_radau.py): 4.1 um / 4.3 Pa, 4x closer at
 //! half the step (order 2), 0.024 um / 0.025 Pa at 25 us. With `max_substep = 0.25 ms` (4 sub-steps, ~15 % more cost):
 //! 5.5 um / 20 Pa, 5.9 um / 20 Pa, 8.7 um / 800 Pa, 22 um / 425 Pa against
-//! the fine step. Cost: benches/rig.rs.
+//! the fine step. Cost (benches/rig.rs, one period, 2 shared cores):
+//! 0.78 us for two axes in f64 (0.79 us f32), against 3.0 us for RK4 at
+//! 0.2 ms before issue 19 (2.2 us for that RK4 today, with the cheaper
+//! friction and flow law).
 //!
 //! [`Integrator::Rk4`] keeps the previous scheme: classical RK4 on the whole
 //! state at a fixed sub-step, events on the sub-step grid. It needs
