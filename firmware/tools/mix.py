@@ -7,7 +7,9 @@ functions at the section boundaries) for a short run, runs it under QEMU with
 each block's instructions once, when it is translated), and attributes every
 executed instruction to the section whose enter marker ran last. Prints, per
 section and per period: instructions, VFP divisions and square roots, loads,
-stores, branches, calls by callee, and a rough Cortex-M4 cycle estimate.
+stores, branches, calls by callee, instructions by function (each
+function's own, with what the compiler inlined into it) and a rough
+Cortex-M4 cycle estimate.
 
     python3 firmware/tools/mix.py [periods]      (default 100: ~15 s, ~350 MB of trace, deleted after)
 
@@ -33,7 +35,9 @@ SECTIONS = ["reference", "sensors", "controller", "rig"]
 
 
 def build(periods):
-    env = dict(os.environ, PNEU_PERIODS=str(periods))
+    # The 10 kHz run shortened the same way (its 30 000 periods would make a
+    # trace of tens of GB).
+    env = dict(os.environ, PNEU_PERIODS=str(periods), PNEU_PERIODS_10KHZ=str(periods))
     subprocess.run(
         ["cargo", "build", "--release", "--features", "markers", "--target-dir", TARGET_DIR],
         cwd=FW, env=env, check=True,
@@ -94,6 +98,7 @@ def main():
     section = None
     mix = {s: collections.Counter() for s in SECTIONS}
     calls = {s: collections.Counter() for s in SECTIONS}
+    own = {s: collections.Counter() for s in SECTIONS}   # instructions by function
     pending_call = None
     entered = collections.Counter()
     with open(log, errors="replace") as f:
@@ -127,6 +132,7 @@ def main():
             if pending_call:
                 calls[section][sym] += 1
                 pending_call = None
+            own[section][sym] += len(insns)
             for mn in insns:
                 mix[section][classify(mn)] += 1
                 mix[section]["total"] += 1
@@ -149,6 +155,10 @@ def main():
         if top:
             print("    calls per period: " + ", ".join(
                 f"{re.sub(r'17h[0-9a-f]{16}E$', '', k)[-48:]} {v / n:.1f}" for k, v in top))
+        top = sorted(own[s].items(), key=lambda kv: -kv[1])[:12]
+        if top:
+            print("    instructions per period by function (own, inlined callees included): " + ", ".join(
+                f"{re.sub(r'17h[0-9a-f]{16}E$', '', k)[-48:]} {v / n:.0f}" for k, v in top))
 
 
 if __name__ == "__main__":

@@ -84,7 +84,9 @@ pub use measurement::Measurement;
 pub use model::PlantModel;
 pub use num::{c as convert, clamp, sqrt};
 pub use pressure::{known_pressure_term, load_flow, ChamberConditions, PathCoefficients};
-pub use rig::{AxisSnapshot, AxisTruth, FrictionModel, Rig, RigConfig, Sensors, Thermodynamics};
+pub use rig::{
+    AxisSnapshot, AxisTruth, FrictionModel, Integrator, Rig, RigConfig, Sensors, Thermodynamics,
+};
 pub use thermo::{chamber_pressure_rate, polytropic_temperature, PolytropicLaw};
 pub use valve::{PortAreas, ValveMap};
 

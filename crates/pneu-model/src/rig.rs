@@ -29,20 +29,80 @@
 //! distinct axes; beyond four the table repeats.
 //!
 //! # Integration
-//! Classical RK4 with a fixed sub-step (`RigConfig::max_substep`, default
-//! 0.2 ms, so 5 sub-steps per 1 ms period). The stiffest mode is the laminar
-//! branch of the orifice near pressure equilibrium (eigenvalue ~1e4 1/s with
-//! the smallest chamber, docs/model.md §2.7): h*lambda ~ 2, inside RK4's real-axis
-//! stability limit of 2.78; the 150 Hz spool gives h*lambda ~ 0.2. Measured
-//! (example `rig_probe`, 2 s open loop against 25 us sub-steps): 0.2 ms is off
-//! by < 0.2 um and 15 Pa on a smooth command, and by 140 Pa (0.03 % of the
-//! pressure, half the sensor noise) under bang-bang commands against the
-//! stops; 0.1 ms by 30 Pa there, at twice the cost (4.4 against 2.2 us per
-//! period for two axes). The convergence test halves the sub-step and
-//! asserts the change of a 2 s open-loop run (< 1 um, < 100 Pa). Users who
-//! want more margin set `max_substep` (any value; the period is split into
-//! `ceil(ts / max_substep)` equal steps).
+//! Default ([`Integrator::Ros2`]): per axis, each period is split into
+//! `ceil(ts / max_substep)` equal sub-steps (default 1/3 ms, 3 per 1 ms
+//! period, [`DEFAULT_SUBSTEP`]) of the two-stage linearly implicit W-method
+//! ROS2 (Verwer, Spee, Blom, Hundsdorfer 1999; gamma = 1 + 1/sqrt 2):
+//! `(I - gamma h J) k1 = f(y)`, `(I - gamma h J) k2 = f(y + h k1) - 2 k1`,
+//! `y' = y + h (3 k1 + k2) / 2`. Two evaluations of the right-hand side per
+//! sub-step (RK4: four) and no iteration.
 //!
+//! * **Why it is stable.** ROS2 is L-stable, and of order 2 for *any*
+//!   matrix J, so J only has to hold the stiff part, and it holds it
+//!   exactly: per chamber the pressure's slope on itself through the four
+//!   orifice paths and the compression (`d pdot / d p`, from the flow law's
+//!   analytic slopes, [`FlowLaw::path_flux_slopes`]). The laminar branch
+//!   near pressure equilibrium gives ~ -9e3 1/s with the smallest chamber,
+//!   h lambda ~ -3 at 1/3 ms: an explicit two-stage scheme (real-axis limit
+//!   2) or RK4 (2.78, h <= 0.28 ms) would be unstable there; with it in J the
+//!   step has no stability bound. The mass and air-counter rates' slopes
+//!   on the pressure sit in the same column, so the masses stay consistent
+//!   with the pressures and the air accounting exact. J also holds the
+//!   acceleration's slope on the velocity where it damps: viscous, plus for
+//!   [`FrictionModel::Smooth`] (the ideal rig) `A_f S_f'(v)` (5.1e4 N s/m at
+//!   rest, -2e4 1/s: h lambda = -6.5, RK4 chattered there at 0.2 ms) and for
+//!   [`FrictionModel::StribeckTanh`] `F(|v|) (1 - tanh^2) / 1e-4 m/s`
+//!   (~ -3.5e5 1/s). J is lower triangular in blocks ((p; m, air) on p, x on
+//!   v), so `I - gamma h J` is solved with one division. The Stribeck drop's
+//!   negative slope (a physical instability, < 1200 1/s) stays explicit.
+//!   The rest (piston on its gas springs ~60 rad/s, heat transfer,
+//!   temperatures) is slow: h omega < 0.03.
+//! * **Spool.** The linear 2nd-order spool is discretised exactly (its
+//!   2x2 transition matrix over a quarter sub-step, computed once per
+//!   configuration). The flow integrates `A(t) K(t)`; the path areas `A`
+//!   are taken at the spool's exact positions at the five quarter points of
+//!   the sub-step, and the two stages use their composite-Simpson mean
+//!   minus and plus twice their first moment: with the stages' equal
+//!   weights that integrates `A K` exactly for K linear in t. Under
+//!   bang-bang commands the spool sweeps the valve map's kinks within a
+//!   sub-step: areas at the two stage times alone were off by ~200 Pa there
+//!   and drifted a breakaway by 0.2 ms (a 3-point rule: 250 um after it).
+//! * **Events.** Breakaway (the applied force passing F_s), reaching an end
+//!   stop, and sticking (the velocity reaching zero) are located inside the
+//!   sub-step by linear interpolation and the sub-step is split there
+//!   (two extra W-steps, only at events). On the sub-step grid these were
+//!   first-order errors: a piston arriving at a stop at 2.5 m/s 0.1 ms late
+//!   compresses 0.25 mm of stroke too much into its chamber.
+//! * **Per evaluation**, one division per chamber (1/(p V m) gives 1/p, 1/V,
+//!   1/m), the flow law without divisions (the values of
+//!   [`FlowLaw::path_flux`] to a few ulps), the valve map with precomputed
+//!   segment slopes, and the Stribeck `exp` skipped where it cannot change a
+//!   bit ([`crate::friction::STRIBECK_EXP_CUTOFF`]).
+//!
+//! Measured accuracy (tests/integrator.rs: 2 s open loop, maxima over every
+//! period of both axes; against the same scheme at 1/8 of the step, and
+//! against the old RK4 at 25 us): smooth command 9.3 um / 34 Pa and
+//! 9.5 um / 48 Pa; a slow command with 13 stick/breakaway cycles 9.9 um /
+//! 35 Pa and 10.1 um / 35 Pa; full-open bang-bang into the stops 15 um /
+//! 1220 Pa and 20 um / 1250 Pa (at impact the pressure jumps by ~1e5 Pa
+//! within a millisecond); bang-bang every period 51 um / 637 Pa and 50 um /
+//! 657 Pa (a breakaway ~30 us apart, then 1.7 m/s). The old RK4 at its
+//! 0.2 ms default, on the same runs against RK4 at 10 us: 2.5 um / 206 Pa,
+//! -, 107 um / 1230 Pa, 102 um / 1346 Pa. Against an independent SciPy
+//! Radau solution of the same equations over 0.3 s of sliding
+//! (crates/pneu-py/tests/test_rig_radau.py): 4.1 um / 4.3 Pa, 4x closer at
+//! half the step (order 2), 0.024 um / 0.025 Pa at 25 us. With `max_substep = 0.25 ms` (4 sub-steps, ~15 % more cost):
+//! 5.5 um / 20 Pa, 5.9 um / 20 Pa, 8.7 um / 800 Pa, 22 um / 425 Pa against
+//! the fine step. Cost (benches/rig.rs, one period, 2 shared cores):
+//! 0.78 us for two axes in f64 (0.79 us f32), against 3.0 us for RK4 at
+//! 0.2 ms before issue 19 (2.2 us for that RK4 today, with the cheaper
+//! friction and flow law).
+//!
+//! [`Integrator::Rk4`] keeps the previous scheme: classical RK4 on the whole
+//! state at a fixed sub-step, events on the sub-step grid. It needs
+//! `max_substep` <= ~0.28 ms for the laminar branch and <= 0.14 ms for the
+//! smooth friction's slope.
+
 //! # Friction: why stick-slip instead of a tanh-smoothed sign
 //! docs/model.md §2.7 lists "tanh smoothing at 1e-4 m/s". Near rest that smoothing is a
 //! viscous slope of F_s/1e-4 = 9e5 N s/m, an eigenvalue of 3.4e5 1/s on a
@@ -51,19 +111,22 @@
 //! smoothing exactly instead (Karnopp-style): a piston at rest stays stuck
 //! while the applied force |A p_L - F_L| is at most F_s; it breaks away in
 //! the direction of the force; a sliding piston whose velocity reaches zero
-//! within a sub-step sticks. During sliding the friction direction is fixed
-//! per sub-step, so RK4 sees smooth dynamics. The [`FrictionModel::Smooth`]
+//! within a sub-step sticks (the default integrator at the located
+//! crossing). During sliding the friction direction is fixed per sub-step,
+//! so the integrator sees smooth dynamics. The [`FrictionModel::Smooth`]
 //! variant (the controller's own `A_f S_f(v)` shape) is used by the ideal rig.
 
 use crate::error::{check, Error};
-use crate::friction::{smooth_sign, stribeck_magnitude};
+use crate::friction::{
+    smooth_sign, smooth_sign_derivative, stribeck_magnitude, stribeck_magnitude_inv,
+};
 use crate::gas::{FlowLaw, Gas};
 use crate::measurement::Measurement;
 use crate::model::PlantModel;
 use crate::noise::Noise;
 use crate::num::{c, clamp};
 use crate::thermo::{chamber_pressure_rate, polytropic_temperature};
-use crate::valve::ValveMap;
+use crate::valve::{PortAreas, ValveMap, MAX_POINTS};
 use nalgebra::{RealField, SVector};
 
 /// Friction law of one axis.
@@ -76,10 +139,11 @@ pub enum FrictionModel {
     /// Viscous + `coulomb * S_f(v)`, the controller's model (docs/model.md §2.1).
     Smooth,
     /// Viscous + Stribeck with the sign smoothed as `tanh(v / 1e-4 m/s)`,
-    /// docs/model.md §2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s): it
-    /// needs `max_substep` <= 5 us for RK4 to be stable; with the default
-    /// sub-step RK4 is unstable there and the friction chatters (see the
-    /// crate docs). For comparison studies only.
+    /// docs/model.md §2.7's literal form. Stiff near rest (eigenvalue ~4e5 1/s):
+    /// with [`Integrator::Rk4`] it needs `max_substep` <= 5 us to be stable
+    /// (at larger sub-steps the friction chatters); the default W-method
+    /// carries the slope in its matrix, but its accuracy near rest is not
+    /// tested. For comparison studies only.
     StribeckTanh,
 }
 
@@ -92,6 +156,24 @@ pub enum Thermodynamics {
     IdealGas,
     /// The controller's polytropic estimate (ideal rig).
     Polytropic,
+}
+
+/// The integration scheme of the rig (see the module docs, "Integration").
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Integrator {
+    /// The default: the two-stage linearly implicit W-method ROS2 (order 2,
+    /// L-stable) on position, velocity, pressures, masses and air counters,
+    /// with the stiff diagonal (chamber pressure on itself through the
+    /// orifice, the friction slope) in its matrix, and the spool's linear
+    /// 2nd-order dynamics discretised exactly.
+    #[default]
+    Ros2,
+    /// Classical RK4 on the whole state (the rig's scheme before issue 19;
+    /// needs sub-steps <= ~0.28 ms for the laminar branch, <= 0.14 ms for
+    /// the `Smooth` friction's slope). For comparison studies.
+    Rk4,
 }
 
 /// The true parameters of one axis.
@@ -217,8 +299,12 @@ pub struct RigConfig<T: RealField + Copy, const N: usize> {
     /// The period of one `step`, s (the controller's sample period).
     pub ts: T,
     /// Longest integration sub-step, s; each period is split into
-    /// `ceil(ts / max_substep)` equal RK4 steps.
+    /// `ceil(ts / max_substep)` equal steps of the integrator.
     pub max_substep: T,
+    /// The integration scheme (files without the field: the default,
+    /// [`Integrator::Ros2`]).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub integrator: Integrator,
 }
 
 /// The true parameters that differ between the axes of
@@ -269,7 +355,8 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
     /// are docs/model.md §2.7's, axes 3 and 4 lie within their spread, further axes
     /// repeat the table), a 150 Hz spool with damping 0.7, Stribeck
     /// velocity 10 mm/s; [`Sensors::paper_like`], ideal-gas chambers,
-    /// leaking valves, 1 ms period in 0.2 ms sub-steps.
+    /// leaking valves, 1 ms period in 3 sub-steps of the W-method
+    /// ([`Integrator::Ros2`]).
     pub fn paper_like() -> Self {
         Self {
             model: PlantModel::paper(),
@@ -278,7 +365,8 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
             thermodynamics: Thermodynamics::IdealGas,
             valve_leakage: true,
             ts: c(1e-3),
-            max_substep: c(2e-4),
+            max_substep: c(DEFAULT_SUBSTEP),
+            integrator: Integrator::Ros2,
         }
     }
 
@@ -318,10 +406,9 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         cfg.sensors = Sensors::perfect();
         cfg.thermodynamics = Thermodynamics::Polytropic;
         // The smooth friction's slope at rest, A_f (2/pi) 1000 = 5.1e4 N s/m
-        // over 2.6 kg, is stiff: h*lambda = 1.96 at 0.1 ms, inside RK4's
-        // real-axis bound 2.78 (at the default 0.2 ms it was 3.9 and the
-        // velocity chattered near zero).
-        cfg.max_substep = c(1e-4);
+        // over 2.6 kg, is stiff (h*lambda = 6.5 at 1/3 ms): the W-method
+        // carries it in its matrix (see "Integration"), so the default
+        // sub-step serves. With `Integrator::Rk4` set `max_substep` <= 0.1 ms.
         cfg
     }
 
@@ -341,7 +428,7 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         Ok(())
     }
 
-    /// Number of RK4 sub-steps per period.
+    /// Number of integrator sub-steps per period.
     pub fn substeps(&self) -> usize {
         // The small shrink keeps rounding (1e-3f32 / 2e-4f32 = 5.0000005) from
         // adding a sub-step.
@@ -355,6 +442,202 @@ impl<T: RealField + Copy, const N: usize> RigConfig<T, N> {
         }
         n
     }
+}
+
+/// Default `RigConfig::max_substep` of the presets, s (3 steps of the
+/// W-method per 1 ms period).
+pub const DEFAULT_SUBSTEP: f64 = 1e-3 / 3.0;
+
+/// gamma of ROS2, 1 + 1/sqrt(2) (L-stable, order 2 for any matrix).
+const ROS2_GAMMA: f64 = 1.0 + core::f64::consts::FRAC_1_SQRT_2;
+
+/// Exact transition over one sub-step of the spool's linear 2nd-order
+/// dynamics `s'' = wn^2 (u - s) - 2 zeta wn s'` for a held command `u`:
+/// `(s - u, s')` is multiplied by `[[a, b], [c, d]]`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct SpoolStep<T> {
+    a: T,
+    b: T,
+    c: T,
+    d: T,
+}
+
+impl<T: RealField + Copy> SpoolStep<T> {
+    fn new(frequency: T, damping: T, h: T) -> Self {
+        let one = T::one();
+        let wn = c::<T>(2.0) * T::pi() * frequency;
+        let zw = damping * wn;
+        let e = (-zw * h).exp();
+        let disc = one - damping * damping;
+        let wd = disc.abs().sqrt() * wn;
+        let x = wd * h;
+        if disc > T::zero() && x > T::zero() {
+            // Underdamped.
+            let (sn, cs) = (x.sin(), x.cos());
+            Self {
+                a: e * (cs + zw / wd * sn),
+                b: e * sn / wd,
+                c: -e * wn * wn / wd * sn,
+                d: e * (cs - zw / wd * sn),
+            }
+        } else if disc < T::zero() && x > T::zero() && x <= one {
+            // Overdamped, small wd h: sinh and cosh (no cancellation).
+            let (sh, ch) = (x.sinh(), x.cosh());
+            Self {
+                a: e * (ch + zw / wd * sh),
+                b: e * sh / wd,
+                c: -e * wn * wn / wd * sh,
+                d: e * (ch - zw / wd * sh),
+            }
+        } else if disc < T::zero() && x > one {
+            // Overdamped: the two real eigenvalues r1 > r2 (no overflow).
+            let (r1, r2) = (-zw + wd, -zw - wd);
+            let (e1, e2) = ((r1 * h).exp(), (r2 * h).exp());
+            let span = r1 - r2;
+            Self {
+                a: (r1 * e2 - r2 * e1) / span,
+                b: (e1 - e2) / span,
+                c: r1 * r2 * (e2 - e1) / span,
+                d: (r1 * e1 - r2 * e2) / span,
+            }
+        } else {
+            // Critically damped.
+            Self {
+                a: e * (one + wn * h),
+                b: e * h,
+                c: -e * wn * wn * h,
+                d: e * (one - wn * h),
+            }
+        }
+    }
+
+    /// (spool, rate) after one sub-step from (spool, rate) with command u.
+    #[inline]
+    fn advance(&self, spool: T, rate: T, u: T) -> (T, T) {
+        let dx = spool - u;
+        (u + self.a * dx + self.b * rate, self.c * dx + self.d * rate)
+    }
+}
+
+/// The valve map of one axis (already scaled by its gain) with the
+/// slope of every segment precomputed: a lookup without a division (the
+/// rig looks the map up four times per sub-step). The same map as
+/// [`ValveMap::area`] / [`ValveMap::port_areas`] to rounding.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct FastMap<T> {
+    offsets: [T; MAX_POINTS],
+    areas: [T; MAX_POINTS],
+    slopes: [T; MAX_POINTS],
+    len: usize,
+    centre: T,
+}
+
+impl<T: RealField + Copy> FastMap<T> {
+    fn new(map: &ValveMap<T>) -> Self {
+        let mut f = Self {
+            offsets: [T::zero(); MAX_POINTS],
+            areas: [T::zero(); MAX_POINTS],
+            slopes: [T::zero(); MAX_POINTS],
+            len: map.offsets().len(),
+            centre: map.centre,
+        };
+        f.offsets[..f.len].copy_from_slice(map.offsets());
+        f.areas[..f.len].copy_from_slice(map.areas());
+        for k in 1..f.len {
+            // Offsets increase strictly (validated): no division by zero.
+            f.slopes[k] = (f.areas[k] - f.areas[k - 1]) / (f.offsets[k] - f.offsets[k - 1]);
+        }
+        f
+    }
+
+    /// `ValveMap::area`. The segment is found by counting the points below
+    /// the offset (no data-dependent branch: the spool sweeps the table).
+    #[inline]
+    fn area(&self, offset: T) -> T {
+        let last = self.len - 1;
+        let o = clamp(offset.abs(), T::zero(), self.offsets[last]);
+        let mut k = 1usize;
+        for &p in self.offsets[1..last].iter() {
+            k += usize::from(o > p);
+        }
+        self.areas[k - 1] + self.slopes[k] * (o - self.offsets[k - 1])
+    }
+
+    /// `ValveMap::port_areas` (with leakage) or `open_port_areas`.
+    #[inline]
+    fn port_areas(&self, u: T, leakage: bool) -> PortAreas<T> {
+        let du = u - self.centre;
+        let open = self.area(du);
+        let zero = T::zero();
+        let leak = if leakage { self.areas[0] } else { zero };
+        if du > zero || (!leakage && du >= zero) {
+            PortAreas {
+                supply_a: open,
+                a_exhaust: leak,
+                supply_b: leak,
+                b_exhaust: open,
+            }
+        } else if du < zero || !leakage {
+            PortAreas {
+                supply_a: leak,
+                a_exhaust: open,
+                supply_b: open,
+                b_exhaust: leak,
+            }
+        } else {
+            PortAreas {
+                supply_a: leak,
+                a_exhaust: leak,
+                supply_b: leak,
+                b_exhaust: leak,
+            }
+        }
+    }
+}
+
+/// The spool transition over a quarter of a step.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct SpoolSteps<T> {
+    quarter: SpoolStep<T>,
+}
+
+impl<T: RealField + Copy> SpoolSteps<T> {
+    fn new(frequency: T, damping: T, h: T) -> Self {
+        Self {
+            quarter: SpoolStep::new(frequency, damping, h * c(0.25)),
+        }
+    }
+}
+
+/// The diagonal of the Jacobian that the W-method's matrix carries, for one
+/// axis: per chamber the pressure's slope on itself (`dp/dt` over `p`,
+/// through the orifices and the compression), the mass rate's slope on the
+/// pressure, the supply and exhaust flows' slopes on the pressure; the
+/// acceleration's slope on the velocity (damping: viscous and the friction
+/// slope where it damps).
+#[derive(Copy, Clone, Debug)]
+struct Slopes<T> {
+    pa: T,
+    pb: T,
+    in_a: T,
+    out_a: T,
+    in_b: T,
+    out_b: T,
+    v: T,
+}
+
+/// Constants of the inner loop, derived from the configuration.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Consts<T> {
+    ps: T,
+    inv_ps: T,
+    p0: T,
+    inv_p0: T,
+    /// c1 / sqrt(T_s).
+    base_supply: T,
+    gamma_r: T,
+    gamma_m1: T,
+    inv_r: T,
 }
 
 /// Motion mode of one axis for the stick-slip friction.
@@ -422,6 +705,19 @@ pub struct Rig<T: RealField + Copy, const N: usize> {
     seed: u64,
     steps: u64,
     substeps: usize,
+    /// Length of one sub-step, s.
+    h: T,
+    /// sqrt(T_s).
+    sqrt_t_supply: T,
+    /// The exact spool transition over a quarter sub-step, per axis.
+    spool_steps: [SpoolSteps<T>; N],
+    /// The valve maps with their slopes, per axis.
+    fast_maps: [FastMap<T>; N],
+    /// 1 / mass per axis.
+    inv_mass: [T; N],
+    /// 1 / Stribeck velocity per axis.
+    inv_vs: [T; N],
+    consts: Consts<T>,
 }
 
 impl<T: RealField + Copy, const N: usize> Rig<T, N> {
@@ -446,9 +742,61 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             seed,
             steps: 0,
             substeps: config.substeps(),
+            h: config.ts,
+            sqrt_t_supply: config.model.gas.t_supply.sqrt(),
+            spool_steps: [SpoolSteps::new(T::one(), T::one(), config.ts); N],
+            fast_maps: core::array::from_fn(|i| FastMap::new(&maps[i])),
+            inv_mass: [T::one(); N],
+            inv_vs: [T::one(); N],
+            consts: Consts {
+                ps: T::one(),
+                inv_ps: T::one(),
+                p0: T::one(),
+                inv_p0: T::one(),
+                base_supply: T::one(),
+                gamma_r: T::one(),
+                gamma_m1: T::one(),
+                inv_r: T::one(),
+            },
         };
+        rig.precompute();
         rig.reset();
         rig
+    }
+
+    /// The constants derived from the configuration: sub-step length, the
+    /// valve maps, the spool transitions.
+    fn precompute(&mut self) {
+        let cfg = &self.config;
+        let mut inv = T::one();
+        let mut k = 1usize;
+        while k < self.substeps {
+            inv += T::one();
+            k += 1;
+        }
+        self.h = cfg.ts / inv;
+        self.sqrt_t_supply = cfg.model.gas.t_supply.sqrt();
+        let g = &cfg.model.gas;
+        let one = T::one();
+        self.law = g.flow_law();
+        self.consts = Consts {
+            ps: cfg.model.supply_pressure,
+            inv_ps: one / cfg.model.supply_pressure,
+            p0: g.p_exhaust,
+            inv_p0: one / g.p_exhaust,
+            base_supply: self.law.c1 / self.sqrt_t_supply,
+            gamma_r: g.gamma * g.r,
+            gamma_m1: g.gamma - one,
+            inv_r: one / g.r,
+        };
+        self.inv_mass = core::array::from_fn(|i| one / cfg.axes[i].mass);
+        self.inv_vs = core::array::from_fn(|i| one / cfg.axes[i].stribeck_velocity);
+        self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        self.fast_maps = core::array::from_fn(|i| FastMap::new(&self.maps[i]));
+        let h = self.h;
+        self.spool_steps = core::array::from_fn(|i| {
+            SpoolSteps::new(cfg.axes[i].valve_frequency, cfg.axes[i].valve_damping, h)
+        });
     }
 
     /// docs/model.md §2.7's default rig, noise seed 0.
@@ -563,7 +911,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         cfg.axes = axes;
         cfg.validate()?;
         self.config = cfg;
-        self.maps = core::array::from_fn(|i| cfg.model.valve.scaled(cfg.axes[i].valve_gain));
+        self.precompute();
         Ok(())
     }
 
@@ -578,6 +926,7 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         cfg.model.supply_pressure = p;
         cfg.validate()?;
         self.config = cfg;
+        self.precompute();
         Ok(())
     }
 
@@ -676,35 +1025,48 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
     /// clamped to the valve's range and NaN centres the valve.
     pub fn step(&mut self, u: &SVector<T, N>) {
         let n = self.substeps;
-        let mut h = self.config.ts;
-        let mut k = 1usize;
-        let mut inv = T::one();
-        while k < n {
-            inv += T::one();
-            k += 1;
-        }
-        h /= inv;
+        let h = self.h;
         for i in 0..N {
             self.command[i] = self.config.model.valve.clamp_command(u[i]);
-            for _ in 0..n {
-                self.substep(i, h);
+        }
+        for i in 0..N {
+            match self.config.integrator {
+                Integrator::Rk4 => {
+                    for _ in 0..n {
+                        self.substep(i, h);
+                    }
+                }
+                Integrator::Ros2 => {
+                    let mut areas = self.areas_at(i, self.state[i][SPOOL]);
+                    for _ in 0..n {
+                        areas = self.substep_ros2(i, h, areas);
+                    }
+                }
             }
         }
         self.steps += 1;
     }
 
-    fn applied_force(&self, i: usize, s: &State<T>) -> T {
-        self.config.model.cylinder.area * (s[PA] - s[PB]) - self.load[i]
+    /// The four path areas of axis `i` at spool position `spool` (the
+    /// command itself without spool dynamics).
+    #[inline]
+    fn areas_at(&self, i: usize, spool: T) -> PortAreas<T> {
+        let spool = if self.config.axes[i].spool_dynamics {
+            spool
+        } else {
+            self.command[i]
+        };
+        self.fast_maps[i].port_areas(spool, self.config.valve_leakage)
     }
 
-    fn substep(&mut self, i: usize, h: T) {
+    /// Breakaway check for a stuck piston at the start of a sub-step; the
+    /// motion mode for the sub-step.
+    fn update_motion(&mut self, i: usize, s: &State<T>) -> Motion<T> {
         let axis = self.config.axes[i];
         let half = self.config.model.cylinder.half_stroke();
-        let s = self.state[i];
-        // Breakaway check for a stuck piston.
         if axis.friction == FrictionModel::Stribeck || self.blocked[i] {
             if let Motion::Stuck = self.motion[i] {
-                let f = self.applied_force(i, &s);
+                let f = self.applied_force(i, s);
                 let into_upper = s[X] >= half && f > T::zero();
                 let into_lower = s[X] <= -half && f < T::zero();
                 let breaks = match axis.friction {
@@ -719,15 +1081,14 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         } else {
             self.motion[i] = Motion::Sliding(T::one());
         }
-        let mode = self.motion[i];
-        let k1 = self.derivative(i, &s, mode);
-        let half_h = h * c(0.5);
-        let k2 = self.derivative(i, &(s + k1 * half_h), mode);
-        let k3 = self.derivative(i, &(s + k2 * half_h), mode);
-        let k4 = self.derivative(i, &(s + k3 * h), mode);
-        let two: T = c(2.0);
-        let sixth: T = h / c::<T>(6.0);
-        let mut n: State<T> = s + (k1 + (k2 + k3) * two + k4) * sixth;
+        self.motion[i]
+    }
+
+    /// After a sub-step from `s` to `n` in mode `mode`: sticking, end stops,
+    /// obstacles; stores the state.
+    fn finish_substep(&mut self, i: usize, s: &State<T>, mut n: State<T>, mode: Motion<T>) {
+        let axis = self.config.axes[i];
+        let half = self.config.model.cylinder.half_stroke();
         // Sliding -> stuck when the velocity reaches zero within the sub-step.
         if axis.friction == FrictionModel::Stribeck {
             if let Motion::Sliding(dir) = mode {
@@ -761,6 +1122,370 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
             self.motion[i] = Motion::Stuck;
         }
         self.state[i] = n;
+    }
+
+    /// One sub-step of axis `i` with the W-method (areas: the path areas at
+    /// its start); returns the path areas at its end.
+    ///
+    /// Events inside the sub-step are located and the sub-step is split
+    /// there (the split costs two extra W-steps, only at events): a stuck
+    /// piston whose applied force passes the breakaway force within the
+    /// sub-step starts sliding at the crossing; a sliding piston that
+    /// reaches an end stop stops there; a sliding (stick-slip) piston whose
+    /// velocity reaches zero sticks there. The crossing is linear
+    /// interpolation between the sub-step's ends. Without the split these
+    /// events would fall on the sub-step grid (a first-order timing error:
+    /// at 2.5 m/s into a stop, 0.1 ms late is 0.25 mm of extra stroke
+    /// compressed into the chamber's pressure).
+    fn substep_ros2(&mut self, i: usize, h: T, areas0: PortAreas<T>) -> PortAreas<T> {
+        let s = self.state[i];
+        let mode = self.update_motion(i, &s);
+        let step = self.spool_steps[i];
+        let (n, areas1) = self.ros2(i, &s, h, mode, &areas0, &step);
+        let axis = self.config.axes[i];
+        let half = self.config.model.cylinder.half_stroke();
+        let zero = T::zero();
+        let one = T::one();
+        // The event and where in the sub-step it falls.
+        let mut theta = one;
+        let mut next = mode;
+        // Which stop the event is (+1 upper, -1 lower, 0: not a stop).
+        let mut stop = 0i8;
+        match mode {
+            Motion::Stuck => {
+                if axis.friction == FrictionModel::Stribeck && !self.blocked[i] {
+                    let (f0, f1) = (self.applied_force(i, &s), self.applied_force(i, &n));
+                    let into_upper = s[X] >= half && f1 > zero;
+                    let into_lower = s[X] <= -half && f1 < zero;
+                    if f1.abs() > axis.stiction && !into_upper && !into_lower {
+                        let limit = if f1 > zero {
+                            axis.stiction
+                        } else {
+                            -axis.stiction
+                        };
+                        theta = (limit - f0) / (f1 - f0);
+                        next = Motion::Sliding(if f1 > zero { one } else { -one });
+                    }
+                }
+            }
+            Motion::Sliding(dir) => {
+                if n[X] > half && s[X] < half {
+                    theta = (half - s[X]) / (n[X] - s[X]);
+                    stop = 1;
+                } else if n[X] < -half && s[X] > -half {
+                    theta = (-half - s[X]) / (n[X] - s[X]);
+                    stop = -1;
+                }
+                if axis.friction == FrictionModel::Stribeck
+                    && n[V] * dir <= zero
+                    && s[V] * dir > zero
+                {
+                    let at_rest = s[V] / (s[V] - n[V]);
+                    if at_rest < theta {
+                        theta = at_rest;
+                        stop = 0;
+                    }
+                }
+                // Stribeck: stuck after either event; the other laws slide on
+                // (they have no static friction; at a stop the next sub-step
+                // clamps again).
+                next = if axis.friction == FrictionModel::Stribeck {
+                    Motion::Stuck
+                } else {
+                    mode
+                };
+            }
+        }
+        if !(theta > zero && theta < one) {
+            self.finish_substep(i, &s, n, mode);
+            return areas1;
+        }
+        // Split: up to the event, the event, the rest in the new mode.
+        let h1 = h * theta;
+        let h2 = h - h1;
+        let (f, z) = (axis.valve_frequency, axis.valve_damping);
+        let (mut m, areas_m) = self.ros2(i, &s, h1, mode, &areas0, &SpoolSteps::new(f, z, h1));
+        if let Motion::Sliding(_) = mode {
+            if stop != 0 {
+                // At the stop (the interpolation puts the piston next to
+                // it): inelastic, the outward velocity is zeroed.
+                let at_upper = stop > 0;
+                m[X] = if at_upper { half } else { -half };
+                if (at_upper && m[V] > zero) || (!at_upper && m[V] < zero) {
+                    m[V] = zero;
+                }
+            } else {
+                // At rest; stay inside the stroke.
+                m[X] = clamp(m[X], -half, half);
+            }
+            if axis.friction == FrictionModel::Stribeck {
+                // Stopped by the stop or at rest: stuck.
+                m[V] = zero;
+            }
+        }
+        self.motion[i] = next;
+        let (n2, areas2) = self.ros2(i, &m, h2, next, &areas_m, &SpoolSteps::new(f, z, h2));
+        self.finish_substep(i, &s, n2, next);
+        areas2
+    }
+
+    /// One W-step (ROS2) of length `h` of axis `i` from `s` in mode `mode`
+    /// (`areas0`: the path areas at the start, `step`: the spool transition
+    /// over `h`): the state at its end and the path areas there.
+    fn ros2(
+        &self,
+        i: usize,
+        s: &State<T>,
+        h: T,
+        mode: Motion<T>,
+        areas0: &PortAreas<T>,
+        step: &SpoolSteps<T>,
+    ) -> (State<T>, PortAreas<T>) {
+        // The spool, exactly, at the quarters of the step, and the path
+        // areas there. Under bang-bang commands the spool sweeps the valve
+        // map's kinks within a sub-step; the flow integrates A(t) K(t), so
+        // the two stages take the areas' composite-Simpson mean over the
+        // step minus and plus 2 M1 (M1 its first moment about the middle,
+        // over h^2): with the stages' equal weights that integrates A K
+        // exactly for K linear in t. Areas at the stage times alone were
+        // off by ~200 Pa there, a 3-point rule by ~100 Pa. Both sets stay
+        // >= 0 for areas >= 0.
+        let (spool1, rate1, areas1, stage_areas) = if self.config.axes[i].spool_dynamics {
+            let u = self.command[i];
+            let (mut sp, mut rt) = (s[SPOOL], s[SPOOL_RATE]);
+            let mut a = [*areas0; 5];
+            for ak in a.iter_mut().skip(1) {
+                (sp, rt) = step.quarter.advance(sp, rt, u);
+                *ak = self.areas_at(i, sp);
+            }
+            let w = c::<T>(1.0 / 12.0);
+            let (two, four) = (c::<T>(2.0), c::<T>(4.0));
+            let pair = |v: [T; 5]| {
+                let mean = (v[0] + four * (v[1] + v[3]) + two * v[2] + v[4]) * w;
+                let moment = (v[4] - v[0] + two * (v[3] - v[1])) * w;
+                (mean - moment, mean + moment)
+            };
+            let (sa0, sa1) = pair(a.map(|x| x.supply_a));
+            let (ae0, ae1) = pair(a.map(|x| x.a_exhaust));
+            let (sb0, sb1) = pair(a.map(|x| x.supply_b));
+            let (be0, be1) = pair(a.map(|x| x.b_exhaust));
+            let first = PortAreas {
+                supply_a: sa0,
+                a_exhaust: ae0,
+                supply_b: sb0,
+                b_exhaust: be0,
+            };
+            let second = PortAreas {
+                supply_a: sa1,
+                a_exhaust: ae1,
+                supply_b: sb1,
+                b_exhaust: be1,
+            };
+            (sp, rt, a[4], (first, second))
+        } else {
+            (s[SPOOL], s[SPOOL_RATE], *areas0, (*areas0, *areas0))
+        };
+        let gh = h * c::<T>(ROS2_GAMMA);
+        let (f0, j) = self.rhs::<true>(i, s, &stage_areas.0, mode);
+        let one = T::one();
+        // W = I - gamma h J with J's lower-triangular pattern per block:
+        // (p, m, air_in, air_out) on p, and (x, v) on v.
+        // Three reciprocals from one division (each factor is near or above
+        // 1: the slopes in J are <= 0 but for the compression's, |gamma A
+        // v / V| h < 0.1).
+        let (da, db, dv) = (one - gh * j.pa, one - gh * j.pb, one - gh * j.v);
+        let r = one / (da * db * dv);
+        let (wpa, wpb, wv) = (db * dv * r, da * dv * r, da * db * r);
+        let solve = |r: &State<T>| -> State<T> {
+            let mut k = *r;
+            k[PA] = r[PA] * wpa;
+            k[PB] = r[PB] * wpb;
+            let (ga, gb) = (gh * k[PA], gh * k[PB]);
+            k[MA] = r[MA] + (j.in_a - j.out_a) * ga;
+            k[MB] = r[MB] + (j.in_b - j.out_b) * gb;
+            k[AIR_IN] = r[AIR_IN] + j.in_a * ga + j.in_b * gb;
+            k[AIR_OUT] = r[AIR_OUT] + j.out_a * ga + j.out_b * gb;
+            k[V] = r[V] * wv;
+            k[X] = r[X] + gh * k[V];
+            k
+        };
+        let k1 = solve(&f0);
+        let mut s1 = *s + k1 * h;
+        s1[SPOOL] = spool1;
+        s1[SPOOL_RATE] = rate1;
+        let (f1, _) = self.rhs::<false>(i, &s1, &stage_areas.1, mode);
+        let k2 = solve(&(f1 - k1 * c::<T>(2.0)));
+        let mut n = *s + (k1 * c::<T>(1.5) + k2 * c::<T>(0.5)) * h;
+        n[SPOOL] = spool1;
+        n[SPOOL_RATE] = rate1;
+        (n, areas1)
+    }
+
+    /// The right-hand side of axis `i` (spool entries zero: the spool is
+    /// advanced exactly) and, with `JAC`, the slopes the W-method uses.
+    #[inline]
+    fn rhs<const JAC: bool>(
+        &self,
+        i: usize,
+        s: &State<T>,
+        areas: &PortAreas<T>,
+        mode: Motion<T>,
+    ) -> (State<T>, Slopes<T>) {
+        let m = &self.config.model;
+        let axis = &self.config.axes[i];
+        let g: &Gas<T> = &m.gas;
+        let cyl = &m.cylinder;
+        let zero = T::zero();
+        let one = T::one();
+        let ts = g.t_supply;
+        let k = &self.consts;
+        let (va, vb) = cyl.volumes(s[X]);
+        let law = &self.law;
+        // Per chamber one division gives 1/V, 1/p and 1/m (from 1/(V p m));
+        // T = p V / (m R), base = c1 / sqrt(T).
+        let chamber = |p: T, v: T, mass: T| -> (T, T, T, T) {
+            let pv = p * v;
+            let r = one / (pv * mass);
+            let (inv_v, inv_p) = (p * mass * r, v * mass * r);
+            match self.config.thermodynamics {
+                Thermodynamics::IdealGas => {
+                    let t = pv * pv * r * k.inv_r;
+                    if t > zero && t.is_finite() {
+                        // 1/T = m R / (p V) = m^2 R r.
+                        (
+                            inv_v,
+                            inv_p,
+                            t,
+                            law.c1 * crate::num::sqrt(mass * mass * r * g.r),
+                        )
+                    } else {
+                        (one / v, one / p, ts, k.base_supply)
+                    }
+                }
+                Thermodynamics::Polytropic => {
+                    let t = self.polytropic(p);
+                    (one / v, one / p, t, law.c1 / crate::num::sqrt(t))
+                }
+            }
+        };
+        let (iva, ipa, ta, ba) = chamber(s[PA], va, s[MA]);
+        let (ivb, ipb, tb, bb) = chamber(s[PB], vb, s[MB]);
+        let (ps, ips, bs) = (k.ps, k.inv_ps, k.base_supply);
+        let (p0, ip0) = (k.p0, k.inv_p0);
+        // Per path: (flux, d/d node 1, d/d node 2).
+        let (k_sa, _, d_sa) = law.path_flux_fast::<JAC>(ps, ips, bs, s[PA], ipa, ba);
+        let (k_ae, d_ae, _) = law.path_flux_fast::<JAC>(s[PA], ipa, ba, p0, ip0, bs);
+        let (k_sb, _, d_sb) = law.path_flux_fast::<JAC>(ps, ips, bs, s[PB], ipb, bb);
+        let (k_be, d_be, _) = law.path_flux_fast::<JAC>(s[PB], ipb, bb, p0, ip0, bs);
+        let m_sa = areas.supply_a * k_sa;
+        let m_ae = areas.a_exhaust * k_ae;
+        let m_sb = areas.supply_b * k_sb;
+        let m_be = areas.b_exhaust * k_be;
+        // Enthalpy carried at the upstream temperature.
+        let up = |mdot: T, t_pos: T, t_neg: T| if mdot >= zero { t_pos } else { t_neg };
+        let (t_sa, t_ae) = (up(m_sa, ts, ta), up(m_ae, ta, ts));
+        let (t_sb, t_be) = (up(m_sb, ts, tb), up(m_be, tb, ts));
+        let ha = m_sa * t_sa - m_ae * t_ae;
+        let hb = m_sb * t_sb - m_be * t_be;
+        let (sa, sb) = cyl.heat_areas(s[X]);
+        let qa = m.heat_transfer * sa * (ts - ta);
+        let qb = m.heat_transfer * sb * (ts - tb);
+        let v = s[V];
+        let av = cyl.area * v;
+        let mut d = State::zeros();
+        // docs/model.md §2.3 (thermo::chamber_pressure_rate), times 1/V.
+        d[PA] = (k.gamma_r * ha - g.gamma * av * s[PA] + k.gamma_m1 * qa) * iva;
+        d[PB] = (k.gamma_r * hb + g.gamma * av * s[PB] + k.gamma_m1 * qb) * ivb;
+        d[MA] = m_sa - m_ae;
+        d[MB] = m_sb - m_be;
+        d[AIR_IN] = m_sa + m_sb;
+        d[AIR_OUT] = m_ae + m_be;
+        let f = cyl.area * (s[PA] - s[PB]) - self.load[i];
+        let mut damping = zero;
+        match (axis.friction, mode) {
+            (_, Motion::Stuck) => {}
+            (FrictionModel::Stribeck, Motion::Sliding(dir)) => {
+                let fr = axis.viscous * v
+                    + dir
+                        * stribeck_magnitude_inv(
+                            v.abs(),
+                            axis.coulomb,
+                            axis.stiction,
+                            self.inv_vs[i],
+                        );
+                d[X] = v;
+                d[V] = (f - fr) * self.inv_mass[i];
+                // The Stribeck slope is negative (it does not damp): only
+                // the viscous part goes into the matrix.
+                damping = axis.viscous;
+            }
+            (FrictionModel::StribeckTanh, Motion::Sliding(_)) => {
+                let shape = (v / c::<T>(1e-4)).tanh();
+                let mag = stribeck_magnitude(
+                    v.abs(),
+                    axis.coulomb,
+                    axis.stiction,
+                    axis.stribeck_velocity,
+                );
+                let fr = axis.viscous * v + shape * mag;
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+                if JAC {
+                    damping = axis.viscous + mag * (T::one() - shape * shape) * c::<T>(1e4);
+                }
+            }
+            (FrictionModel::Smooth, Motion::Sliding(_)) => {
+                let fr = axis.viscous * v + axis.coulomb * smooth_sign(v);
+                d[X] = v;
+                d[V] = (f - fr) / axis.mass;
+                if JAC {
+                    damping = axis.viscous + axis.coulomb * smooth_sign_derivative(v);
+                }
+            }
+        }
+        let slopes = if JAC {
+            let grv = k.gamma_r;
+            let (g_sa, g_ae) = (areas.supply_a * d_sa, areas.a_exhaust * d_ae);
+            let (g_sb, g_be) = (areas.supply_b * d_sb, areas.b_exhaust * d_be);
+            Slopes {
+                pa: (grv * (t_sa * g_sa - t_ae * g_ae) - g.gamma * av) * iva,
+                pb: (grv * (t_sb * g_sb - t_be * g_be) + g.gamma * av) * ivb,
+                in_a: g_sa,
+                out_a: g_ae,
+                in_b: g_sb,
+                out_b: g_be,
+                v: -damping * self.inv_mass[i],
+            }
+        } else {
+            Slopes {
+                pa: zero,
+                pb: zero,
+                in_a: zero,
+                out_a: zero,
+                in_b: zero,
+                out_b: zero,
+                v: zero,
+            }
+        };
+        (d, slopes)
+    }
+
+    fn applied_force(&self, i: usize, s: &State<T>) -> T {
+        self.config.model.cylinder.area * (s[PA] - s[PB]) - self.load[i]
+    }
+
+    fn substep(&mut self, i: usize, h: T) {
+        let s = self.state[i];
+        let mode = self.update_motion(i, &s);
+        let k1 = self.derivative(i, &s, mode);
+        let half_h = h * c(0.5);
+        let k2 = self.derivative(i, &(s + k1 * half_h), mode);
+        let k3 = self.derivative(i, &(s + k2 * half_h), mode);
+        let k4 = self.derivative(i, &(s + k3 * h), mode);
+        let two: T = c(2.0);
+        let sixth: T = h / c::<T>(6.0);
+        let n: State<T> = s + (k1 + (k2 + k3) * two + k4) * sixth;
+        self.finish_substep(i, &s, n, mode);
     }
 
     fn temperatures(&self, s: &State<T>) -> (T, T) {
