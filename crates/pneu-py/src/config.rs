@@ -449,7 +449,7 @@ impl Config for RigCfg {
             axis_truth!("initial_position", "initial piston position per axis, m from mid-stroke", initial_position),
             Field {
                 name: "friction",
-                doc: "friction law per axis: 'stribeck' (exact stick-slip, the truth), 'smooth' (the controller's A_f S_f(v)), 'stribeck-tanh' (stiff, needs max_substep <= 5 us)",
+                doc: "friction law per axis: 'stribeck' (exact stick-slip, the truth), 'smooth' (the controller's A_f S_f(v)), 'stribeck-tanh' (stiff near rest; the W-method carries its slope)",
                 kind: Kind::Choices(
                     FRICTION,
                     |c| [friction_index(c.axes[0].friction), friction_index(c.axes[1].friction)],
@@ -500,7 +500,7 @@ impl Config for RigCfg {
             },
             scalar!("supply_pressure", "true supply pressure p_s, Pa absolute (> p_exhaust; the same value as model.supply_pressure; Rig.set_truth changes it on a running rig)", model.supply_pressure),
             scalar!("ts", "period of one step, s (> 0; simulate() replaces it by the run's ts)", ts),
-            scalar!("max_substep", "longest RK4 sub-step, s (> 0; each period is split into ceil(ts / max_substep) steps)", max_substep),
+            scalar!("max_substep", "longest integrator sub-step, s (> 0; each period is split into ceil(ts / max_substep) steps; default 1/3 ms of the W-method ROS2)", max_substep),
         ];
         let plant: Vec<Field<Self>> = plant_fields!();
         f.extend(plant);

@@ -45,6 +45,11 @@ pub fn is_number(obj: &Bound<'_, PyAny>) -> bool {
 
 /// A float (ints and NumPy scalars too; not bool or str).
 pub fn float(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    // Fast path: a Python float (or a subclass such as numpy.float64), the
+    // common case in a control loop; one type check.
+    if let Ok(f) = obj.cast::<PyFloat>() {
+        return Ok(f.value());
+    }
     if obj.is_instance_of::<PyBool>() || obj.is_instance_of::<PyString>() {
         return Err(type_error(format!(
             "{name}: expected a float, got {}",
