@@ -43,6 +43,11 @@ if [ -n "$(git status --porcelain 2>/dev/null)" ]; then
   echo "(uncommitted changes in the working tree: --allow-dirty)"
   package_flags+=(--allow-dirty)
 fi
+# Cargo extracts the overlay's .crate files once per path and version and
+# then reuses the extraction: on a machine that packaged these versions
+# before, a stale copy would be verified instead of this tree. Remove our
+# crates' extractions from the local overlays (registry/src/-<hash>).
+rm -rf "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/{pneu-fpu,pneu-model,rlse,diarc}-[0-9]*
 cargo package -p pneu-fpu -p pneu-model -p rlse -p diarc ${package_flags[@]+"${package_flags[@]}"}
 
 if [ -f tests/soak.rs ]; then

@@ -446,6 +446,12 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
     }
 
     /// One sample period. See the crate docs for the order of updates.
+    ///
+    /// Always inlined: a caller that reads only the commands
+    /// ([`SyncController::step`]) lets the compiler drop the diagnostics
+    /// (measured on the Cortex-M4F: fewer instructions per period, the same
+    /// bits; the stack of `step` grows by ~260 bytes).
+    #[inline(always)]
     pub fn update(
         &self,
         state: &mut DiarcState<T, N>,
