@@ -47,7 +47,10 @@ fi
 # then reuses the extraction: on a machine that packaged these versions
 # before, a stale copy would be verified instead of this tree. Remove our
 # crates' extractions from the local overlays (registry/src/-<hash>).
+# Likewise cargo treats registry sources as immutable and reuses their
+# compiled artifacts by version: clean those of our crates first.
 rm -rf "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/{pneu-fpu,pneu-model,rlse,diarc}-[0-9]*
+cargo clean -p pneu-fpu -p pneu-model -p rlse -p diarc
 cargo package -p pneu-fpu -p pneu-model -p rlse -p diarc ${package_flags[@]+"${package_flags[@]}"}
 
 if [ -f tests/soak.rs ]; then

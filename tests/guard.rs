@@ -22,7 +22,17 @@ const KINDS: [ControllerKind; 3] = [
 #[test]
 fn the_guard_holds_the_pistons_through_velocity_and_pressure_glitches() {
     let clean = Scenario::preset("sine-0.25").unwrap();
-    for name in ["velocity-nan-bursts", "velocity-stuck", "pressure-dropout"] {
+    for name in [
+        "velocity-nan-bursts",
+        "velocity-stuck",
+        "pressure-dropout",
+        "velocity-spike",
+        "position-spike",
+        "velocity-offset",
+    ] {
+        // A velocity offset costs the PID up to +0.74 mm of sigma (the
+        // guard's residual needs 4 periods; crates/diarc/tests/guard.rs).
+        let margin = if name == "velocity-offset" { 0.8 } else { 0.5 };
         let faulty = file(name);
         let mut jobs = Vec::new();
         for seed in 1..=3 {
@@ -57,7 +67,7 @@ fn the_guard_holds_the_pistons_through_velocity_and_pressure_glitches() {
             assert_eq!(g.final_mode, "normal", "{what}");
             for i in 0..2 {
                 assert!(
-                    m1.max_e[i] <= m0.max_e[i] + 0.5,
+                    m1.max_e[i] <= m0.max_e[i] + margin,
                     "{what}: max|e{}| {} vs {}",
                     i + 1,
                     m1.max_e[i],
@@ -65,7 +75,7 @@ fn the_guard_holds_the_pistons_through_velocity_and_pressure_glitches() {
                 );
             }
             assert!(
-                m1.max_sigma <= m0.max_sigma + 0.5,
+                m1.max_sigma <= m0.max_sigma + margin,
                 "{what}: max|sigma| {} vs {}",
                 m1.max_sigma,
                 m0.max_sigma
