@@ -9,7 +9,7 @@ use diarc::trajectory::{MultiSine, Sine, SmoothSteps, Trajectory};
 use diarc::{Controller, DiarcConfig, Pid, PidConfig, Reference, SyncController};
 use nalgebra::SVector;
 use pneu_model::{Measurement, Rig};
-use pneu_sim::schedule::LoadEvent;
+use pneu_sim::schedule::{LoadEvent, TruthChange, TruthField};
 use pneu_sim::sensors::{Channel, FaultKind, SensorFault};
 use pneu_sim::{NoProbe, Observer, Period, Plan};
 use proptest::prelude::*;
@@ -149,6 +149,17 @@ fn run<C: SyncController<f64, N> + Diag>(
     duration: f64,
     faults: &[SensorFault<f64>],
 ) -> Run {
+    run_with_truth(ctrl, s, seed, duration, faults, &[])
+}
+
+fn run_with_truth<C: SyncController<f64, N> + Diag>(
+    ctrl: &mut C,
+    s: Scenario,
+    seed: u64,
+    duration: f64,
+    faults: &[SensorFault<f64>],
+    truth: &[TruthChange<f64>],
+) -> Run {
     let mut rig = Rig::<f64, N>::paper_like().with_seed(seed);
     let loads = [LoadEvent {
         axis: 0,
@@ -161,6 +172,7 @@ fn run<C: SyncController<f64, N> + Diag>(
         plan.loads = &loads;
     }
     plan.faults = faults;
+    plan.truth = truth;
     let mut trace = Trace::default();
     let out = pneu_sim::run(
         &plan,
@@ -508,6 +520,124 @@ fn position_only_sensing() {
             }
         }
     }
+}
+
+/// Chamber a of cylinder 1 reads 0 for 1.5 s from t = 5 s, longer than the
+/// 0.5 s the chamber model may stand in for it: that axis runs the
+/// pressure-free fallback law (the PID baseline without its pressure
+/// term) and returns to its own law when the sensor is healthy again.
+/// The fallback is a safe, weaker law: measured peak excess over the
+/// fault-free run 0.8-2.2 mm on sine-0.25 and 1.6-4.4 mm on sine-0.5 (every
+/// kind, seeds 1-3), bounded here at 5 mm.
+#[test]
+fn long_pressure_dropout_runs_the_fallback_law() {
+    let faults = [SensorFault {
+        axis: 0,
+        channel: Channel::PressureA,
+        kind: FaultKind::Dropout,
+        start: 5.0,
+        duration: 1.5,
+    }];
+    let mut worst = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for kind in KINDS {
+        for s in [Scenario::Sine025, Scenario::Sine05] {
+            for seed in 1..=3 {
+                let mut bare = make(kind);
+                let clean = run(&mut bare, s, seed, 12.0, &[]);
+                let mut g = guarded(kind, GuardConfig::paper());
+                let r = run(&mut g, s, seed, 12.0, &faults);
+                assert!(r.completed, "{kind:?} {s:?} {seed}: diverged");
+                let laws: Vec<AxisLaw> = r
+                    .trace
+                    .diag
+                    .iter()
+                    .map(|d| d.as_ref().unwrap().axes[0].law)
+                    .collect();
+                let k = |t: f64| (t / TS).round() as usize;
+                assert!(laws[k(5.0)..k(5.5) - 1]
+                    .iter()
+                    .all(|l| *l == AxisLaw::Inner));
+                assert!(laws[k(5.6)..k(6.5)].iter().all(|l| *l == AxisLaw::Fallback));
+                assert!(laws[k(7.5)..].iter().all(|l| *l == AxisLaw::Inner));
+                let d = g.diagnostics();
+                assert_eq!(d.mode, GuardMode::Normal, "{kind:?} {s:?} {seed}");
+                let (pe0, ps0) = peaks(&clean.trace);
+                let (pe1, ps1) = peaks(&r.trace);
+                println!(
+                    "long-dropout {kind:?} {s:?} seed {seed}: peak |e| {:+.3} mm, |sigma| {:+.3} mm over the fault-free run",
+                    (pe1 - pe0) * 1e3,
+                    (ps1 - ps0) * 1e3
+                );
+                worst = (worst.0.max(pe1 - pe0), worst.1.max(ps1 - ps0));
+            }
+        }
+    }
+    println!(
+        "long-dropout: worst excess |e| {:+.3} mm, |sigma| {:+.3} mm",
+        worst.0 * 1e3,
+        worst.1 * 1e3
+    );
+    assert!(worst.0 <= 5e-3 && worst.1 <= 5e-3);
+}
+
+/// The supply falls to 1.5 bar absolute at t = 7 s (a compressor or a
+/// supply line lost): every controller kind ends in the latched controlled
+/// stop (supply low) and holds, with no end stop and no drift. Not held:
+/// the synchronisation. With the supply below the chambers' pressures an
+/// open supply path vents a chamber backwards, so the fallback law moves
+/// the pistons by up to 24 mm and 19.6 mm apart (measured; paper law
+/// sine-0.25 seed 2); braking by pressure balancing was worse (48 / 36 mm)
+/// and centred valves run into the end stop (measured, rejected). A known
+/// gap (docs/faults.md).
+#[test]
+fn supply_loss_stops_and_holds() {
+    let truth = [TruthChange {
+        at: 7.0,
+        axis: None,
+        change: TruthField::SupplyPressure(1.5e5),
+    }];
+    let k7 = (7.0 / TS).round() as usize;
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for kind in KINDS {
+        for s in [Scenario::Sine025, Scenario::Sine05] {
+            for seed in 1..=3 {
+                let mut g = guarded(kind, GuardConfig::paper());
+                let r = run_with_truth(&mut g, s, seed, 15.0, &[], &truth);
+                let tr = &r.trace;
+                assert!(r.completed, "{kind:?} {s:?} {seed}: diverged (end stop?)");
+                let d = g.diagnostics();
+                assert_eq!(d.stop, Some(StopReason::SupplyLow), "{kind:?} {s:?} {seed}");
+                let x7 = tr.x[k7];
+                let k_rest = k7 + 1000;
+                let (mut travel, mut sig) = (0.0f64, 0.0f64);
+                for k in k7..tr.t.len() {
+                    for i in 0..N {
+                        travel = travel.max((tr.x[k][i] - x7[i]).abs());
+                    }
+                    sig = sig.max((tr.x[k][0] - tr.x[k][1]).abs());
+                }
+                let last = tr.t.len() - 1;
+                let drift = (0..N)
+                    .map(|i| (tr.x[last][i] - tr.x[k_rest][i]).abs())
+                    .fold(0.0, f64::max);
+                println!(
+                    "supply-loss {kind:?} {s:?} seed {seed}: mode {:?}, travel {:.2} mm, max |x1 - x2| {:.3} mm, drift 8..15 s {:.3} mm",
+                    d.mode, travel * 1e3, sig * 1e3, drift * 1e3
+                );
+                assert_eq!(d.mode, GuardMode::Holding, "{kind:?} {s:?} {seed}");
+                assert!(travel <= 30e-3, "{kind:?} {s:?} {seed}: travel {travel}");
+                assert!(sig <= 25e-3, "{kind:?} {s:?} {seed}: |x1 - x2| {sig}");
+                assert!(drift <= 1e-3, "{kind:?} {s:?} {seed}: drift {drift}");
+                worst = (worst.0.max(travel), worst.1.max(sig), worst.2.max(drift));
+            }
+        }
+    }
+    println!(
+        "supply-loss: worst travel {:.2} mm, |x1 - x2| {:.3} mm, drift {:.3} mm",
+        worst.0 * 1e3,
+        worst.1 * 1e3,
+        worst.2 * 1e3
+    );
 }
 
 #[test]
