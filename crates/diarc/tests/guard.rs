@@ -522,6 +522,28 @@ fn position_only_sensing() {
     }
 }
 
+/// A stop from period `k_fault` on: the largest travel of an axis from
+/// where it was at the fault, the largest |x1 - x2| (both axes follow the
+/// same reference, so that is sigma), and the drift of each axis over the
+/// run's end from 1 s after the fault (it is at rest by then: the stop
+/// takes < 0.1 s), m.
+fn stop_motion(tr: &Trace, k_fault: usize) -> (f64, f64, f64) {
+    let x0 = tr.x[k_fault];
+    let k_rest = k_fault + 1000;
+    let (mut travel, mut sig) = (0.0f64, 0.0f64);
+    for k in k_fault..tr.t.len() {
+        for i in 0..N {
+            travel = travel.max((tr.x[k][i] - x0[i]).abs());
+        }
+        sig = sig.max((tr.x[k][0] - tr.x[k][1]).abs());
+    }
+    let last = tr.t.len() - 1;
+    let drift = (0..N)
+        .map(|i| (tr.x[last][i] - tr.x[k_rest][i]).abs())
+        .fold(0.0, f64::max);
+    (travel, sig, drift)
+}
+
 /// Chamber a of cylinder 1 reads 0 for 1.5 s from t = 5 s, longer than the
 /// 0.5 s the chamber model may stand in for it: that axis runs the
 /// pressure-free fallback law (the PID baseline without its pressure
@@ -607,19 +629,7 @@ fn supply_loss_stops_and_holds() {
                 assert!(r.completed, "{kind:?} {s:?} {seed}: diverged (end stop?)");
                 let d = g.diagnostics();
                 assert_eq!(d.stop, Some(StopReason::SupplyLow), "{kind:?} {s:?} {seed}");
-                let x7 = tr.x[k7];
-                let k_rest = k7 + 1000;
-                let (mut travel, mut sig) = (0.0f64, 0.0f64);
-                for k in k7..tr.t.len() {
-                    for i in 0..N {
-                        travel = travel.max((tr.x[k][i] - x7[i]).abs());
-                    }
-                    sig = sig.max((tr.x[k][0] - tr.x[k][1]).abs());
-                }
-                let last = tr.t.len() - 1;
-                let drift = (0..N)
-                    .map(|i| (tr.x[last][i] - tr.x[k_rest][i]).abs())
-                    .fold(0.0, f64::max);
+                let (travel, sig, drift) = stop_motion(tr, k7);
                 println!(
                     "supply-loss {kind:?} {s:?} seed {seed}: mode {:?}, travel {:.2} mm, max |x1 - x2| {:.3} mm, drift 8..15 s {:.3} mm",
                     d.mode, travel * 1e3, sig * 1e3, drift * 1e3
@@ -661,22 +671,8 @@ fn lost_position_stops_and_holds() {
                 let d = g.diagnostics();
                 assert_eq!(d.stop, Some(StopReason::PositionLost(0)));
                 assert_eq!(d.mode, GuardMode::Holding);
-                let x7 = tr.x[k7];
-                // At rest: 1 s after the fault (the stop takes < 0.1 s).
-                let k_rest = k7 + 1000;
-                let mut travel = 0.0f64;
-                let mut sig = 0.0f64;
-                for k in k7..tr.t.len() {
-                    for i in 0..N {
-                        travel = travel.max((tr.x[k][i] - x7[i]).abs());
-                    }
-                    // Both axes follow the same reference: sigma = x1 - x2.
-                    sig = sig.max((tr.x[k][0] - tr.x[k][1]).abs());
-                }
+                let (travel, sig, drift) = stop_motion(tr, k7);
                 let last = tr.t.len() - 1;
-                let drift = (0..N)
-                    .map(|i| (tr.x[last][i] - tr.x[k_rest][i]).abs())
-                    .fold(0.0, f64::max);
                 let v_end = (0..N).map(|i| tr.v[last][i].abs()).fold(0.0, f64::max);
                 println!(
                     "lost-position {kind:?} {s:?} seed {seed}: travel {:.2} mm, max |x1 - x2| during the stop {:.3} mm, drift 8..15 s {:.3} mm, final |v| {:.1e} m/s",

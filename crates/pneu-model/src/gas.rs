@@ -148,9 +148,9 @@ impl<T: RealField + Copy> FlowLaw<T> {
     #[inline(always)]
     pub fn mass_flux_root(&self, p_up: T, p_down: T, root_t_up: T) -> T {
         if p_down > p_up {
-            -self.forward_flux_root(p_down, p_up, root_t_up)
+            -self.forward_flux_sqrt::<false>(p_down, p_up, root_t_up).0
         } else {
-            self.forward_flux_root(p_up, p_down, root_t_up)
+            self.forward_flux_sqrt::<false>(p_up, p_down, root_t_up).0
         }
     }
 
@@ -163,7 +163,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
     /// integrator uses them (the stiff laminar branch).
     #[inline]
     pub fn path_flux_slopes(&self, p1: T, t1: T, p2: T, t2: T) -> (T, T, T) {
-        self.path_flux_sqrt::<true>(p1, t1, t1.sqrt(), p2, t2, t2.sqrt())
+        self.path_flux_sqrt::<true>(p1, t1.sqrt(), p2, t2.sqrt())
     }
 
     /// `path_flux` (and with `SLOPES` its pressure derivatives, else zeros)
@@ -173,17 +173,15 @@ impl<T: RealField + Copy> FlowLaw<T> {
     pub(crate) fn path_flux_sqrt<const SLOPES: bool>(
         &self,
         p1: T,
-        t1: T,
         sqrt_t1: T,
         p2: T,
-        t2: T,
         sqrt_t2: T,
     ) -> (T, T, T) {
         if p2 > p1 {
-            let (k, d_up, d_down) = self.forward_flux_sqrt::<SLOPES>(p2, p1, t2, sqrt_t2);
+            let (k, d_up, d_down) = self.forward_flux_sqrt::<SLOPES>(p2, p1, sqrt_t2);
             (-k, -d_down, -d_up)
         } else {
-            self.forward_flux_sqrt::<SLOPES>(p1, p2, t1, sqrt_t1)
+            self.forward_flux_sqrt::<SLOPES>(p1, p2, sqrt_t1)
         }
     }
 
@@ -244,24 +242,22 @@ impl<T: RealField + Copy> FlowLaw<T> {
         }
     }
 
-    /// `forward_flux` with `sqrt(t_up)` given, and with `SLOPES` the
-    /// derivatives with respect to `p_up` and `p_down`.
-    #[inline]
-    fn forward_flux_sqrt<const SLOPES: bool>(
-        &self,
-        p_up: T,
-        p_down: T,
-        t_up: T,
-        sqrt_t_up: T,
-    ) -> (T, T, T) {
+    /// The flow law for `p_up >= p_down` from `sqrt(T_u)`, and with `SLOPES`
+    /// its derivatives with respect to `p_up` and `p_down` (else zeros).
+    /// Guard clauses written so that NaN also lands on "no flow" (a
+    /// non-positive or non-finite temperature has no positive finite root).
+    #[inline(always)]
+    fn forward_flux_sqrt<const SLOPES: bool>(&self, p_up: T, p_down: T, sqrt_t_up: T) -> (T, T, T) {
         let zero = T::zero();
-        let valid =
-            p_up > zero && p_down >= zero && t_up > zero && p_up.is_finite() && t_up.is_finite();
+        let valid = p_up > zero
+            && p_down >= zero
+            && sqrt_t_up > zero
+            && p_up.is_finite()
+            && sqrt_t_up.is_finite();
         if !valid {
             return (zero, zero, zero);
         }
         let one = T::one();
-        // The same operations, in the same order, as `forward_flux`.
         let choked = self.c1 * p_up / sqrt_t_up;
         let base = if SLOPES { self.c1 / sqrt_t_up } else { zero };
         let ratio = p_down / p_up;
@@ -288,35 +284,6 @@ impl<T: RealField + Copy> FlowLaw<T> {
 
     /// The flow law for `p_up >= p_down`.
     fn forward_flux(&self, p_up: T, p_down: T, t_up: T) -> T {
-        if !(t_up > T::zero()) {
-            return T::zero();
-        }
-        self.forward_flux_root(p_up, p_down, t_up.sqrt())
-    }
-
-    /// The flow law for `p_up >= p_down`, from `sqrt(T_u)`.
-    #[inline(always)]
-    fn forward_flux_root(&self, p_up: T, p_down: T, root_t_up: T) -> T {
-        let zero = T::zero();
-        // Guard clauses written so that NaN also lands on "no flow".
-        let valid = p_up > zero
-            && p_down >= zero
-            && root_t_up > zero
-            && p_up.is_finite()
-            && root_t_up.is_finite();
-        if !valid {
-            return zero;
-        }
-        let one = T::one();
-        let choked = self.c1 * p_up / root_t_up;
-        let ratio = p_down / p_up;
-        if ratio <= self.critical_ratio {
-            choked
-        } else if ratio <= self.laminar_ratio {
-            let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
-            choked * crate::num::sqrt((one - q * q).max(zero))
-        } else {
-            choked * self.laminar_slope * (one - ratio).max(zero)
-        }
+        self.forward_flux_sqrt::<false>(p_up, p_down, t_up.sqrt()).0
     }
 }

@@ -125,7 +125,7 @@ use crate::measurement::Measurement;
 use crate::model::PlantModel;
 use crate::noise::Noise;
 use crate::num::{c, clamp};
-use crate::thermo::{chamber_pressure_rate, polytropic_temperature};
+use crate::thermo::polytropic_temperature;
 use crate::valve::{PortAreas, ValveMap, MAX_POINTS};
 use nalgebra::{RealField, SVector};
 
@@ -571,26 +571,11 @@ impl<T: RealField + Copy> FastMap<T> {
         let zero = T::zero();
         let leak = if leakage { self.areas[0] } else { zero };
         if du > zero || (!leakage && du >= zero) {
-            PortAreas {
-                supply_a: open,
-                a_exhaust: leak,
-                supply_b: leak,
-                b_exhaust: open,
-            }
+            PortAreas::towards_a(open, leak)
         } else if du < zero || !leakage {
-            PortAreas {
-                supply_a: leak,
-                a_exhaust: open,
-                supply_b: open,
-                b_exhaust: leak,
-            }
+            PortAreas::towards_b(open, leak)
         } else {
-            PortAreas {
-                supply_a: leak,
-                a_exhaust: leak,
-                supply_b: leak,
-                b_exhaust: leak,
-            }
+            PortAreas::uniform(leak)
         }
     }
 }
@@ -1488,6 +1473,8 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         self.finish_substep(i, &s, n, mode);
     }
 
+    /// The chamber temperatures of a state (the ideal gas law, or the
+    /// polytropic law); the supply temperature where they are undefined.
     fn temperatures(&self, s: &State<T>) -> (T, T) {
         let m = &self.config.model;
         match self.config.thermodynamics {
@@ -1507,86 +1494,15 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
         }
     }
 
+    /// The whole right-hand side for RK4: [`Rig::rhs`] (the one model of
+    /// the chambers, flows and friction) at the path areas of the current
+    /// spool position, plus the spool's own 2nd-order dynamics.
     fn derivative(&self, i: usize, s: &State<T>, mode: Motion<T>) -> State<T> {
-        let m = &self.config.model;
         let axis = &self.config.axes[i];
-        let g: &Gas<T> = &m.gas;
-        let cyl = &m.cylinder;
-        let ts = g.t_supply;
-        let ps = m.supply_pressure;
-        let p0 = g.p_exhaust;
-        let (va, vb) = cyl.volumes(s[X]);
-        let (ta, tb) = self.temperatures(s);
-        let u = self.command[i];
-        let spool = if axis.spool_dynamics { s[SPOOL] } else { u };
-        let areas = if self.config.valve_leakage {
-            self.maps[i].port_areas(spool)
-        } else {
-            self.maps[i].open_port_areas(spool)
-        };
-        // Mass flows (kg/s): into a from the supply, out of a to the exhaust, ...
-        let law = &self.law;
-        let m_sa = areas.supply_a * law.path_flux(ps, ts, s[PA], ta);
-        let m_ae = areas.a_exhaust * law.path_flux(s[PA], ta, p0, ts);
-        let m_sb = areas.supply_b * law.path_flux(ps, ts, s[PB], tb);
-        let m_be = areas.b_exhaust * law.path_flux(s[PB], tb, p0, ts);
-        // Enthalpy carried at the upstream temperature.
-        let carried = |mdot: T, t_pos: T, t_neg: T| {
-            if mdot >= T::zero() {
-                mdot * t_pos
-            } else {
-                mdot * t_neg
-            }
-        };
-        let ha = carried(m_sa, ts, ta) - carried(m_ae, ta, ts);
-        let hb = carried(m_sb, ts, tb) - carried(m_be, tb, ts);
-        let (sa, sb) = cyl.heat_areas(s[X]);
-        let qa = m.heat_transfer * sa * (ts - ta);
-        let qb = m.heat_transfer * sb * (ts - tb);
-        let v = s[V];
-        let av = cyl.area * v;
-        let mut d = State::zeros();
-        d[PA] = chamber_pressure_rate(g.gamma, g.r, va, s[PA], ha, av, qa);
-        d[PB] = chamber_pressure_rate(g.gamma, g.r, vb, s[PB], hb, -av, qb);
-        d[MA] = m_sa - m_ae;
-        d[MB] = m_sb - m_be;
-        d[AIR_IN] = m_sa + m_sb;
-        d[AIR_OUT] = m_ae + m_be;
-        let f = cyl.area * (s[PA] - s[PB]) - self.load[i];
-        match (axis.friction, mode) {
-            (_, Motion::Stuck) => {}
-            (FrictionModel::Stribeck, Motion::Sliding(dir)) => {
-                let fr = axis.viscous * v
-                    + dir
-                        * stribeck_magnitude(
-                            v.abs(),
-                            axis.coulomb,
-                            axis.stiction,
-                            axis.stribeck_velocity,
-                        );
-                d[X] = v;
-                d[V] = (f - fr) / axis.mass;
-            }
-            (FrictionModel::StribeckTanh, Motion::Sliding(_)) => {
-                let shape = (v / c::<T>(1e-4)).tanh();
-                let fr = axis.viscous * v
-                    + shape
-                        * stribeck_magnitude(
-                            v.abs(),
-                            axis.coulomb,
-                            axis.stiction,
-                            axis.stribeck_velocity,
-                        );
-                d[X] = v;
-                d[V] = (f - fr) / axis.mass;
-            }
-            (FrictionModel::Smooth, Motion::Sliding(_)) => {
-                let fr = axis.viscous * v + axis.coulomb * smooth_sign(v);
-                d[X] = v;
-                d[V] = (f - fr) / axis.mass;
-            }
-        }
+        let areas = self.areas_at(i, s[SPOOL]);
+        let (mut d, _) = self.rhs::<false>(i, s, &areas, mode);
         if axis.spool_dynamics {
+            let u = self.command[i];
             let wn = c::<T>(2.0) * T::pi() * axis.valve_frequency;
             d[SPOOL] = s[SPOOL_RATE];
             d[SPOOL_RATE] =

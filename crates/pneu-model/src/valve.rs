@@ -198,26 +198,11 @@ impl<T: RealField + Copy> ValveMap<T> {
         let open = self.area(du);
         let leak = self.leakage_area();
         if du > T::zero() {
-            PortAreas {
-                supply_a: open,
-                a_exhaust: leak,
-                supply_b: leak,
-                b_exhaust: open,
-            }
+            PortAreas::towards_a(open, leak)
         } else if du < T::zero() {
-            PortAreas {
-                supply_a: leak,
-                a_exhaust: open,
-                supply_b: open,
-                b_exhaust: leak,
-            }
+            PortAreas::towards_b(open, leak)
         } else {
-            PortAreas {
-                supply_a: leak,
-                a_exhaust: leak,
-                supply_b: leak,
-                b_exhaust: leak,
-            }
+            PortAreas::uniform(leak)
         }
     }
 
@@ -227,21 +212,10 @@ impl<T: RealField + Copy> ValveMap<T> {
     pub fn open_port_areas(&self, u: T) -> PortAreas<T> {
         let du = u - self.centre;
         let open = self.area(du);
-        let z = T::zero();
         if du >= T::zero() {
-            PortAreas {
-                supply_a: open,
-                a_exhaust: z,
-                supply_b: z,
-                b_exhaust: open,
-            }
+            PortAreas::towards_a(open, T::zero())
         } else {
-            PortAreas {
-                supply_a: z,
-                a_exhaust: open,
-                supply_b: open,
-                b_exhaust: z,
-            }
+            PortAreas::towards_b(open, T::zero())
         }
     }
 }
@@ -260,6 +234,41 @@ pub struct PortAreas<T> {
 }
 
 impl<T: RealField + Copy> PortAreas<T> {
+    /// Opened towards chamber a (u > u0): supply -> a and b -> exhaust at
+    /// `open`, the other two paths at `closed` (their leakage, or 0).
+    #[inline]
+    pub fn towards_a(open: T, closed: T) -> Self {
+        Self {
+            supply_a: open,
+            a_exhaust: closed,
+            supply_b: closed,
+            b_exhaust: open,
+        }
+    }
+
+    /// Opened towards chamber b (u < u0): a -> exhaust and supply -> b at
+    /// `open`, the other two at `closed`.
+    #[inline]
+    pub fn towards_b(open: T, closed: T) -> Self {
+        Self {
+            supply_a: closed,
+            a_exhaust: open,
+            supply_b: open,
+            b_exhaust: closed,
+        }
+    }
+
+    /// Every path at the same area (the centred valve's leakage).
+    #[inline]
+    pub fn uniform(area: T) -> Self {
+        Self {
+            supply_a: area,
+            a_exhaust: area,
+            supply_b: area,
+            b_exhaust: area,
+        }
+    }
+
     /// Every path shut.
     pub fn closed() -> Self {
         let z = T::zero();
