@@ -20,14 +20,18 @@
 //! (stick-slip spikes at the reversals), over 10 min windows by about 2 %.
 //! The mode is printed.
 //!
+//! A second test runs the sensor-fault guard around the paper's controller
+//! for the same hour and requires not one detection.
+//!
 //! The reference is evaluated at `t mod 8 s` (the multisine's period),
 //! computed from the integer period counter: in f32 an absolute time of an
 //! hour has a resolution of 0.24 ms, and `sin` of such an argument would
 //! add ~50 um of reference jitter that is not the controller's doing. A
 //! real f32 controller keeps its phase the same way.
 
+use diarc::guard::{GuardConfig, GuardMode, Guarded};
 use diarc::trajectory::{MultiSine, Trajectory};
-use diarc::{Controller, DiarcConfig};
+use diarc::{Controller, DiarcConfig, SyncController};
 use nalgebra::{convert, RealField};
 use pneu_model::{Rig, RigConfig};
 use std::time::Instant;
@@ -243,4 +247,45 @@ fn one_simulated_hour_of_multisine_f64_f32_and_supervised() {
         }
     }
     println!("soak wall time (three runs in parallel threads): {wall:.1} s");
+}
+
+/// The sensor-fault guard (`diarc::guard`) around the paper's controller
+/// for the same hour (f64): not one detection, the mode normal throughout,
+/// every command finite and in range. (Two simulated minutes in a build
+/// with debug assertions.)
+#[test]
+fn one_simulated_hour_with_the_guard_raises_no_alarm() {
+    let periods: u64 = if cfg!(debug_assertions) {
+        120_000
+    } else {
+        3_600_000
+    };
+    let traj = MultiSine::<f64>::spec();
+    let mut rig = Rig::<f64, 2>::new(RigConfig::paper_like(), 1).unwrap();
+    let inner = Controller::new(DiarcConfig::<f64, 2>::paper()).unwrap();
+    let mut g = Guarded::new(inner, GuardConfig::paper()).unwrap();
+    let start = Instant::now();
+    for k in 0..periods {
+        let m = rig.measure();
+        let r = traj.at((k % PERIOD) as f64 * TS);
+        let u = g.step(&m, &r);
+        assert!(
+            u.iter().all(|v| v.is_finite() && (0.0..=10.0).contains(v)),
+            "period {k}: command {u:?}"
+        );
+        if k % 10_000 == 9_999 {
+            let d = g.diagnostics();
+            assert_eq!(d.detections, 0, "period {k}: {d:?}");
+            assert_eq!(d.mode, GuardMode::Normal, "period {k}");
+        }
+        rig.step(&u);
+    }
+    let d = g.diagnostics();
+    assert_eq!(d.detections, 0, "{d:?}");
+    assert_eq!(d.mode, GuardMode::Normal);
+    println!(
+        "guard soak: {} simulated s, 0 detections, mode normal, {:.1} s wall",
+        periods as f64 * TS,
+        start.elapsed().as_secs_f64()
+    );
 }

@@ -704,12 +704,11 @@ fn lost_position_stops_and_holds() {
 
 #[test]
 fn no_false_alarms_fault_free() {
-    // Seeds 1-20, the five scenarios, the paper controller (the guard's
-    // residuals depend on the closed loop: the other kinds on seeds 1-3).
+    // Seeds 1-20, the five scenarios, every controller kind (the guard's
+    // residuals depend on the closed loop): 400 runs.
     let mut n = 0;
     for kind in KINDS {
-        let seeds = if kind == Kind::Paper { 1..=20 } else { 1..=3 };
-        for seed in seeds {
+        for seed in 1..=20 {
             for s in SCENARIOS {
                 let mut g = guarded(kind, GuardConfig::paper());
                 let dur = if s == Scenario::Multi { 24.0 } else { 20.0 };
