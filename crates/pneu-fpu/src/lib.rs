@@ -5,12 +5,13 @@
 //! pure-Rust `libm::sqrtf` that `nalgebra`'s `libm-force` feature calls on
 //! a `no_std` target computes the same correctly rounded result in software
 //! (~50 instructions). Stable Rust has no `core` square root, so
-//! [`sqrt_f32`] issues the instruction by inline assembly on hard-float Arm
-//! targets (`target_abi = "eabihf"`, bare metal: every such core has a VFP
-//! unit with `vsqrt.f32`) and calls `libm::sqrtf` everywhere else (on x86-64 that is
-//! `sqrtss`, also correctly rounded). The results are therefore the same
-//! bits on the host and on the firmware for every input, NaN aside (both
-//! return a NaN for negative or NaN input; the payload may differ).
+//! [`sqrt_f32`] calls a two-instruction assembly function (`vsqrt.f32`,
+//! `bx lr`) on bare-metal hard-float Arm targets (`target_abi = "eabihf"`:
+//! every such core has a VFP unit with `vsqrt.f32`) and `libm::sqrtf`
+//! everywhere else (on x86-64 that is `sqrtss`, also correctly rounded).
+//! The results are therefore the same bits on the host and on the firmware
+//! for every input, NaN aside (both return a NaN for negative or NaN input;
+//! the payload may differ).
 //!
 //! This is the only `unsafe` of the numeric crates, kept in its own crate.
 #![no_std]
