@@ -481,6 +481,25 @@ fn velocity_offset_bursts() {
     );
 }
 
+/// A +1.2 bar offset of chamber a's pressure for 0.5 s every 5 s: above
+/// the chamber-model residual's 0.8 bar threshold, detected in its first
+/// period. Measured: in bursts <= +0.06 / +0.24 mm, back within 0.1 s, the
+/// extended law within 0.32 s. A pressure sensor that drifts slowly is
+/// caught once its error passes 0.8 bar (the fault-free residual peaks at
+/// 0.28 bar); below that it is not detected (a 0.5 bar offset is not).
+#[test]
+fn pressure_offset_bursts() {
+    check_bursts_within(
+        "offset-pa",
+        &bursts(Channel::PressureA, FaultKind::Offset(1.2e5), 0.5),
+        0,
+        Limits {
+            recovery_extended: 0.35,
+            ..ISSUE
+        },
+    );
+}
+
 #[test]
 fn pressure_dropout_bursts() {
     check_bursts(
