@@ -123,6 +123,15 @@
 //!
 //! ## Measured on `Rig::paper_like()` (tests; `examples/extended_study.rs`)
 //!
+//! On the current rig (W-method at 1/3 ms sub-steps; tests/extended.rs):
+//! smooth step, seeds 1-40, 35 / 35 / 32 seeds meet max|sigma| <= 0.92 mm /
+//! every dwell < 0.05 mm / both (the rig at 1/12 ms sub-steps, closest to
+//! the exact solution: 37 / 38 / 35, and 38 / 39 / 37 on seeds 41-80);
+//! disturbance load-phase `L2[sigma]` 0.22-0.32 mm over seeds 1-8, median
+//! 0.29. The numbers below were measured on the rig before (RK4 at 0.2 ms
+//! sub-steps), on which the design values were chosen; part of their
+//! margin was that integrator's (docs/cost.md).
+//!
 //! Smooth step, default noise seed 1: every dwell ends below 0.05 mm (worst
 //! 0.027 mm; paper law 1.31 mm) and max|sigma| is 0.77 mm (paper law
 //! 3.42 mm; the paper's experiment 0.92 mm). The closed loop with
