@@ -94,6 +94,10 @@ struct TuneArgs {
     /// Rig preset.
     #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
     rig: RigPreset,
+    /// A two-axis rig file instead of the preset (written by `pneu config
+    /// --rig`, then edited to the rig at hand).
+    #[arg(long, value_name = "FILE", conflicts_with = "rig")]
+    rig_file: Option<PathBuf>,
     /// Scenarios of every evaluation (repeatable or comma-separated;
     /// default: sine-0.25, sine-0.5, multisine).
     #[arg(short, long = "scenario", value_name = "NAME", value_delimiter = ',')]
@@ -292,7 +296,20 @@ fn check_ts_settle(ts: f64, settle: f64) -> Result<(), String> {
 fn tune(a: TuneArgs) -> Result<ExitCode, String> {
     use pneu::tune::{Param, TuneOptions, Weights};
     check_ts_settle(a.ts, a.settle)?;
-    let mut o = TuneOptions::new(a.rig);
+    let mut o = match &a.rig_file {
+        Some(f) => match pneu::files::load_rig(f)? {
+            RigSpec::Two(cfg, _) => TuneOptions::for_rig(*cfg, &f.display().to_string()),
+            RigSpec::Preset(p) => TuneOptions::new(p),
+            _ => {
+                return Err(format!(
+                    "{}: the tuner tunes two-axis rigs; this rig has {} axes",
+                    f.display(),
+                    pneu::files::load_rig(f)?.axes().unwrap_or(0)
+                ))
+            }
+        },
+        None => TuneOptions::new(a.rig),
+    };
     if !a.scenarios.is_empty() {
         o.scenarios = a
             .scenarios

@@ -334,6 +334,8 @@ pub struct TuneOptions {
     pub rig: RigPreset,
     /// A user-defined rig instead of the preset.
     pub rig_config: Option<RigConfig<f64, 2>>,
+    /// The name of that rig (its file), in the report and the command.
+    pub rig_name: Option<String>,
     /// The scenarios of every evaluation.
     pub scenarios: Vec<Scenario>,
     /// The sensor-noise seeds of every evaluation (each scenario runs once
@@ -370,6 +372,7 @@ impl TuneOptions {
         Self {
             rig,
             rig_config: None,
+            rig_name: None,
             scenarios: ["sine-0.25", "sine-0.5", "multisine"]
                 .iter()
                 .filter_map(|n| Scenario::preset(n))
@@ -384,6 +387,25 @@ impl TuneOptions {
             ts: 1e-3,
             settle: crate::metrics::SETTLE,
             progress: false,
+        }
+    }
+
+    /// Defaults for a user-defined two-axis rig named `name` (a rig file's
+    /// path): those of [`TuneOptions::new`], starting from
+    /// [`start_for_valve`] at this rig's slowest valve.
+    pub fn for_rig(rig: RigConfig<f64, 2>, name: &str) -> Self {
+        let mut o = Self::new(RigPreset::PaperLike);
+        o.start = start_for_valve(slowest_valve_hz(&rig));
+        o.rig_config = Some(rig);
+        o.rig_name = Some(name.into());
+        o
+    }
+
+    /// The rig's name: a user-defined rig's, else the preset's label.
+    pub fn rig_label(&self) -> &str {
+        match (&self.rig_config, &self.rig_name) {
+            (Some(_), Some(n)) => n,
+            _ => self.rig.label(),
         }
     }
 
@@ -523,7 +545,7 @@ impl Objective<'_> {
                         Box::new(ControllerConfig::Diarc(*cfg)),
                         "diarc (candidate)".into(),
                     ),
-                    rig: RigSpec::Two(Box::new(self.rig), self.opts.rig.label().into()),
+                    rig: RigSpec::Two(Box::new(self.rig), self.opts.rig_label().into()),
                     axes: 2,
                     guard: Default::default(),
                     ts: self.opts.ts,
@@ -725,7 +747,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     if opts.progress {
         eprintln!(
             "tune: rig {}, {} scenario(s) x {} noise seed(s), {} parameters, seed {}; start objective {:.5}",
-            opts.rig.label(),
+            opts.rig_label(),
             opts.scenarios.len(),
             opts.noise_seeds.len(),
             opts.params.len(),
@@ -867,7 +889,10 @@ impl TuneReport {
     /// and the default start).
     pub fn command(&self) -> String {
         let o = &self.options;
-        let mut s = format!("pneu tune --rig {}", o.rig.label());
+        let mut s = match (&o.rig_config, &o.rig_name) {
+            (Some(_), Some(n)) => format!("pneu tune --rig-file {n}"),
+            _ => format!("pneu tune --rig {}", o.rig.label()),
+        };
         for sc in &o.scenarios {
             let _ = write!(s, " --scenario {}", sc.name);
         }
@@ -969,7 +994,7 @@ impl TuneReport {
             .collect();
         serde_json::json!({
             "schema": "pneu.tune/1",
-            "rig": self.options.rig,
+            "rig": self.options.rig_label(),
             "seed": self.seed,
             "iterations": self.iterations,
             "evaluations": self.evaluations,

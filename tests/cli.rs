@@ -142,3 +142,86 @@ fn help_names_the_default_suite_and_lists_take_both_forms() {
     assert_eq!(ja["runs"], jb["runs"]);
     assert_eq!(ja["runs"].as_array().unwrap().len(), 2);
 }
+
+/// `pneu tune --rig-file`: the tuner takes any two-axis rig. The harsh
+/// preset written as a file tunes exactly like `--rig harsh` (same
+/// objective, bit for bit); the same file with an 80 Hz valve gives another
+/// objective, and the report names the file.
+#[test]
+fn tune_accepts_a_rig_file() {
+    let dir = std::env::temp_dir().join(format!("pneu-tune-rig-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let harsh = dir.join("harsh.json");
+    let out = pneu(&["config", "--rig", "harsh", "-o", harsh.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&harsh).unwrap()).unwrap();
+    for axis in v["config"]["axes"].as_array_mut().unwrap() {
+        axis["valve_frequency"] = serde_json::json!(80.0);
+    }
+    let slow = dir.join("slow-valve.json");
+    std::fs::write(&slow, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let tune = |rig: &[&str]| -> serde_json::Value {
+        let mut args = vec!["tune"];
+        args.extend_from_slice(rig);
+        args.extend_from_slice(&[
+            "--iterations",
+            "2",
+            "--scenario",
+            "sine-0.25",
+            "--param",
+            "lambda",
+            "--format",
+            "json",
+        ]);
+        let out = pneu(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let preset = tune(&["--rig", "harsh"]);
+    let same = tune(&["--rig-file", harsh.to_str().unwrap()]);
+    let other = tune(&["--rig-file", slow.to_str().unwrap()]);
+    assert_eq!(preset["objective"], same["objective"]);
+    assert_eq!(preset["start_objective"], same["start_objective"]);
+    assert_eq!(same["rig"], harsh.to_str().unwrap());
+    assert!(same["command"]
+        .as_str()
+        .unwrap()
+        .starts_with("pneu tune --rig-file "));
+    assert_ne!(other["start_objective"], same["start_objective"]);
+    println!(
+        "objective: harsh preset {} = harsh file {}; 80 Hz file {}",
+        preset["objective"], same["objective"], other["objective"]
+    );
+    // A three-axis rig and a missing file are refused, naming the file.
+    let three = dir.join("three.json");
+    let out = pneu(&[
+        "config",
+        "--rig",
+        "harsh",
+        "--axes",
+        "3",
+        "-o",
+        three.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [three.to_str().unwrap(), "/nonexistent/rig.json"] {
+        let out = pneu(&["tune", "--rig-file", f]);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(f), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

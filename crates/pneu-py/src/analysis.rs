@@ -13,7 +13,7 @@
 //! and then finishes on the (detached) worker thread after the exception,
 //! touching nothing of Python's.
 
-use crate::config::{rig_preset, PyDiarcConfig};
+use crate::config::PyDiarcConfig;
 use crate::convert::{float, to_py, type_error, type_name, value_error};
 use crate::trajectory::scenario_by_name;
 use numpy::{PyArray1, PyArrayMethods};
@@ -300,7 +300,8 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 /// `pneu tune`; Nelder-Mead over the gains in log-space, every evaluation's
 /// runs in parallel, GIL released). Deterministic for given arguments.
 ///
-/// * `rig`: "paper-like" or "harsh" (or "ideal");
+/// * `rig`: "paper-like" (default), "harsh", "ideal" or a `RigConfig` (any
+///   two-axis rig: the tuner starts at its slowest valve);
 /// * `scenarios`: scenario names (default sine-0.25, sine-0.5, multisine);
 /// * `seed`: seed of the initial simplex; `iterations`: Nelder-Mead
 ///   iterations (each costs 1-2 evaluations);
@@ -323,11 +324,11 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 /// NumPy array), termination, wall_s, weights, runs (the best
 /// configuration's runs with their metrics and scores), rig.
 #[pyfunction]
-#[pyo3(signature = (rig = "paper-like", scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None))]
+#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
     py: Python<'py>,
-    rig: &str,
+    rig: Option<&Bound<'py, PyAny>>,
     scenarios: Option<Vec<String>>,
     seed: u64,
     iterations: u64,
@@ -337,8 +338,13 @@ pub fn tune<'py>(
     progress: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut reporter = Reporter::new(py, progress, "tune")?;
-    let preset = rig_preset(rig)?;
-    let mut opts = TuneOptions::new(preset);
+    let mut opts = match rig {
+        Some(r) if !r.is_none() => match crate::rig::extract_rig_config(r)? {
+            (_, Some(p)) => TuneOptions::new(p),
+            (c, None) => TuneOptions::for_rig(c, "custom"),
+        },
+        _ => TuneOptions::new(pneu::runner::RigPreset::PaperLike),
+    };
     if let Some(names) = scenarios {
         opts.scenarios = names
             .iter()
@@ -369,7 +375,7 @@ pub fn tune<'py>(
     })?
     .map_err(value_error)?;
     let d = PyDict::new(py);
-    d.set_item("rig", preset.label())?;
+    d.set_item("rig", report.options.rig_label())?;
     d.set_item("objective", report.objective)?;
     d.set_item("start_objective", report.start_objective)?;
     let gains = PyDict::new(py);

@@ -690,7 +690,7 @@ def _run_result_from_state(state: Dict[str, Any]) -> RunResult: ...
 def _bench_step(kind: ControllerName, n: int) -> float: ...
 def paper_figures(name: ScenarioName) -> Dict[str, Any]: ...
 def tune(
-    rig: RigName = "paper-like",
+    rig: Union[RigName, RigConfig, None] = None,
     scenarios: Optional[Sequence[ScenarioName]] = None,
     seed: int = 1,
     iterations: int = 80,
@@ -700,7 +700,9 @@ def tune(
     params: Optional[Sequence[str]] = None,
     progress: Union[None, bool, Callable[[int, int], Any]] = None,
 ) -> Dict[str, Any]:
-    """Tune the DIARC gains (pneu::tune::tune, GIL released). Keys:
+    """Tune the DIARC gains (pneu::tune::tune, GIL released) on a rig preset
+    or any two-axis RigConfig (None: paper-like; the search starts at the
+    rig's slowest valve). Keys:
     objective, start_objective, gains, config (DiarcConfig), rust_code,
     command, evaluations, iterations, seed, history, termination, wall_s,
     weights, runs, rig. progress: True (tqdm bar, or lines on stderr
