@@ -228,7 +228,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
             (choked, base, zero)
         } else if ratio <= self.laminar_ratio {
             let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
-            let e = crate::num::sqrt((one - q * q).max(zero));
+            let e = crate::num::sqrt(crate::num::positive_part(one - q * q));
             if SLOPES && e > zero {
                 let fp = -q / e * self.inv_subsonic_span;
                 (choked * e, base * (e - ratio * fp), base * fp)
@@ -236,7 +236,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
                 (choked * e, zero, zero)
             }
         } else {
-            let k = choked * self.laminar_slope * (one - ratio).max(zero);
+            let k = choked * self.laminar_slope * crate::num::positive_part(one - ratio);
             let d = base * self.laminar_slope;
             (k, d, -d)
         }
@@ -265,7 +265,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
             (choked, base, zero)
         } else if ratio <= self.laminar_ratio {
             let q = (ratio - self.critical_ratio) * self.inv_subsonic_span;
-            let e = crate::num::sqrt((one - q * q).max(zero));
+            let e = crate::num::sqrt(crate::num::positive_part(one - q * q));
             if SLOPES && e > zero {
                 // f = e, f' = -q / e * span; d/dp_down = base f',
                 // d/dp_up = base (f - ratio f').
@@ -275,7 +275,7 @@ impl<T: RealField + Copy> FlowLaw<T> {
                 (choked * e, zero, zero)
             }
         } else {
-            let k = choked * self.laminar_slope * (one - ratio).max(zero);
+            let k = choked * self.laminar_slope * crate::num::positive_part(one - ratio);
             // f = slope (1 - ratio): d/dp_down = -base slope, d/dp_up = base slope.
             let d = base * self.laminar_slope;
             (k, d, -d)

@@ -333,13 +333,30 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
             } else {
                 let c_max = self.max_decrease(&g, a);
                 if den > zero {
-                    // ts / den may overflow to +inf; min() then picks c_max
-                    (ts / den).min(c_max)
+                    // ts / den may overflow to +inf; then c_max (a
+                    // comparison, not `min`: that is a libm call on the M4F)
+                    let c_den = ts / den;
+                    if c_den < c_max {
+                        c_den
+                    } else {
+                        c_max
+                    }
                 } else {
                     c_max
                 }
             };
-            symmetrize(&(self.gamma * a - (g * g.transpose()) * c))
+            // a Gamma - c g g^T on and above the diagonal, mirrored: Gamma
+            // is exactly symmetric, so the lower entries would round to
+            // the same bits (g_i g_j = g_j g_i).
+            let mut next = self.gamma;
+            for j in 0..P {
+                for i in 0..=j {
+                    let v = self.gamma[(i, j)] * a - (g[i] * g[j]) * c;
+                    next[(i, j)] = v;
+                    next[(j, i)] = v;
+                }
+            }
+            next
         };
 
         let ok = theta.iter().all(|v| v.is_finite())
@@ -503,10 +520,6 @@ fn lambda_max_bound<T: RealField + Copy, const P: usize>(m: &SMatrix<T, P, P>) -
     } else {
         gersh
     }
-}
-
-fn symmetrize<T: RealField + Copy, const P: usize>(m: &SMatrix<T, P, P>) -> SMatrix<T, P, P> {
-    (m + m.transpose()) * convert::<f64, T>(0.5)
 }
 
 /// Unit roundoff-ish epsilon of `T` (the gap between 1 and the next

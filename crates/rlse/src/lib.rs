@@ -39,8 +39,9 @@
 //!   always holds.
 //! * **Discretization of the estimator.** Forward Euler at `Ts`:
 //!   `theta_hat += Ts thetadot_hat`, then each component is clamped into the box
-//!   so the bound holds exactly; `Gamma += Ts Gammadot`, then `Gamma` is
-//!   symmetrized (`(Gamma + Gamma^T)/2`, exactly symmetric). Gammadot and
+//!   so the bound holds exactly; `Gamma += Ts Gammadot`, computed on and
+//!   above the diagonal and mirrored, so it stays exactly symmetric (the
+//!   lower entries, `a Gamma_ji - (g_j g_i) c`, would round to the same bits). Gammadot and
 //!   thetadot_hat are evaluated at the old estimate and covariance.
 //! * **PD guard.** Written out, the Euler covariance step is
 //!   `Gamma+ = (1 + alpha Ts) Gamma - c g g^T` with `g = Gamma phi_f` and
