@@ -22,7 +22,7 @@
 
 // Bytes of storage a controller handle needs (an upper bound, the same on
 // every target; [`diarc_controller_size`] gives the exact need).
-#define DIARC_CONTROLLER_SIZE 2048
+#define DIARC_CONTROLLER_SIZE 2560
 
 // Alignment, bytes, the storage of a controller handle must have.
 #define DIARC_CONTROLLER_ALIGN 8

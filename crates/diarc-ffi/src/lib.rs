@@ -54,7 +54,7 @@ pub const DIARC_AXES: usize = 2;
 
 /// Bytes of storage a controller handle needs (an upper bound, the same on
 /// every target; [`diarc_controller_size`] gives the exact need).
-pub const DIARC_CONTROLLER_SIZE: usize = 2048;
+pub const DIARC_CONTROLLER_SIZE: usize = 2560;
 
 /// Alignment, bytes, the storage of a controller handle must have.
 pub const DIARC_CONTROLLER_ALIGN: usize = 8;

@@ -32,18 +32,19 @@ const REST_RATIO: f64 = 0.8077;
 /// `T = T_s (ratio^a)^2` (the orifice law needs `T` and `sqrt(T)`).
 ///
 /// `ratio^a` without `exp` or `ln` in the hot path: with `ratio = 2^e m`,
-/// `m` in `[1, 2)` (read from the bits, so the split is exact),
-/// `ratio^a = 2^(e a) m^a`; `2^(e a)` comes from a table over the octaves
-/// `e` in `[-8, 1]` and `m^a` from the Taylor polynomial of `(c_j + u)^a`
-/// about the centre `c_j` of one of 8 pieces of `[1, 2)` (`|u| <= 1/16`,
-/// so the terms fall by a factor 17 or more: degree 11 in f64, 4 in f32
-/// leave a truncation error below a tenth of an ulp). The coefficients are
-/// computed once, by [`PolytropicLaw::new`], with `exp` and `ln`. `sqrt(T)`
-/// agrees with `sqrt(T_s) exp(a ln ratio)` within 4 ulp and `T` with
-/// [`polytropic_temperature`] within 8 ulp (`tests/polytropic.rs`); ratios outside
-/// the table's octaves (`ratio < 2^-8` or `>= 4`) and scalar types other
-/// than `f32` and `f64` take `exp(a ln ratio)`. Same defined response for
-/// bad input as [`polytropic_temperature`] (`T_s`, `sqrt(T_s)`).
+/// `m` in `[1, 2)` (both read from the bits, so the split is exact),
+/// `ratio^a = 2^(e a) m^a`. `2^(e a)` comes from a table over the octaves
+/// `e` in `[-8, 1]`, `m^a` from a polynomial in `u = m - c_j` on one of 8
+/// pieces of `[1, 2)` (`c_j` its centre, `|u| <= 1/16`): the Taylor series
+/// of `(c_j + u)^a` to degree 13, economised (Chebyshev) to degree 9 in
+/// f64 and 4 in f32, truncation below a tenth of an ulp. The table is
+/// computed once, by [`PolytropicLaw::new`], with `exp` and `ln`.
+/// `sqrt(T)` agrees with `sqrt(T_s) exp(a ln ratio)` within 4 ulp and `T`
+/// with [`polytropic_temperature`] within 8 ulp (`tests/polytropic.rs`);
+/// ratios outside the table's octaves (`ratio < 2^-8` or `>= 4`) and
+/// scalar types other than `f32` and `f64` take `exp(a ln ratio)`. Same
+/// defined response for bad input as [`polytropic_temperature`] (`T_s`,
+/// `sqrt(T_s)`).
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct PolytropicLaw<T> {
     t_supply: T,
@@ -51,12 +52,8 @@ pub struct PolytropicLaw<T> {
     half_exponent: T,
     /// `2^(e a)` for `e = OCTAVE_MIN + i`.
     octave_root: [T; OCTAVES],
-    /// `2^-e` for `e = OCTAVE_MIN + i` (exact).
-    octave_scale: [T; OCTAVES],
-    /// Centres `c_j = 1 + (2j + 1)/16` of the pieces.
-    centre: [T; PIECES],
-    /// Taylor coefficients of `(c_j + u)^a` in `u`, piece `j`, lowest first.
-    taylor: [[T; TAYLOR_TERMS]; PIECES],
+    /// Coefficients of `m^a` in `u = m - c_j`, piece `j`, lowest first.
+    pieces: [[T; TERMS]; PIECES],
 }
 
 /// Lowest octave of the table (`ratio >= 2^OCTAVE_MIN`).
@@ -65,68 +62,116 @@ const OCTAVE_MIN: i32 = -8;
 const OCTAVES: usize = 10;
 /// Pieces of `[1, 2)`: the mantissa's top 3 bits.
 const PIECES: usize = 8;
-/// Taylor terms kept in f64 (degree 11); f32 uses the first 5.
-const TAYLOR_TERMS: usize = 12;
-/// Taylor terms used in f32 (degree 4).
-const TAYLOR_TERMS_F32: usize = 5;
+/// Polynomial terms kept in f64 (degree 9).
+const TERMS: usize = 10;
+/// Polynomial terms used in f32 (degree 4).
+const TERMS_F32: usize = 5;
+/// Taylor terms economised down to `TERMS` (degree 13).
+const TAYLOR: usize = 14;
 
-/// `(e, j)` of a positive normal `f32` or `f64`: `x = 2^e m`, `m` in
-/// `[1, 2)`, `j` = the top 3 bits of the mantissa; `None` for other types.
+/// `(e, j, u)` of a positive normal `f32` or `f64` `x = 2^e m`: `m` in
+/// `[1, 2)`, `j` the top 3 bits of the mantissa, `u = m - c_j` with the
+/// piece's centre `c_j = 1 + (2j + 1)/16` (exact: `m` and `c_j` share the
+/// exponent); `None` for other types.
 #[inline(always)]
-fn octave_and_piece<T: 'static>(x: &T) -> Option<(i32, usize)> {
-    let any = x as &dyn core::any::Any;
-    if let Some(v) = any.downcast_ref::<f64>() {
-        let b = v.to_bits();
-        return Some((((b >> 52) & 0x7ff) as i32 - 1023, ((b >> 49) & 7) as usize));
-    }
-    if let Some(v) = any.downcast_ref::<f32>() {
-        let b = v.to_bits();
-        return Some((((b >> 23) & 0xff) as i32 - 127, ((b >> 20) & 7) as usize));
+fn split<T: 'static + Copy>(x: T) -> Option<(i32, usize, T)> {
+    let mut u = x;
+    {
+        let any = &mut u as &mut dyn core::any::Any;
+        if let Some(v) = any.downcast_mut::<f64>() {
+            let b = v.to_bits();
+            let one = 0x3ff0_0000_0000_0000u64;
+            let m = f64::from_bits((b & 0x000f_ffff_ffff_ffff) | one);
+            let c = f64::from_bits((b & 0x000e_0000_0000_0000) | one | (1u64 << 48));
+            *v = m - c;
+            return Some((
+                ((b >> 52) & 0x7ff) as i32 - 1023,
+                ((b >> 49) & 7) as usize,
+                u,
+            ));
+        }
+        if let Some(v) = any.downcast_mut::<f32>() {
+            let b = v.to_bits();
+            let one = 0x3f80_0000u32;
+            let m = f32::from_bits((b & 0x007f_ffff) | one);
+            let c = f32::from_bits((b & 0x0070_0000) | one | (1u32 << 19));
+            *v = m - c;
+            return Some((((b >> 23) & 0xff) as i32 - 127, ((b >> 20) & 7) as usize, u));
+        }
     }
     None
+}
+
+/// Coefficients (in `u`, lowest first) of the polynomial of degree
+/// `terms - 1` that replaces the degree-13 Taylor polynomial of
+/// `(c + u)^a` on `|u| <= h`: in `t = u / h` the highest term `b_n t^n` is
+/// replaced by `b_n (t^n - T_n(t) / 2^(n-1))` (of degree `n - 2`), which
+/// changes the polynomial by at most `|b_n| / 2^(n-1)`.
+fn economised<T: RealField + Copy>(a: T, centre: T, h: T, terms: usize) -> [T; TERMS] {
+    // Taylor coefficients in t: b_k = c^a binom(a, k) (h / c)^k.
+    let mut b = [T::zero(); TAYLOR];
+    let mut term = (a * centre.ln()).exp();
+    for (k, bk) in b.iter_mut().enumerate() {
+        *bk = term;
+        let k1: T = c((k + 1) as f64);
+        term = term * (a - c(k as f64)) / k1 * (h / centre);
+    }
+    // Chebyshev polynomials T_n(t) as coefficient rows (integers, exact).
+    let mut cheb = [[T::zero(); TAYLOR]; TAYLOR];
+    cheb[0][0] = T::one();
+    cheb[1][1] = T::one();
+    for n in 2..TAYLOR {
+        for k in 0..TAYLOR {
+            let up = if k > 0 {
+                cheb[n - 1][k - 1] * c(2.0)
+            } else {
+                T::zero()
+            };
+            cheb[n][k] = up - cheb[n - 2][k];
+        }
+    }
+    for n in (terms..TAYLOR).rev() {
+        let lead = cheb[n][n];
+        let f = b[n] / lead;
+        for k in 0..n {
+            b[k] -= f * cheb[n][k];
+        }
+        b[n] = T::zero();
+    }
+    // Back to u: coefficient k divided by h^k (h a power of two: exact).
+    let mut out = [T::zero(); TERMS];
+    let mut scale = T::one();
+    for (o, bk) in out.iter_mut().zip(b.iter()) {
+        *o = *bk * scale;
+        scale /= h;
+    }
+    out
 }
 
 impl<T: RealField + Copy> PolytropicLaw<T> {
     /// The law for supply temperature `t_supply` (K) and polytropic
     /// exponent `n`.
     pub fn new(t_supply: T, n: T) -> Self {
-        let one = T::one();
-        let a = (n - one) / (n * c(2.0));
+        let a = (n - T::one()) / (n * c(2.0));
         let octave_root = core::array::from_fn(|i| {
             let e: T = c((OCTAVE_MIN + i as i32) as f64);
             (a * e * T::ln_2()).exp()
         });
-        // 2^-e by halving / doubling: exact.
-        let mut octave_scale = [one; OCTAVES];
-        let mut scale: T = one;
-        for _ in OCTAVE_MIN..0 {
-            scale *= c(2.0);
-        }
-        for s in octave_scale.iter_mut() {
-            *s = scale;
-            scale *= c(0.5);
-        }
-        let centre = core::array::from_fn(|j| c(1.0 + (2 * j + 1) as f64 / 16.0));
-        let taylor = core::array::from_fn(|j| {
-            // c_j = 1 + (2j + 1)/16; b_k = c_j^a binom(a, k) c_j^-k.
-            let cj: T = centre[j];
-            let mut b = [T::zero(); TAYLOR_TERMS];
-            let mut term = (a * cj.ln()).exp();
-            for (k, bk) in b.iter_mut().enumerate() {
-                *bk = term;
-                let k1: T = c((k + 1) as f64);
-                term = term * (a - c(k as f64)) / (k1 * cj);
-            }
-            b
+        let terms = if core::mem::size_of::<T>() <= 4 {
+            TERMS_F32
+        } else {
+            TERMS
+        };
+        let pieces = core::array::from_fn(|j| {
+            let centre: T = c(1.0 + (2 * j + 1) as f64 / 16.0);
+            economised(a, centre, c(1.0 / 16.0), terms)
         });
         Self {
             t_supply,
             sqrt_t_supply: crate::num::sqrt(t_supply),
             half_exponent: a,
             octave_root,
-            octave_scale,
-            centre,
-            taylor,
+            pieces,
         }
     }
 
@@ -144,24 +189,20 @@ impl<T: RealField + Copy> PolytropicLaw<T> {
     /// `ratio^a` for a positive finite `ratio`.
     #[inline(always)]
     fn root(&self, ratio: T) -> T {
-        if let Some((e, j)) = octave_and_piece(&ratio) {
+        if let Some((e, j, u)) = split(ratio) {
             let i = e - OCTAVE_MIN;
             if (0..OCTAVES as i32).contains(&i) {
-                let i = i as usize;
-                let j = j & (PIECES - 1);
-                let b = &self.taylor[j];
-                // m in [1, 2) and c_j share the exponent: u is exact.
-                let u = ratio * self.octave_scale[i] - self.centre[j];
+                let b = &self.pieces[j & (PIECES - 1)];
                 let terms = if core::mem::size_of::<T>() <= 4 {
-                    TAYLOR_TERMS_F32
+                    TERMS_F32
                 } else {
-                    TAYLOR_TERMS
+                    TERMS
                 };
                 let mut acc = b[terms - 1];
                 for k in (0..terms - 1).rev() {
                     acc = acc * u + b[k];
                 }
-                return self.octave_root[i] * acc;
+                return self.octave_root[i as usize] * acc;
             }
         }
         (self.half_exponent * ratio.ln()).exp()

@@ -359,9 +359,11 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
             next
         };
 
-        let ok = theta.iter().all(|v| v.is_finite())
-            && rate.iter().all(|v| v.is_finite())
-            && gamma.iter().all(|v| v.is_finite());
+        // theta is finite when rate is: the old estimate is, and the
+        // clamp maps an overflow to the box. Gamma is symmetric: its
+        // entries on and above the diagonal are all of them.
+        let gamma_finite = (0..P).all(|j| (0..=j).all(|i| gamma[(i, j)].is_finite()));
+        let ok = rate.iter().all(|v| v.is_finite()) && gamma_finite;
         if !ok {
             return None;
         }
