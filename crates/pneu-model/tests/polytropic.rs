@@ -11,7 +11,7 @@ fn ulps64(a: f64, b: f64) -> u64 {
 }
 
 fn ulps32(a: f32, b: f32) -> u64 {
-    (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs() as u64
+    (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
 }
 
 /// Pressures from 0.1 % to 400 % of the supply, geometric, plus the
