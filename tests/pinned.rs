@@ -6,7 +6,8 @@
 //!
 //! Re-pinned on purpose when the cost work changed the arithmetic (the rig's
 //! W-method integrator at 1/3 ms sub-steps instead of RK4 at 0.2 ms; the
-//! controller's temperatures by exp/ln, its PD guard by LDL): the loop with
+//! controller's temperatures by exp/ln, its PD guard by LDL; then the
+//! temperatures from a table and a polynomial, a few ulp): the loop with
 //! stick-slip is chaotic, so runs moved within their seed-to-seed spread;
 //! the distributions over seeds before and after are in the README
 //! ("Cost") and the tests that judge behaviour do so over seeds. The first
