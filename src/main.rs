@@ -112,11 +112,20 @@ struct TuneArgs {
     /// Nelder-Mead iterations.
     #[arg(long, default_value_t = 80)]
     iterations: u64,
-    /// Objective weights acc,sync,valve,air[,peak[,du]] (per mm of mean
-    /// L2[e], mm of L2[sigma], unit at-limit fraction, g/s of air, mm of
-    /// max(max|e1|, max|e2|, max|sigma|), V of mean |du|).
+    /// Objective weights acc,sync,valve,air[,peak[,du[,cycle]]] (per mm of
+    /// mean L2[e], mm of L2[sigma], unit at-limit fraction, g/s of air, mm
+    /// of max(max|e1|, max|e2|, max|sigma|), V of mean |du|, s in a limit
+    /// cycle).
     #[arg(long)]
     weights: Option<String>,
+    /// More two-axis rig files the objective is taken over besides the rig
+    /// (repeatable or comma-separated): a family of rigs to tune for.
+    #[arg(long = "family-rig", value_name = "FILE", value_delimiter = ',')]
+    family_rigs: Vec<PathBuf>,
+    /// How the objective combines the rigs: mean, worst, or cvar:ALPHA
+    /// (the mean of the worst fraction ALPHA of the rigs).
+    #[arg(long, default_value = "mean")]
+    aggregate: String,
     /// Gains searched, repeatable or comma-separated (k_r, k_r_ratio, k_pl,
     /// lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max; default
     /// all; see `pneu::tune::Param`).
@@ -324,6 +333,20 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
     o.iterations = a.iterations;
     if let Some(w) = &a.weights {
         o.weights = Weights::parse(w)?;
+    }
+    o.aggregate = pneu::tune::Aggregate::parse(&a.aggregate).map_err(|e| format!("--{e}"))?;
+    for f in &a.family_rigs {
+        match pneu::files::load_rig(f)? {
+            RigSpec::Two(cfg, _) => o.family.push(pneu::tune::FamilyRig::new(*cfg)),
+            RigSpec::Preset(p) => o.family.push(pneu::tune::FamilyRig::new(p.config(a.ts))),
+            _ => {
+                return Err(format!(
+                    "--family-rig {}: the tuner tunes two-axis rigs",
+                    f.display()
+                ))
+            }
+        }
+        o.family_names.push(f.display().to_string());
     }
     if !a.params.is_empty() {
         o.params = a

@@ -18,9 +18,15 @@
 //!   + w_air  * air_g_per_s                 g/s
 //!   + w_peak * max(max|e1|, max|e2|, max|sigma|)   mm
 //!   + w_du   * mean_abs_du                 V
+//!   + w_cycle * limit_cycle_s              s in a sustained oscillation
 //! ```
 //!
-//! averaged over every (scenario, noise seed) run; a diverged run scores
+//! (`limit_cycle_s`: [`crate::metrics::Metrics::limit_cycle_s`], 10 Hz and
+//! faster, swings of 0.5 mm and more), averaged over every (scenario, noise
+//! seed) run of a rig. With a family of rigs ([`TuneOptions::family`]) the
+//! objective is taken over the rig and every rig of the family and combined
+//! by [`Aggregate`]: the mean, the worst rig, or CVaR (the mean of the
+//! worst fraction of the rigs). A diverged run scores
 //! [`DIVERGED_PENALTY`] (finite, so the simplex moves away from it), and a
 //! gain outside its [`Param::bounds`] adds a penalty growing with the
 //! distance (the simulation uses the clamped gain).
@@ -256,6 +262,9 @@ pub struct Weights {
     pub peak: f64,
     /// Valve activity: mean |u(k) - u(k-1)|, per V.
     pub du: f64,
+    /// Limit cycles: time in a sustained oscillation of a tracking error,
+    /// per s ([`crate::metrics::Metrics::limit_cycle_s`]).
+    pub limit_cycle: f64,
 }
 
 impl Default for Weights {
@@ -267,22 +276,23 @@ impl Default for Weights {
             air: 0.01,
             peak: 1.0,
             du: 0.0,
+            limit_cycle: 1.0,
         }
     }
 }
 
 impl Weights {
-    /// Parse `acc,sync,valve,air[,peak[,du]]` (missing trailing weights keep
-    /// their defaults).
+    /// Parse `acc,sync,valve,air[,peak[,du[,cycle]]]` (missing trailing
+    /// weights keep their defaults).
     pub fn parse(s: &str) -> Result<Weights, String> {
         let v: Vec<f64> = s
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|e| format!("--weights: {e} in `{s}`"))?;
-        if !(4..=6).contains(&v.len()) {
+        if !(4..=7).contains(&v.len()) {
             return Err(format!(
-                "--weights wants acc,sync,valve,air[,peak[,du]] (4 to 6 numbers), got `{s}`"
+                "--weights wants acc,sync,valve,air[,peak[,du[,cycle]]] (4 to 7 numbers), got `{s}`"
             ));
         }
         if v.iter().any(|w| !(w.is_finite() && *w >= 0.0)) {
@@ -296,14 +306,15 @@ impl Weights {
             air: v[3],
             peak: v.get(4).copied().unwrap_or(d.peak),
             du: v.get(5).copied().unwrap_or(d.du),
+            limit_cycle: v.get(6).copied().unwrap_or(d.limit_cycle),
         })
     }
 
-    /// The weights as `acc,sync,valve,air,peak,du`.
+    /// The weights as `acc,sync,valve,air,peak,du,cycle`.
     pub fn to_arg(&self) -> String {
         format!(
-            "{},{},{},{},{},{}",
-            self.accuracy, self.sync, self.valve, self.air, self.peak, self.du
+            "{},{},{},{},{},{},{}",
+            self.accuracy, self.sync, self.valve, self.air, self.peak, self.du, self.limit_cycle
         )
     }
 
@@ -318,12 +329,96 @@ impl Weights {
             + self.valve * m.valve.at_limit_fraction
             + self.air * m.valve.air_g_per_s
             + self.peak * peak
-            + self.du * m.valve.mean_abs_du;
+            + self.du * m.valve.mean_abs_du
+            + self.limit_cycle * m.limit_cycle_s;
         if j.is_finite() {
             j.min(DIVERGED_PENALTY)
         } else {
             DIVERGED_PENALTY
         }
+    }
+}
+
+/// One rig of a tuning family: the rig and a measurement delay (whole
+/// periods on every signal, added to the scenario's own).
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct FamilyRig {
+    /// The rig.
+    pub config: RigConfig<f64, 2>,
+    /// Measurement delay, periods.
+    pub delay: usize,
+}
+
+impl FamilyRig {
+    /// A rig without delay.
+    pub fn new(config: RigConfig<f64, 2>) -> Self {
+        Self { config, delay: 0 }
+    }
+}
+
+/// How the objective combines the rigs it is taken over.
+#[derive(Copy, Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Aggregate {
+    /// The mean over the rigs.
+    Mean,
+    /// The worst rig.
+    Worst,
+    /// CVaR at level `alpha` in (0, 1]: the mean of the worst
+    /// `ceil(alpha K)` of the K rigs (alpha = 1: the mean; small alpha:
+    /// the worst rig).
+    Cvar(f64),
+}
+
+impl Aggregate {
+    /// Parse `mean`, `worst` or `cvar:ALPHA` (e.g. `cvar:0.25`).
+    pub fn parse(s: &str) -> Result<Aggregate, String> {
+        match s.trim() {
+            "mean" => Ok(Aggregate::Mean),
+            "worst" => Ok(Aggregate::Worst),
+            t => {
+                let alpha = t
+                    .strip_prefix("cvar:")
+                    .and_then(|a| a.parse::<f64>().ok())
+                    .ok_or_else(|| {
+                        format!("aggregate: want mean, worst or cvar:ALPHA, got `{s}`")
+                    })?;
+                if !(alpha > 0.0 && alpha <= 1.0) {
+                    return Err(format!(
+                        "aggregate: cvar alpha must be in (0, 1], got {alpha}"
+                    ));
+                }
+                Ok(Aggregate::Cvar(alpha))
+            }
+        }
+    }
+
+    /// The text [`Aggregate::parse`] reads.
+    pub fn to_arg(&self) -> String {
+        match self {
+            Aggregate::Mean => "mean".into(),
+            Aggregate::Worst => "worst".into(),
+            Aggregate::Cvar(a) => format!("cvar:{a}"),
+        }
+    }
+
+    /// Combine per-rig objectives (empty: [`DIVERGED_PENALTY`]). One rig:
+    /// its objective, whatever the aggregate.
+    pub fn combine(&self, per_rig: &[f64]) -> f64 {
+        if per_rig.is_empty() {
+            return DIVERGED_PENALTY;
+        }
+        if per_rig.len() == 1 {
+            return per_rig[0];
+        }
+        let mut v = per_rig.to_vec();
+        v.sort_by(|a, b| b.total_cmp(a));
+        let k = match self {
+            Aggregate::Mean => v.len(),
+            Aggregate::Worst => 1,
+            Aggregate::Cvar(a) => ((a * v.len() as f64).ceil() as usize).clamp(1, v.len()),
+        };
+        v[..k].iter().sum::<f64>() / k as f64
     }
 }
 
@@ -336,6 +431,16 @@ pub struct TuneOptions {
     pub rig_config: Option<RigConfig<f64, 2>>,
     /// The name of that rig (its file), in the report and the command.
     pub rig_name: Option<String>,
+    /// More rigs the objective is taken over, besides the rig (e.g. draws
+    /// from a family around it); empty: the rig alone.
+    pub family: Vec<FamilyRig>,
+    /// Names of the family's rigs (files) for the report and the command;
+    /// empty: the family is described by `family_label`.
+    pub family_names: Vec<String>,
+    /// What the family is (e.g. its distribution and seed), for the report.
+    pub family_label: Option<String>,
+    /// How the per-rig objectives combine (default: the mean).
+    pub aggregate: Aggregate,
     /// The scenarios of every evaluation.
     pub scenarios: Vec<Scenario>,
     /// The sensor-noise seeds of every evaluation (each scenario runs once
@@ -373,6 +478,10 @@ impl TuneOptions {
             rig,
             rig_config: None,
             rig_name: None,
+            family: Vec::new(),
+            family_names: Vec::new(),
+            family_label: None,
+            aggregate: Aggregate::Mean,
             scenarios: ["sine-0.25", "sine-0.5", "multisine"]
                 .iter()
                 .filter_map(|n| Scenario::preset(n))
@@ -411,6 +520,31 @@ impl TuneOptions {
 
     fn rig_config(&self) -> RigConfig<f64, 2> {
         self.rig_config.unwrap_or_else(|| self.rig.config(self.ts))
+    }
+
+    /// Every rig of the objective at `ts`, validated: the rig, then the
+    /// family. Errors name the rig.
+    fn rigs(&self) -> Result<Vec<FamilyRig>, String> {
+        let mut rigs = vec![FamilyRig::new(self.rig_config())];
+        rigs.extend(self.family.iter().copied());
+        for (i, r) in rigs.iter_mut().enumerate() {
+            r.config.ts = self.ts;
+            if r.delay > crate::scenario::MAX_DELAY {
+                return Err(format!(
+                    "rig {i} of the objective: delay at most {} periods, got {}",
+                    crate::scenario::MAX_DELAY,
+                    r.delay
+                ));
+            }
+            r.config.validate().map_err(|e| {
+                if i == 0 {
+                    format!("invalid rig: {e}")
+                } else {
+                    format!("invalid rig {} of the family: {e}", i - 1)
+                }
+            })?;
+        }
+        Ok(rigs)
     }
 }
 
@@ -456,6 +590,8 @@ pub fn start_for_valve(valve_hz: f64) -> DiarcConfig<f64, 2> {
 /// One run of the best configuration.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunScore {
+    /// The rig: 0 the options' rig, i the family's rig i - 1.
+    pub rig: usize,
     /// Scenario name.
     pub scenario: String,
     /// Sensor-noise seed.
@@ -475,8 +611,10 @@ pub struct TuneReport {
     pub config: DiarcConfig<f64, 2>,
     /// The tuned gains (axis 1 for K_p).
     pub gains: Vec<(Param, f64)>,
-    /// Its objective (mean score).
+    /// Its objective (the aggregate over the rigs of the mean score).
     pub objective: f64,
+    /// The mean score on each rig (0: the options' rig, then the family).
+    pub per_rig: Vec<f64>,
     /// The objective of the start configuration.
     pub start_objective: f64,
     /// The runs of the best configuration.
@@ -527,42 +665,61 @@ impl Space {
 struct Objective<'a> {
     opts: &'a TuneOptions,
     space: &'a Space,
-    rig: RigConfig<f64, 2>,
+    rigs: Vec<FamilyRig>,
     evals: Arc<AtomicUsize>,
     hooks: Hooks,
 }
 
 impl Objective<'_> {
     fn runs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<RunScore> {
-        let jobs: Vec<RunOptions> = self
-            .opts
-            .scenarios
-            .iter()
-            .flat_map(|s| {
-                self.opts.noise_seeds.iter().map(move |&seed| RunOptions {
-                    scenario: s.clone(),
-                    controller: ControllerSpec::Two(
-                        Box::new(ControllerConfig::Diarc(*cfg)),
-                        "diarc (candidate)".into(),
-                    ),
-                    rig: RigSpec::Two(Box::new(self.rig), self.opts.rig_label().into()),
-                    axes: 2,
-                    guard: Default::default(),
-                    ts: self.opts.ts,
-                    seed,
-                    settle: self.opts.settle,
-                })
-            })
-            .collect();
+        let mut jobs: Vec<(usize, RunOptions)> = Vec::new();
+        for (i, rig) in self.rigs.iter().enumerate() {
+            let label = if i == 0 {
+                self.opts.rig_label().to_string()
+            } else {
+                format!("family rig {}", i - 1)
+            };
+            for s in &self.opts.scenarios {
+                let mut scenario = s.clone();
+                let d = &mut scenario.delay;
+                for v in [
+                    &mut d.position,
+                    &mut d.velocity,
+                    &mut d.pressure,
+                    &mut d.supply,
+                ] {
+                    *v = (*v + rig.delay).min(crate::scenario::MAX_DELAY);
+                }
+                for &seed in &self.opts.noise_seeds {
+                    jobs.push((
+                        i,
+                        RunOptions {
+                            scenario: scenario.clone(),
+                            controller: ControllerSpec::Two(
+                                Box::new(ControllerConfig::Diarc(*cfg)),
+                                "diarc (candidate)".into(),
+                            ),
+                            rig: RigSpec::Two(Box::new(rig.config), label.clone()),
+                            axes: 2,
+                            guard: Default::default(),
+                            ts: self.opts.ts,
+                            seed,
+                            settle: self.opts.settle,
+                        },
+                    ));
+                }
+            }
+        }
         let w = self.opts.weights;
         // Once cancelled, the runs not yet started are skipped (the result
         // is then incomplete and thrown away).
         jobs.par_iter()
             .filter(|_| !self.hooks.cancelled())
-            .map(|j| {
+            .map(|(rig, j)| {
                 let r = runner::run(j);
                 let score = w.score(r.metrics.as_ref());
                 RunScore {
+                    rig: *rig,
                     scenario: j.scenario.name.clone(),
                     noise_seed: j.seed,
                     outcome: r.outcome,
@@ -573,11 +730,30 @@ impl Objective<'_> {
             .collect()
     }
 
-    fn mean(runs: &[RunScore]) -> f64 {
+    /// The mean score of each rig's runs (runs come rig by rig).
+    fn per_rig(&self, runs: &[RunScore]) -> Vec<f64> {
+        (0..self.rigs.len())
+            .filter_map(|i| {
+                let mine: Vec<f64> = runs
+                    .iter()
+                    .filter(|r| r.rig == i)
+                    .map(|r| r.score)
+                    .collect();
+                if mine.is_empty() {
+                    None
+                } else {
+                    Some(mine.iter().sum::<f64>() / mine.len() as f64)
+                }
+            })
+            .collect()
+    }
+
+    /// The objective of a set of runs: the aggregate of the per-rig means.
+    fn combine(&self, runs: &[RunScore]) -> f64 {
         if runs.is_empty() {
             return DIVERGED_PENALTY;
         }
-        runs.iter().map(|r| r.score).sum::<f64>() / runs.len() as f64
+        self.opts.aggregate.combine(&self.per_rig(runs))
     }
 
     fn evaluate(&self, x: &[f64]) -> f64 {
@@ -586,7 +762,7 @@ impl Objective<'_> {
         if cfg.validate().is_err() {
             return DIVERGED_PENALTY + penalty;
         }
-        Self::mean(&self.runs(&cfg)) + penalty
+        self.combine(&self.runs(&cfg)) + penalty
     }
 }
 
@@ -672,9 +848,7 @@ pub fn evaluate(
     let cfg = cfg.with_ts(opts.ts);
     cfg.validate()
         .map_err(|e| format!("invalid configuration: {e}"))?;
-    let mut rig = opts.rig_config();
-    rig.ts = opts.ts;
-    rig.validate().map_err(|e| format!("invalid rig: {e}"))?;
+    let rigs = opts.rigs()?;
     let space = Space {
         params: Vec::new(),
         base: cfg,
@@ -682,12 +856,12 @@ pub fn evaluate(
     let objective = Objective {
         opts,
         space: &space,
-        rig,
+        rigs,
         evals: Arc::new(AtomicUsize::new(0)),
         hooks: Hooks::default(),
     };
     let runs = objective.runs(&cfg);
-    Ok((Objective::mean(&runs), runs))
+    Ok((objective.combine(&runs), runs))
 }
 
 /// Tune the gains (see the module documentation). Errors name a bad option.
@@ -718,12 +892,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     start
         .validate()
         .map_err(|e| format!("invalid start configuration: {e}"))?;
-    let rig = {
-        let mut r = opts.rig_config();
-        r.ts = opts.ts;
-        r
-    };
-    rig.validate().map_err(|e| format!("invalid rig: {e}"))?;
+    let rigs = opts.rigs()?;
     let started = std::time::Instant::now();
     let space = Space {
         params: opts.params.clone(),
@@ -734,7 +903,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     let objective = Objective {
         opts,
         space: &space,
-        rig,
+        rigs: rigs.clone(),
         evals: evals.clone(),
         hooks: hooks.clone(),
     };
@@ -742,12 +911,14 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     if hooks.cancelled() {
         return Err(CANCELLED.into());
     }
-    let start_objective = Objective::mean(&start_runs);
+    let start_objective = objective.combine(&start_runs);
     hooks.report(0, opts.iterations as usize);
     if opts.progress {
         eprintln!(
-            "tune: rig {}, {} scenario(s) x {} noise seed(s), {} parameters, seed {}; start objective {:.5}",
+            "tune: rig {} (+{} family rigs, {}), {} scenario(s) x {} noise seed(s), {} parameters, seed {}; start objective {:.5}",
             opts.rig_label(),
+            opts.family.len(),
+            opts.aggregate.to_arg(),
             opts.scenarios.len(),
             opts.noise_seeds.len(),
             opts.params.len(),
@@ -790,7 +961,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     let objective = Objective {
         opts,
         space: &space,
-        rig,
+        rigs,
         evals: evals.clone(),
         hooks: hooks.clone(),
     };
@@ -798,9 +969,12 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     if hooks.cancelled() {
         return Err(CANCELLED.into());
     }
-    let mut best = Objective::mean(&runs);
+    let per_rig = objective.per_rig(&runs);
+    let mut best = objective.combine(&runs);
+    let mut per_rig = per_rig;
     if start_objective <= best {
         config = start;
+        per_rig = objective.per_rig(&start_runs);
         runs = start_runs;
         best = start_objective;
     }
@@ -814,6 +988,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
         gains,
         objective: best,
         start_objective,
+        per_rig,
         runs,
         evaluations: evals.load(Ordering::SeqCst),
         iterations,
@@ -918,7 +1093,29 @@ impl TuneReport {
         if o.settle != crate::metrics::SETTLE {
             let _ = write!(s, " --settle {}", o.settle);
         }
+        for f in &o.family_names {
+            let _ = write!(s, " --family-rig {f}");
+        }
+        if o.aggregate != Aggregate::Mean {
+            let _ = write!(s, " --aggregate {}", o.aggregate.to_arg());
+        }
         s
+    }
+
+    /// The family's description: its label, or its rig files, or `none`.
+    pub fn family_description(&self) -> String {
+        let o = &self.options;
+        if let Some(l) = &o.family_label {
+            return l.clone();
+        }
+        if !o.family_names.is_empty() {
+            return o.family_names.join(", ");
+        }
+        if o.family.is_empty() {
+            "none".into()
+        } else {
+            format!("{} rigs", o.family.len())
+        }
     }
 
     /// A text report: the objective, the gains, the runs.
@@ -935,13 +1132,32 @@ impl TuneReport {
             self.seed,
             self.wall_s
         );
+        if !self.options.family.is_empty() {
+            let _ = writeln!(
+                out,
+                "rigs: {} and a family of {} ({}); objective = {} of the per-rig means",
+                self.options.rig_label(),
+                self.options.family.len(),
+                self.family_description(),
+                self.options.aggregate.to_arg()
+            );
+            for (i, v) in self.per_rig.iter().enumerate() {
+                let name = if i == 0 {
+                    self.options.rig_label().to_string()
+                } else {
+                    format!("family rig {}", i - 1)
+                };
+                let _ = writeln!(out, "  {name:<24} {v:.5}");
+            }
+        }
         let _ = writeln!(out, "gains:");
         for (p, v) in &self.gains {
             let _ = writeln!(out, "  {:<9} {:.6}", p.name(), v);
         }
         let _ = writeln!(
             out,
-            "{:<12} {:>4} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7} {:>8}",
+            "{:>3} {:<12} {:>4} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7} {:>6} {:>8}",
+            "rig",
             "scenario",
             "seed",
             "L2[e1/e2]",
@@ -951,6 +1167,7 @@ impl TuneReport {
             "limit%",
             "|du|V",
             "air g/s",
+            "cycle",
             "score"
         );
         for r in &self.runs {
@@ -958,7 +1175,8 @@ impl TuneReport {
                 Some(m) => {
                     let _ = writeln!(
                         out,
-                        "{:<12} {:>4} {:>11} {:>11} {:>8.2} {:>8.2} {:>7.1} {:>7.3} {:>7.3} {:>8.4}",
+                        "{:>3} {:<12} {:>4} {:>11} {:>11} {:>8.2} {:>8.2} {:>7.1} {:>7.3} {:>7.3} {:>6.2} {:>8.4}",
+                        r.rig,
                         r.scenario,
                         r.noise_seed,
                         format!("{:.2}/{:.2}", m.l2_e[0], m.l2_e[1]),
@@ -968,13 +1186,15 @@ impl TuneReport {
                         m.valve.at_limit_fraction * 100.0,
                         m.valve.mean_abs_du,
                         m.valve.air_g_per_s,
+                        m.limit_cycle_s,
                         r.score
                     );
                 }
                 None => {
                     let _ = writeln!(
                         out,
-                        "{:<12} {:>4} {}",
+                        "{:>3} {:<12} {:>4} {}",
+                        r.rig,
                         r.scenario,
                         r.noise_seed,
                         r.outcome.describe()
@@ -1003,6 +1223,10 @@ impl TuneReport {
             "termination": self.termination,
             "wall_s": self.wall_s,
             "weights": self.options.weights,
+            "aggregate": self.options.aggregate.to_arg(),
+            "family": self.family_description(),
+            "family_size": self.options.family.len(),
+            "per_rig_objective": self.per_rig,
             "gains": gains,
             "history": self.history,
             "runs": self.runs,
@@ -1014,6 +1238,24 @@ impl TuneReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn aggregates_combine_per_rig_objectives() {
+        let v = [1.0, 4.0, 2.0, 3.0];
+        assert_eq!(Aggregate::Mean.combine(&v), 2.5);
+        assert_eq!(Aggregate::Worst.combine(&v), 4.0);
+        assert_eq!(Aggregate::Cvar(0.5).combine(&v), 3.5);
+        assert_eq!(Aggregate::Cvar(0.1).combine(&v), 4.0);
+        assert_eq!(Aggregate::Cvar(1.0).combine(&v), 2.5);
+        assert_eq!(Aggregate::Worst.combine(&[7.0]), 7.0);
+        assert_eq!(Aggregate::Mean.combine(&[]), DIVERGED_PENALTY);
+        for a in [Aggregate::Mean, Aggregate::Worst, Aggregate::Cvar(0.25)] {
+            assert_eq!(Aggregate::parse(&a.to_arg()), Ok(a));
+        }
+        assert!(Aggregate::parse("cvar:0").is_err());
+        assert!(Aggregate::parse("cvar:1.5").is_err());
+        assert!(Aggregate::parse("median").is_err());
+    }
 
     #[test]
     fn a_cancelled_search_stops_with_cancelled() {

@@ -7,7 +7,8 @@ use pneu::maps::{robustness_map, MapConfig, MapOptions};
 use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigPreset, RunOptions};
 use pneu::scenario::Scenario;
-use pneu::tune::{evaluate, tune, TuneOptions, Weights};
+use pneu::tune::{evaluate, tune, Aggregate, FamilyRig, Param, TuneOptions, Weights};
+use pneu_model::RigConfig;
 use std::process::Command;
 
 /// Metrics of `cfg` on a rig for scenarios x noise seeds, in that order.
@@ -150,6 +151,69 @@ fn rerunning_the_tuner_keeps_tuned_harsh_competitive() {
     rerun_reproduces(RigPreset::Harsh, DiarcConfig::tuned_harsh());
 }
 
+/// The paper-like rig with an 80 Hz valve (damping 0.7) and one period of
+/// measurement delay: the rig of issue 16 that no shipped gain set
+/// tolerates.
+fn slow_valve_with_delay() -> FamilyRig {
+    let mut r = RigConfig::<f64, 2>::paper_like();
+    for a in r.axes.iter_mut() {
+        a.valve_frequency = 80.0;
+        a.valve_damping = 0.7;
+    }
+    FamilyRig {
+        config: r,
+        delay: 1,
+    }
+}
+
+/// The objective over a family: every rig's runs are scored, the per-rig
+/// means are combined by the aggregate (worst, CVaR, mean), and a short
+/// search on the worst rig lowers it.
+#[test]
+fn the_family_objective_combines_rigs_and_the_tuner_lowers_the_worst() {
+    let mut o = TuneOptions::new(RigPreset::PaperLike);
+    o.scenarios = vec![Scenario::preset("sine-0.25").unwrap()];
+    o.family = vec![slow_valve_with_delay()];
+    let cfg = DiarcConfig::tuned();
+    let nominal_only = TuneOptions {
+        family: Vec::new(),
+        ..o.clone()
+    };
+    let (j0, _) = evaluate(&nominal_only, &cfg).unwrap();
+    let mut slow_only = TuneOptions::for_rig(o.family[0].config, "slow");
+    slow_only.scenarios = o.scenarios.clone();
+    slow_only.scenarios[0].delay = pneu::scenario::Delay::all(1);
+    let (j1, _) = evaluate(&slow_only, &cfg).unwrap();
+    println!("tuned(): nominal {j0:.4}, 80 Hz + delay {j1:.4}");
+    assert!(j1 > 2.0 * j0, "the slow rig with delay is the hard one");
+    for (agg, want) in [
+        (Aggregate::Worst, j0.max(j1)),
+        (Aggregate::Cvar(0.5), j0.max(j1)),
+        (Aggregate::Mean, 0.5 * (j0 + j1)),
+    ] {
+        o.aggregate = agg;
+        let (j, runs) = evaluate(&o, &cfg).unwrap();
+        assert_eq!(j, want, "{agg:?}");
+        assert_eq!(runs.iter().map(|r| r.rig).collect::<Vec<_>>(), [0, 1]);
+    }
+    o.aggregate = Aggregate::Worst;
+    o.start = cfg;
+    o.iterations = 6;
+    o.params = vec![Param::KPressure, Param::KSigma, Param::Lambda];
+    let r = tune(&o).unwrap();
+    println!("{}", r.render());
+    assert_eq!(r.per_rig.len(), 2);
+    assert_eq!(r.objective, r.per_rig[0].max(r.per_rig[1]));
+    assert!(
+        r.objective < 0.9 * r.start_objective,
+        "{} vs {}",
+        r.objective,
+        r.start_objective
+    );
+    assert!(r.command().contains("--aggregate worst"));
+    assert_eq!(r.json()["family_size"], 1);
+}
+
 #[test]
 fn the_tuner_validates_its_options_and_penalises_divergence() {
     let mut o = TuneOptions::new(RigPreset::PaperLike);
@@ -159,6 +223,15 @@ fn the_tuner_validates_its_options_and_penalises_divergence() {
     assert!(Weights::parse("1,1,-1,0").is_err());
     let w = Weights::parse("1,2,3,4").unwrap();
     assert_eq!((w.accuracy, w.sync, w.valve, w.air), (1.0, 2.0, 3.0, 4.0));
+    assert_eq!(w.limit_cycle, Weights::default().limit_cycle);
+    assert_eq!(Weights::parse("1,2,3,4,5,6,7").unwrap().limit_cycle, 7.0);
+    assert!(Weights::parse("1,2,3,4,5,6,7,8").is_err());
+    let mut bad = TuneOptions::new(RigPreset::PaperLike);
+    bad.family = vec![FamilyRig {
+        delay: 1000,
+        ..slow_valve_with_delay()
+    }];
+    assert!(tune(&bad).unwrap_err().contains("delay"));
     assert_eq!(w.score(None), pneu::tune::DIVERGED_PENALTY);
     assert!(w.score(None).is_finite());
 }
