@@ -245,8 +245,9 @@ fn map_config(name: &str) -> PyResult<MapConfig> {
         })
 }
 
-/// Weights from None, a dict (accuracy, sync, valve, air, peak, du), a
-/// string "acc,sync,valve,air[,peak[,du]]" or a sequence of 4 to 6 numbers.
+/// Weights from None, a dict (accuracy, sync, valve, air, peak, du,
+/// limit_cycle), a string "acc,sync,valve,air[,peak[,du[,cycle]]]" or a
+/// sequence of 4 to 7 numbers.
 fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(Weights::default());
@@ -273,9 +274,10 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
                 "air" => w.air = x,
                 "peak" => w.peak = x,
                 "du" => w.du = x,
+                "limit_cycle" | "cycle" => w.limit_cycle = x,
                 _ => {
                     return Err(value_error(format!(
-                        "weights: unknown key `{k}` (accuracy, sync, valve, air, peak, du)"
+                        "weights: unknown key `{k}` (accuracy, sync, valve, air, peak, du, limit_cycle)"
                     )))
                 }
             }
@@ -306,8 +308,14 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 /// * `seed`: seed of the initial simplex; `iterations`: Nelder-Mead
 ///   iterations (each costs 1-2 evaluations);
 /// * `weights`: the objective's weights: a dict with keys accuracy, sync,
-///   valve, air, peak, du (missing keys keep their defaults 1, 1, 5, 0.01,
-///   1, 0), a string `"acc,sync,valve,air[,peak[,du]]"` or 4-6 numbers;
+///   valve, air, peak, du, limit_cycle (missing keys keep their defaults 1,
+///   1, 5, 0.01, 1, 0, 1), a string `"acc,sync,valve,air[,peak[,du[,cycle]]]"`
+///   or 4-7 numbers;
+/// * `family`: more rigs the objective is taken over besides `rig`: a
+///   sequence of `RigConfig` or `(RigConfig, delay_periods)` pairs (e.g.
+///   draws from a family around the rig);
+/// * `aggregate`: how the per-rig mean scores combine: "mean" (default),
+///   "worst" or "cvar:ALPHA" (the mean of the worst fraction ALPHA);
 /// * `noise_seeds`: the sensor-noise seeds of every evaluation (default `[1]`);
 /// * `params`: the gains searched (default all: k_r, k_r_ratio, k_pl,
 ///   lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max);
@@ -322,9 +330,10 @@ fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
 /// config (the tuned, validated `DiarcConfig`), rust_code, command,
 /// evaluations, iterations, seed, history (best objective per iteration,
 /// NumPy array), termination, wall_s, weights, runs (the best
-/// configuration's runs with their metrics and scores), rig.
+/// configuration's runs with their metrics, scores and rig index: 0 the
+/// rig, i the family's rig i - 1), rig, aggregate, per_rig_objective.
 #[pyfunction]
-#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None))]
+#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None, family = None, aggregate = "mean"))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
     py: Python<'py>,
@@ -336,6 +345,8 @@ pub fn tune<'py>(
     noise_seeds: Option<Vec<u64>>,
     params: Option<Vec<String>>,
     progress: Option<&Bound<'py, PyAny>>,
+    family: Option<Vec<Bound<'py, PyAny>>>,
+    aggregate: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut reporter = Reporter::new(py, progress, "tune")?;
     let mut opts = match rig {
@@ -368,6 +379,22 @@ pub fn tune<'py>(
             .collect::<PyResult<_>>()?;
     }
     opts.weights = extract_weights(weights)?;
+    opts.aggregate = pneu::tune::Aggregate::parse(aggregate).map_err(value_error)?;
+    for (i, f) in family.unwrap_or_default().iter().enumerate() {
+        let (rig, delay) = match f.extract::<(Bound<'py, PyAny>, usize)>() {
+            Ok((r, d)) => (r, d),
+            Err(_) => (f.clone(), 0),
+        };
+        let config = match crate::rig::extract_rig_config(&rig) {
+            Ok((c, _)) => c,
+            Err(e) => {
+                return Err(type_error(format!(
+                    "family[{i}]: expected a RigConfig or (RigConfig, delay_periods): {e}"
+                )))
+            }
+        };
+        opts.family.push(pneu::tune::FamilyRig { config, delay });
+    }
     opts.seed = seed;
     opts.iterations = iterations;
     let report = interruptible(py, &mut reporter, move |hooks| {
@@ -400,6 +427,8 @@ pub fn tune<'py>(
     d.set_item("wall_s", report.wall_s)?;
     d.set_item("weights", to_py(py, &report.options.weights)?)?;
     d.set_item("runs", to_py(py, &report.runs)?)?;
+    d.set_item("aggregate", report.options.aggregate.to_arg())?;
+    d.set_item("per_rig_objective", report.per_rig.clone())?;
     Ok(d)
 }
 

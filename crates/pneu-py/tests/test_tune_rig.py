@@ -1,5 +1,7 @@
 """pneu.tune on any two-axis rig (a RigConfig), not only the presets."""
 
+import pytest
+
 import pneu
 
 
@@ -16,3 +18,21 @@ def test_tune_takes_a_rig_config() -> None:
     assert slow["start_objective"] != same["start_objective"]
     # The default is the paper-like rig.
     assert pneu.tune(**kw)["rig"] == "paper-like"
+
+
+def test_tune_over_a_family_of_rigs() -> None:
+    kw = dict(scenarios=["sine-0.25"], iterations=2, params=["lambda"])
+    slow = pneu.RigConfig("paper-like", valve_frequency=[80.0, 80.0])
+    alone = pneu.tune(**kw)
+    worst = pneu.tune(family=[(slow, 1)], aggregate="worst", **kw)
+    mean = pneu.tune(family=[slow], aggregate="mean", **kw)
+    # The per-rig objectives, the nominal first; the aggregate combines them.
+    assert len(worst["per_rig_objective"]) == 2
+    assert worst["start_objective"] > alone["start_objective"]
+    assert worst["objective"] == max(worst["per_rig_objective"])
+    assert mean["aggregate"] == "mean" and worst["aggregate"] == "worst"
+    assert sorted({r["rig"] for r in worst["runs"]}) == [0, 1]
+    with pytest.raises(ValueError, match="cvar"):
+        pneu.tune(family=[slow], aggregate="cvar:2", **kw)
+    with pytest.raises(TypeError, match=r"family\[0\]"):
+        pneu.tune(family=["not a rig"], **kw)  # type: ignore[list-item]

@@ -699,13 +699,17 @@ def tune(
     noise_seeds: Optional[Sequence[int]] = None,
     params: Optional[Sequence[str]] = None,
     progress: Union[None, bool, Callable[[int, int], Any]] = None,
+    family: Optional[Sequence[Union[RigConfig, Tuple[RigConfig, int]]]] = None,
+    aggregate: str = "mean",
 ) -> Dict[str, Any]:
     """Tune the DIARC gains (pneu::tune::tune, GIL released) on a rig preset
     or any two-axis RigConfig (None: paper-like; the search starts at the
-    rig's slowest valve). Keys:
+    rig's slowest valve), and over a family of more rigs (RigConfig or
+    (RigConfig, delay periods)) combined by aggregate: "mean", "worst" or
+    "cvar:ALPHA". Keys:
     objective, start_objective, gains, config (DiarcConfig), rust_code,
     command, evaluations, iterations, seed, history, termination, wall_s,
-    weights, runs, rig. progress: True (tqdm bar, or lines on stderr
+    weights, runs, rig, aggregate, per_rig_objective. progress: True (tqdm bar, or lines on stderr
     without tqdm) or a callable (done, total) over the iterations, called
     on the calling thread. Ctrl-C raises KeyboardInterrupt within about
     one closed-loop run."""
