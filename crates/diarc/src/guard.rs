@@ -44,11 +44,14 @@
 //!   a latched **controlled stop** of all axes ([`StopReason::PositionLost`]):
 //!   the common reference decelerates from its value at the fault along a
 //!   smooth profile (peak deceleration [`StopConfig::deceleration`]) and
-//!   then holds; the lost axis runs on dead reckoning (the trapezoidal
-//!   integral of its healthy velocity sensor), so the inner law keeps both
-//!   axes synchronised and holds them. With the velocity lost as well, that
-//!   axis is braked by pressure balancing ([`AxisLaw::Brake`]: the valve
-//!   drives `pa - pb` to 0, friction stops the piston).
+//!   then holds; the lost axis runs on dead reckoning (the integral of its
+//!   healthy velocity sensor, [`AxisObserver::dead_reckon`]). The inner
+//!   law tracks the profile (it knows its plant best); once the profile
+//!   has ended every axis runs the guard's hold law ([`AxisLaw::Hold`],
+//!   [`HoldConfig`], the same for every inner controller: see "Holding").
+//!   With the velocity lost as well, that axis is braked by pressure
+//!   balancing ([`AxisLaw::Brake`]: the valve drives `pa - pb` to 0,
+//!   friction stops the piston).
 //! * **Supply low**: the same latched stop ([`StopReason::SupplyLow`]),
 //!   every axis on the fallback law (the DIARC law divides by flow
 //!   coefficients that vanish with the supply).
@@ -62,12 +65,42 @@
 //! about 100 N), the piston keeps moving on the pneumatic spring of the
 //! trapped air and the leakage slowly moves the spring's equilibrium. The
 //! piston only comes to rest where the pneumatic force balances friction
-//! and load, and only a closed loop puts that point where we want it:
-//! during the stop the inner law keeps regulating `pa - pb` to the force
-//! that holds the piston at the stop reference (the valve hovers around
-//! its centre, opening just enough to replace the leakage); for the
-//! lost-position axis on its integrated velocity (its drift is the random
-//! walk of the velocity noise: ~0.1 mm over 5 s with 1 mm/s rms at 1 kHz).
+//! and load, and only a closed loop puts that point where we want it.
+//!
+//! The inner laws are not made for that: an integrator (the PID's, the
+//! DIARC's adaptation and fast compensation) or a very high pressure-loop
+//! gain (the paper's DIARC gains) makes a piston at rest *hunt* on
+//! stick-slip friction. The valve is a flow source and the chamber
+//! integrates the flow, so while the piston sticks off its target the
+//! command keeps charging the chamber until static friction breaks; the
+//! friction then drops to its Coulomb level (F_s > F_c) and the piston
+//! slides past the target: a +-1 mm limit cycle (measured before the hold
+//! law: |sigma| up to 3.02 mm, drift 1.52 mm over 8..15 s). Hence, once the
+//! stop profile has ended, the guard's hold law ([`HoldConfig`]) commands
+//! every axis:
+//!
+//! ```text
+//! u_i = centre - kp e_i - kd ed_i - kc (T^T sigma)_i - kpl (pL_i - pL0_i)
+//! ```
+//!
+//! (`pL0`: the load pressure of the hold's first period, what carried the
+//! piston then). It has no integrator and no overlap compensation, so at
+//! rest the flow stops where the command is inside the valve's overlap:
+//! at `pL = pL0 - (kp e + kc (T^T sigma)) / kpl`. The loop makes the
+//! trapped air a stiff pneumatic spring about the held point (stiffness
+//! `A kp / kpl` = 37 N/mm with the defaults) that stops charging once its
+//! force is reached: the piston decelerates on it, sticks, and stays stuck
+//! as long as `|A pL - F_load| < F_s`. The valve leaks (its closed paths
+//! pull both chambers towards the same pressure); the loop replaces the
+//! leak by opening just beyond the overlap whenever `pL` has moved by
+//! `0.15 V / kpl` (7.5 kPa, 3.7 N). The lost-position axis is held on its
+//! dead-reckoned position (its error is the random walk of the velocity
+//! noise, ~0.1 mm over 5 s with 1 mm/s rms at 1 kHz: 4 N on the spring).
+//! Measured (`tests/guard.rs`, every kind, sine-0.25 and sine-0.5, seeds
+//! 1-12): at rest with no drift (0.000 mm over 8..15 s), |sigma| <= 1.18 mm
+//! from the fault on. The price of having no integrator: a load that
+//! changes during the hold deflects the axis by `dF / (A kp / kpl)`
+//! (2.7 mm per 100 N).
 //!
 //! ## Bit-identity
 //!
@@ -79,6 +112,7 @@
 //! (test `fault_free_runs_are_bit_identical`).
 
 use crate::controller::SyncController;
+use crate::coupling::Coupling;
 use crate::error::{check, Error};
 use crate::fault::MeasurementLimits;
 use crate::observer::{AxisObserver, ChamberModel, ObserverConfig};
@@ -199,6 +233,9 @@ pub struct StopConfig<T> {
     /// Periods a position may be bad (predicted by the observer) before the
     /// stop (default 5).
     pub position_grace: u32,
+    /// The law that holds the axes once the stop profile has ended (a
+    /// lost position).
+    pub hold: HoldConfig<T>,
 }
 
 impl<T: RealField + Copy> StopConfig<T> {
@@ -207,12 +244,63 @@ impl<T: RealField + Copy> StopConfig<T> {
         Self {
             deceleration: c(8.0),
             position_grace: 5,
+            hold: HoldConfig::paper(),
         }
     }
 
     /// Check every field.
     pub fn validate(&self) -> Result<(), Error> {
-        check::positive(self.deceleration, "stop.deceleration")
+        check::positive(self.deceleration, "stop.deceleration")?;
+        self.hold.validate()
+    }
+}
+
+/// The guard's hold law ([`AxisLaw::Hold`], see "Holding" in the module
+/// docs), the same for every inner controller: per axis
+///
+/// ```text
+/// v_i = -kp e_i - kd ed_i - kc (T^T sigma)_i - kpl (pL_i - pL0_i)
+/// u_i = centre + v_i
+/// ```
+///
+/// with `e`, `ed` against the held reference, the ring transform `T`
+/// (`sigma = T e`) and `pL0` the load pressure of the hold's first period
+/// (what carried the piston then: friction and any steady load). No
+/// integrator and no overlap compensation: at rest the valve settles
+/// where `pL = pL0 - (kp e + kc (T^T sigma)) / kpl`, a pneumatic spring of
+/// stiffness `A kp / kpl` (37 N/mm with the defaults) about the held
+/// point, and stays inside its overlap.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct HoldConfig<T> {
+    /// Position gain, V/m (default 1500; `>= 0`).
+    pub kp: T,
+    /// Velocity gain, V s/m (default 40; `>= 0`).
+    pub kd: T,
+    /// Cross-coupling gain on `T^T sigma`, V/m (default 100; `>= 0`).
+    pub kc: T,
+    /// Load-pressure feedback, V/Pa (default 2e-5; `> 0`).
+    pub kpl: T,
+}
+
+impl<T: RealField + Copy> HoldConfig<T> {
+    /// The defaults.
+    pub fn paper() -> Self {
+        Self {
+            kp: c(1500.0),
+            kd: c(40.0),
+            kc: c(100.0),
+            kpl: c(2e-5),
+        }
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::non_negative(self.kp, "stop.hold.kp")?;
+        check::non_negative(self.kd, "stop.hold.kd")?;
+        check::non_negative(self.kc, "stop.hold.kc")?;
+        check::positive(self.kpl, "stop.hold.kpl")
     }
 }
 
@@ -371,6 +459,9 @@ pub enum AxisLaw {
     Fallback,
     /// The pressure-balancing brake (position and velocity lost).
     Brake,
+    /// The guard's hold law ([`HoldConfig`]): after the profile of a
+    /// position-lost stop.
+    Hold,
 }
 
 /// One axis as the caller sees it.
@@ -621,6 +712,7 @@ pub struct Guard<T: RealField + Copy, const N: usize> {
     gains: (T, T, T),
     x_max: T,
     p_max: T,
+    ring: Coupling<T, N>,
 }
 
 impl<T: RealField + Copy, const N: usize> Guard<T, N> {
@@ -632,6 +724,7 @@ impl<T: RealField + Copy, const N: usize> Guard<T, N> {
             gains: AxisObserver::gains(cfg.observer.bandwidth),
             x_max: cfg.model.cylinder.half_stroke() + cfg.limits.position_margin,
             p_max: cfg.limits.pressure_max_ratio * cfg.model.supply_pressure,
+            ring: Coupling::ring(),
             cfg,
         })
     }
@@ -882,6 +975,24 @@ impl<T: RealField + Copy, const N: usize> Guard<T, N> {
         if st.stop.is_none() {
             st.last_reference = Some(*r);
         }
+        // The hold law after the profile of a position-lost stop.
+        let holding = st
+            .stop
+            .is_some_and(|p| matches!(p.reason, StopReason::PositionLost(_)) && p.done());
+        if holding {
+            if !st.hold_started {
+                st.hold_pl = (mm.pa - mm.pb).map(|p| if p.is_finite() { p } else { T::zero() });
+                st.hold_started = true;
+            }
+            for a in st.axes.iter_mut() {
+                if a.law == AxisLaw::Inner {
+                    a.law = AxisLaw::Hold;
+                }
+            }
+        }
+        let hold = &cfg.stop.hold;
+        let e_hold = mm.x.add_scalar(-r_used.x);
+        let t_sigma = self.ring.back(&self.ring.sync_error(&e_hold));
 
         let mut u = inner.step(&mm, &r_used);
         let u_fb = st.fallback.update(&mm, &r_used);
@@ -893,6 +1004,15 @@ impl<T: RealField + Copy, const N: usize> Guard<T, N> {
                 AxisLaw::Brake => {
                     let pl = mm.pa[i] - mm.pb[i];
                     u[i] = centre - cfg.fallback.brake_gain * pl;
+                }
+                AxisLaw::Hold => {
+                    let pl = mm.pa[i] - mm.pb[i];
+                    let ed = mm.xdot[i] - r_used.xdot;
+                    u[i] = centre
+                        - hold.kp * e_hold[i]
+                        - hold.kd * ed
+                        - hold.kc * t_sigma[i]
+                        - hold.kpl * (pl - st.hold_pl[i]);
                 }
             }
             u[i] = if u[i].is_finite() {
@@ -995,6 +1115,8 @@ pub struct GuardState<T: RealField + Copy, const N: usize> {
     stop: Option<StopPlan<T>>,
     last_reference: Option<Reference<T>>,
     fallback: Pid<T, N>,
+    hold_pl: SVector<T, N>,
+    hold_started: bool,
     mode: GuardMode,
     period: u64,
     detections: u32,
@@ -1028,6 +1150,8 @@ impl<T: RealField + Copy, const N: usize> GuardState<T, N> {
             stop: None,
             last_reference: None,
             fallback: Pid::new(cfg.fallback.pid)?,
+            hold_pl: SVector::zeros(),
+            hold_started: false,
             mode: GuardMode::Normal,
             period: 0,
             detections: 0,
@@ -1142,6 +1266,7 @@ impl<C: SyncController<T, N>, T: RealField + Copy, const N: usize> Guarded<C, T,
     /// from the next period (the caller should bring it to the held point).
     pub fn rearm(&mut self) {
         self.state.stop = None;
+        self.state.hold_started = false;
     }
 
     /// One period with the guard's diagnostics.

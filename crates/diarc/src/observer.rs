@@ -203,10 +203,15 @@ impl<T: RealField + Copy> AxisObserver<T> {
         e
     }
 
-    /// Dead reckoning: the position is lost, the velocity `v` is trusted
-    /// (`v_prev` the one of the previous period: trapezoidal rule).
+    /// Dead reckoning: the position is lost, the velocity `v` of this
+    /// period is trusted (`v_prev` the one of the previous period). `x^`
+    /// is the estimate for the next period, `x_k + Ts (v_k + v_(k+1)) / 2`
+    /// with the velocity extrapolated, `v_(k+1) = 2 v_k - v_(k-1)`
+    /// (second-order Adams-Bashforth). The trapezoid of `v_(k-1)` and `v_k`
+    /// would lag one period: `Ts` times the change of speed, 0.39 mm for a
+    /// stop from the fastest paper sine.
     pub fn dead_reckon(&mut self, ts: T, v: T, v_prev: T) {
-        let x = self.x + ts * (v + v_prev) * c(0.5);
+        let x = self.x + ts * (c::<T>(3.0) * v - v_prev) * c(0.5);
         if x.is_finite() && v.is_finite() {
             self.x = x;
             self.v = v;

@@ -690,6 +690,7 @@ fn lost_position_stops_and_holds() {
                 let d = g.diagnostics();
                 assert_eq!(d.stop, Some(StopReason::PositionLost(0)));
                 assert_eq!(d.mode, GuardMode::Holding);
+                assert!(d.axes.iter().all(|a| a.law == AxisLaw::Hold), "{d:?}");
                 let (travel, sig, drift) = stop_motion(tr, k7);
                 let last = tr.t.len() - 1;
                 let v_end = (0..N).map(|i| tr.v[last][i].abs()).fold(0.0, f64::max);
@@ -698,15 +699,12 @@ fn lost_position_stops_and_holds() {
                     travel * 1e3, sig * 1e3, drift * 1e3, v_end
                 );
                 assert!(travel <= 20e-3, "{kind:?} {s:?} {seed}: travel {travel}");
-                // The bang-bang paper law and the PID hunt in the hold
-                // (a limit cycle of about +-1 mm): measured up to 3.02 mm
-                // sigma (paper law, sine-0.5 seed 1) and 1.84 mm drift
-                // (docs/faults.md), a known miss of the 2 mm / 1 mm
-                // targets; the tuned DIARC and the extended law meet them.
-                let (sig_max, drift_max) = match kind {
-                    Kind::Paper | Kind::Pid => (3.5e-3, 2.0e-3),
-                    _ => (2e-3, 1e-3),
-                };
+                // The figures, every kind. Measured: |sigma| <= 1.18 mm
+                // (paper law, sine-0.25 seed 3: its own fault-free sigma at the
+                // fault), drift 0.000 mm (seeds 1-12 checked): the guard's hold
+                // law ends the hunting of the paper law and the PID (before it:
+                // 3.02 mm / 1.52 mm).
+                let (sig_max, drift_max) = (2e-3, 1e-3);
                 assert!(sig <= sig_max, "{kind:?} {s:?} {seed}: sigma {sig}");
                 assert!(drift <= drift_max, "{kind:?} {s:?} {seed}: drift {drift}");
                 worst = (worst.0.max(travel), worst.1.max(sig), worst.2.max(drift));
