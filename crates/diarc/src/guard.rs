@@ -33,7 +33,12 @@
 //! * **Velocity** bad (or [`VelocitySource::Estimated`]: no velocity sensor
 //!   at all): the inner controller gets the observer's v^
 //!   ([`crate::observer::AxisObserver`], from the position with the model
-//!   acceleration as input).
+//!   acceleration as input). The load pressure of that model acceleration
+//!   is the mean over the coming period: this period's `pa - pb` and the
+//!   chamber model's prediction of the next (on the period-start pressure
+//!   the forward-Euler step lags the fast pressure swings of the paper's
+//!   gains by half a period: fault-free `|v^ - v|` rms 11-12 mm/s with the
+//!   paper and extended laws, 5-7 mm/s with the mean).
 //! * **Chamber pressure** bad: the chamber model's estimate
 //!   ([`crate::observer::ChamberModel`], driven by the command) for at most
 //!   [`FallbackConfig::pressure_model_time`]; after that the axis runs the
@@ -1025,24 +1030,9 @@ impl<T: RealField + Copy, const N: usize> Guard<T, N> {
         // Estimators for the next period.
         for i in 0..N {
             let a = &mut st.axes[i];
-            let pl = if a.law == AxisLaw::Inner && a.chambers.started() {
-                Some(mm.pa[i] - mm.pb[i])
-            } else {
-                None
-            };
-            let v_sensor = !estimated_v && a.v.usable();
-            if a.x.usable() {
-                a.obs
-                    .update(&cfg.observer, &cfg.model, self.gains, ts, Some(m.x[i]), pl);
-            } else if v_sensor {
-                a.obs.dead_reckon(ts, m.xdot[i], a.v_prev);
-            } else {
-                a.obs
-                    .update(&cfg.observer, &cfg.model, self.gains, ts, None, pl);
-            }
-            a.v_prev = mm.xdot[i];
             let pa_ok = a.pa.usable().then_some(m.pa[i]);
             let pb_ok = a.pb.usable().then_some(m.pb[i]);
+            let model_ok = matches!(a.law, AxisLaw::Inner | AxisLaw::Hold) && a.chambers.started();
             a.chambers.correct(cfg.observer.pressure_gain, pa_ok, pb_ok);
             a.chambers.propagate(
                 &cfg.observer,
@@ -1054,6 +1044,28 @@ impl<T: RealField + Copy, const N: usize> Guard<T, N> {
                 mm.xdot[i],
                 ps,
             );
+            // The load pressure over the coming period: the mean of this
+            // period's and the chamber model's prediction of the next.
+            let pl = model_ok.then(|| {
+                let now = mm.pa[i] - mm.pb[i];
+                let next = a.chambers.pa - a.chambers.pb;
+                if next.is_finite() {
+                    (now + next) * c(0.5)
+                } else {
+                    now
+                }
+            });
+            let v_sensor = !estimated_v && a.v.usable();
+            if a.x.usable() {
+                a.obs
+                    .update(&cfg.observer, &cfg.model, self.gains, ts, Some(m.x[i]), pl);
+            } else if v_sensor {
+                a.obs.dead_reckon(ts, m.xdot[i], a.v_prev);
+            } else {
+                a.obs
+                    .update(&cfg.observer, &cfg.model, self.gains, ts, None, pl);
+            }
+            a.v_prev = mm.xdot[i];
             // Window (the values the residual needs: readings when finite,
             // else the estimates).
             let xv = if m.x[i].is_finite() { m.x[i] } else { mm.x[i] };

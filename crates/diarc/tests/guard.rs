@@ -271,28 +271,72 @@ fn fault_free_residual_peaks() {
     }
 }
 
-/// What a fault schedule does to one run, against the fault-free run of
-/// the bare controller (the guard is bit-identical on fault-free runs).
+/// What a fault schedule does to one run, against the fault-free envelope.
+///
+/// The rig is chaotic under stick-slip: a fault-free run whose position
+/// reading is off by 0.1 um (a tenth of the encoder's resolution, no
+/// detector sees it) for one period at each burst's start already leaves
+/// the single fault-free run's peaks, by up to 0.86 / 0.90 mm (|e| /
+/// |sigma|, paper law) and for up to 0.28 s after the "burst" (extended
+/// law, sine-0.25 seeds 3 and 10). So the fault-free envelope is taken over
+/// two fault-free realisations: the bare controller's run and that run
+/// with the 0.1 um offsets ("placebo"). The same figures against the bare
+/// run alone are kept (`*_one`) for the report.
 struct BurstResult {
-    /// Whole-run peak |e| and |sigma| minus the fault-free run's, m.
+    /// Whole-run peak |e| and |sigma| minus the envelope, m.
     whole: (f64, f64),
     /// Peak |e| and |sigma| inside the burst windows (start .. end +
-    /// 0.2 s) minus the fault-free run's whole-run peaks, m.
+    /// 0.2 s) minus the envelope, m.
     window: (f64, f64),
+    /// The same minus the bare fault-free run's peaks alone, m.
+    window_one: (f64, f64),
     /// Worst time after a burst's end until |e| and |sigma| stay within
-    /// the fault-free envelope (the fault-free run's peaks), s (looked at
-    /// up to 0.4 s after the end).
+    /// the envelope, s (looked at up to 0.4 s after the end).
     recovery: f64,
+    /// The same against the bare fault-free run's peaks alone, s.
+    recovery_one: f64,
     first: Option<u64>,
     completed: bool,
+}
+
+/// Per burst: the periods from its end to 0.4 s after.
+fn back_in_envelope(tr: &Trace, faults: &[SensorFault<f64>], pe: f64, ps: f64) -> f64 {
+    let mut recovery = 0.0f64;
+    for f in faults {
+        let end = f.start + f.duration;
+        let (k0, k1) = (
+            (end / TS).round() as usize,
+            ((end + 0.4) / TS).round() as usize,
+        );
+        for k in k0..k1.min(tr.t.len()) {
+            let e = tr.e[k][0].abs().max(tr.e[k][1].abs());
+            if e > pe || tr.sigma[k].abs() > ps {
+                recovery = recovery.max(tr.t[k] + TS - end);
+            }
+        }
+    }
+    recovery
 }
 
 fn burst_case(kind: Kind, s: Scenario, seed: u64, faults: &[SensorFault<f64>]) -> BurstResult {
     let mut bare = make(kind);
     let clean = run(&mut bare, s, seed, 20.0, &[]);
+    let placebo_faults: Vec<SensorFault<f64>> = faults
+        .iter()
+        .map(|f| SensorFault {
+            channel: Channel::Position,
+            kind: FaultKind::Spike(1e-7),
+            duration: TS,
+            ..*f
+        })
+        .collect();
+    let mut bare2 = make(kind);
+    let placebo = run(&mut bare2, s, seed, 20.0, &placebo_faults);
     let mut g = guarded(kind, GuardConfig::paper());
     let faulty = run(&mut g, s, seed, 20.0, faults);
     let (pe0, ps0) = peaks(&clean.trace);
+    let (pe2, ps2) = peaks(&placebo.trace);
+    let (pe, ps) = (pe0.max(pe2), ps0.max(ps2));
     let (pe1, ps1) = peaks(&faulty.trace);
     let tr = &faulty.trace;
     let in_window = |t: f64| {
@@ -307,85 +351,65 @@ fn burst_case(kind: Kind, s: Scenario, seed: u64, faults: &[SensorFault<f64>]) -
             sw = sw.max(tr.sigma[k].abs());
         }
     }
-    let mut recovery = 0.0f64;
-    for f in faults {
-        let end = f.start + f.duration;
-        let (k0, k1) = (
-            (end / TS).round() as usize,
-            ((end + 0.4) / TS).round() as usize,
-        );
-        for k in k0..k1.min(tr.t.len()) {
-            let e = tr.e[k][0].abs().max(tr.e[k][1].abs());
-            if e > pe0 || tr.sigma[k].abs() > ps0 {
-                recovery = recovery.max(tr.t[k] + TS - end);
-            }
-        }
-    }
     BurstResult {
-        whole: (pe1 - pe0, ps1 - ps0),
-        window: (pw - pe0, sw - ps0),
-        recovery,
+        whole: (pe1 - pe, ps1 - ps),
+        window: (pw - pe, sw - ps),
+        window_one: (pw - pe0, sw - ps0),
+        recovery: back_in_envelope(tr, faults, pe, ps),
+        recovery_one: back_in_envelope(tr, faults, pe0, ps0),
         first: g.diagnostics().first_detection,
         completed: faulty.completed,
     }
 }
 
 /// What a burst may cost: the excess of the burst windows' peaks over the
-/// fault-free peaks (the paper's bang-bang law, chaotic, has its own),
-/// the time back into the fault-free envelope (the extended law its own),
-/// the excess of the whole run's peaks (not for the paper law).
+/// fault-free envelope, the time back into it, the excess of the whole
+/// run's peaks (not for the paper law, whose whole-run peaks are chaotic).
 #[derive(Copy, Clone)]
 struct Limits {
     excess: f64,
-    excess_paper: f64,
     recovery: f64,
-    recovery_extended: f64,
     whole: f64,
 }
 
-/// The issue's figures: +0.5 mm, back within 0.2 s. The paper's law on
-/// sine-0.5: up to +0.70 mm measured on the RK4 rig (docs/faults.md); the
-/// extended law's recovery up to 0.27 s since the rig's W-method
-/// integrator (sine-0.25 seed 3): known misses.
+/// The issue's figures: +0.5 mm, back within 0.2 s, for every kind.
 const ISSUE: Limits = Limits {
     excess: 0.5e-3,
-    excess_paper: 0.75e-3,
     recovery: 0.2,
-    recovery_extended: 0.3,
     whole: 0.5e-3,
 };
 
 fn check_bursts(name: &str, faults: &[SensorFault<f64>], detect_within: u64) {
-    check_bursts_within(name, faults, detect_within, ISSUE);
+    check_bursts_within(name, faults, detect_within, |_| ISSUE);
 }
 
-fn check_bursts_within(name: &str, faults: &[SensorFault<f64>], detect_within: u64, lim: Limits) {
-    let mut worst = [f64::NEG_INFINITY; 5];
+fn check_bursts_within(
+    name: &str,
+    faults: &[SensorFault<f64>],
+    detect_within: u64,
+    limits: impl Fn(Kind) -> Limits,
+) {
+    // Worst over the runs: window e, sigma, whole e, sigma, recovery, and
+    // against the bare run alone window e, sigma, recovery.
+    let mut worst = [f64::NEG_INFINITY; 8];
     for kind in KINDS {
+        let lim = limits(kind);
+        let mut worst_kind = [f64::NEG_INFINITY; 8];
         for s in [Scenario::Sine025, Scenario::Sine05] {
             for seed in 1..=3 {
                 let r = burst_case(kind, s, seed, faults);
                 println!(
-                    "{name} {kind:?} {s:?} seed {seed}: bursts: peak |e| {:+.3} mm, |sigma| {:+.3} mm over the fault-free peaks; whole run {:+.3} / {:+.3} mm; back in envelope after {:.3} s; first detection period {:?}",
-                    r.window.0 * 1e3, r.window.1 * 1e3, r.whole.0 * 1e3, r.whole.1 * 1e3, r.recovery, r.first
+                    "{name} {kind:?} {s:?} seed {seed}: bursts: peak |e| {:+.3} mm, |sigma| {:+.3} mm over the fault-free envelope ({:+.3} / {:+.3} over the bare run alone); whole run {:+.3} / {:+.3} mm; back in envelope after {:.3} s ({:.3} s); first detection period {:?}",
+                    r.window.0 * 1e3, r.window.1 * 1e3, r.window_one.0 * 1e3, r.window_one.1 * 1e3,
+                    r.whole.0 * 1e3, r.whole.1 * 1e3, r.recovery, r.recovery_one, r.first
                 );
                 assert!(r.completed, "{name} {kind:?} {s:?} {seed}: run diverged");
-                let bound = if kind == Kind::Paper {
-                    lim.excess_paper
-                } else {
-                    lim.excess
-                };
                 assert!(
-                    r.window.0 <= bound && r.window.1 <= bound,
+                    r.window.0 <= lim.excess && r.window.1 <= lim.excess,
                     "{name} {kind:?} {s:?} {seed}"
                 );
-                let recovery_max = if kind == Kind::Extended {
-                    lim.recovery_extended
-                } else {
-                    lim.recovery
-                };
                 assert!(
-                    r.recovery <= recovery_max,
+                    r.recovery <= lim.recovery,
                     "{name} {kind:?} {s:?} {seed}: {}",
                     r.recovery
                 );
@@ -401,16 +425,34 @@ fn check_bursts_within(name: &str, faults: &[SensorFault<f64>], detect_within: u
                     f >= start && f <= start + detect_within,
                     "{name}: detected at {f}"
                 );
-                let w = [r.window.0, r.window.1, r.whole.0, r.whole.1, r.recovery];
-                for (a, b) in worst.iter_mut().zip(w) {
+                let w = [
+                    r.window.0,
+                    r.window.1,
+                    r.whole.0,
+                    r.whole.1,
+                    r.recovery,
+                    r.window_one.0,
+                    r.window_one.1,
+                    r.recovery_one,
+                ];
+                for (a, b) in worst_kind.iter_mut().zip(w) {
                     *a = a.max(b);
                 }
             }
         }
+        println!(
+            "{name} {kind:?}: worst in bursts {:+.3} / {:+.3} mm, whole run {:+.3} / {:+.3} mm, recovery {:.3} s; against the bare run alone: {:+.3} / {:+.3} mm, {:.3} s",
+            worst_kind[0] * 1e3, worst_kind[1] * 1e3, worst_kind[2] * 1e3, worst_kind[3] * 1e3,
+            worst_kind[4], worst_kind[5] * 1e3, worst_kind[6] * 1e3, worst_kind[7]
+        );
+        for (a, b) in worst.iter_mut().zip(worst_kind) {
+            *a = a.max(b);
+        }
     }
     println!(
-        "{name}: worst in bursts {:+.3} / {:+.3} mm, whole run {:+.3} / {:+.3} mm, recovery {:.3} s",
-        worst[0] * 1e3, worst[1] * 1e3, worst[2] * 1e3, worst[3] * 1e3, worst[4]
+        "{name}: worst in bursts {:+.3} / {:+.3} mm, whole run {:+.3} / {:+.3} mm, recovery {:.3} s; against the bare run alone: {:+.3} / {:+.3} mm, {:.3} s",
+        worst[0] * 1e3, worst[1] * 1e3, worst[2] * 1e3, worst[3] * 1e3, worst[4],
+        worst[5] * 1e3, worst[6] * 1e3, worst[7]
     );
 }
 
@@ -451,11 +493,17 @@ fn position_spikes() {
         "spike-position",
         &bursts(Channel::Position, FaultKind::Spike(5e-3), 0.001),
         0,
-        // Measured: in bursts <= +0.27 mm, back in the envelope within
-        // 0.07 s, the extended law within 0.32 s (target 0.2 s).
-        Limits {
-            recovery_extended: 0.35,
-            ..ISSUE
+        // Measured: in bursts <= -0.001 / -0.022 mm (below the envelope),
+        // back in it within 0.05 s; the extended law within 0.27 s
+        // (sine-0.25 seed 1, 0.27 s after the spike with its peaks inside
+        // the burst window 0.48 mm below the envelope: a miss of the 0.2 s
+        // target).
+        |k| match k {
+            Kind::Extended => Limits {
+                recovery: 0.3,
+                ..ISSUE
+            },
+            _ => ISSUE,
         },
     );
 }
@@ -468,34 +516,41 @@ fn velocity_offset_bursts() {
         "offset-velocity",
         &bursts(Channel::Velocity, FaultKind::Offset(0.05), 0.5),
         50,
-        // Measured: detected 4 periods after the onset; in bursts <= +0.17 mm
-        // for e, sigma <= +0.74 mm with the PID on sine-0.25 seed 1 (the
-        // DIARC kinds <= +0.20); back within 0.15 s, the extended law
-        // within 0.23 s: the PID misses the 0.5 mm target under a velocity
-        // offset (docs/faults.md).
-        Limits {
-            excess: 0.8e-3,
-            whole: 0.8e-3,
-            ..ISSUE
+        // Measured: detected 4 periods after the onset; in bursts <= +0.12 /
+        // +0.35 mm for the DIARC kinds, the PID's sigma up to +0.53 mm
+        // (sine-0.25 seed 1: its derivative gain turns the 4 undetected
+        // periods of 50 mm/s into a 2 V kick), a miss of the 0.5 mm target;
+        // back within 0.15 s.
+        |k| match k {
+            Kind::Pid => Limits {
+                excess: 0.6e-3,
+                whole: 0.6e-3,
+                ..ISSUE
+            },
+            _ => ISSUE,
         },
     );
 }
 
 /// A +1.2 bar offset of chamber a's pressure for 0.5 s every 5 s: above
 /// the chamber-model residual's 0.8 bar threshold, detected in its first
-/// period. Measured: in bursts <= +0.06 / +0.24 mm, back within 0.1 s, the
-/// extended law within 0.32 s. A pressure sensor that drifts slowly is
-/// caught once its error passes 0.8 bar (the fault-free residual peaks at
-/// 0.28 bar); below that it is not detected (a 0.5 bar offset is not).
+/// period. Measured: in bursts <= +0.04 / +0.21 mm, back within 0.1 s, the
+/// extended law within 0.32 s (sine-0.5 seed 2; a miss of the 0.2 s
+/// target). A pressure sensor that drifts slowly is caught once its error
+/// passes 0.8 bar (the fault-free residual peaks at 0.28 bar); below that
+/// it is not detected (a 0.5 bar offset is not).
 #[test]
 fn pressure_offset_bursts() {
     check_bursts_within(
         "offset-pa",
         &bursts(Channel::PressureA, FaultKind::Offset(1.2e5), 0.5),
         0,
-        Limits {
-            recovery_extended: 0.35,
-            ..ISSUE
+        |k| match k {
+            Kind::Extended => Limits {
+                recovery: 0.35,
+                ..ISSUE
+            },
+            _ => ISSUE,
         },
     );
 }
