@@ -996,8 +996,12 @@ impl<T: RealField + Copy, const N: usize> Guard<T, N> {
             }
         }
         let hold = &cfg.stop.hold;
-        let e_hold = mm.x.add_scalar(-r_used.x);
-        let t_sigma = self.ring.back(&self.ring.sync_error(&e_hold));
+        let (e_hold, t_sigma) = if holding {
+            let e = mm.x.add_scalar(-r_used.x);
+            (e, self.ring.back(&self.ring.sync_error(&e)))
+        } else {
+            (SVector::zeros(), SVector::zeros())
+        };
 
         let mut u = inner.step(&mm, &r_used);
         let u_fb = st.fallback.update(&mm, &r_used);
