@@ -90,15 +90,18 @@
 //!
 //! (`pL0`: the load pressure of the hold's first period, what carried the
 //! piston then). It has no integrator and no overlap compensation, so at
-//! rest the flow stops where the command is inside the valve's overlap:
-//! at `pL = pL0 - (kp e + kc (T^T sigma)) / kpl`. The loop makes the
+//! rest the chambers stop charging where the command `centre + v` lets
+//! through just the flow that replaces the valve's leakage (its closed
+//! paths pull both chambers towards the same pressure, `pL -> 0`):
+//! `v = v_leak`, at the edge of the 0.15 V overlap, i.e. at
+//! `pL = pL0 - (kp e + kc (T^T sigma) + v_leak) / kpl`. The loop makes the
 //! trapped air a stiff pneumatic spring about the held point (stiffness
 //! `A kp / kpl` = 37 N/mm with the defaults) that stops charging once its
 //! force is reached: the piston decelerates on it, sticks, and stays stuck
-//! as long as `|A pL - F_load| < F_s`. The valve leaks (its closed paths
-//! pull both chambers towards the same pressure); the loop replaces the
-//! leak by opening just beyond the overlap whenever `pL` has moved by
-//! `0.15 V / kpl` (7.5 kPa, 3.7 N). The lost-position axis is held on its
+//! as long as `|A pL - F_load| < F_s`; the valve hovers at the edge of its
+//! overlap, opening just enough to replace the leakage (measured, sine-0.5
+//! seed 2, every kind, 8..15 s: commands 0.13-0.26 V below centre, `pL`
+//! constant within 6 kPa, 3 N). The lost-position axis is held on its
 //! dead-reckoned position (its error is the random walk of the velocity
 //! noise, ~0.1 mm over 5 s with 1 mm/s rms at 1 kHz: 4 N on the spring).
 //! Measured (`tests/guard.rs`, every kind, sine-0.25 and sine-0.5, seeds
@@ -272,9 +275,10 @@ impl<T: RealField + Copy> StopConfig<T> {
 /// (`sigma = T e`) and `pL0` the load pressure of the hold's first period
 /// (what carried the piston then: friction and any steady load). No
 /// integrator and no overlap compensation: at rest the valve settles
-/// where `pL = pL0 - (kp e + kc (T^T sigma)) / kpl`, a pneumatic spring of
-/// stiffness `A kp / kpl` (37 N/mm with the defaults) about the held
-/// point, and stays inside its overlap.
+/// where its flow just replaces the leakage, at
+/// `pL = pL0 - (kp e + kc (T^T sigma) + v_leak) / kpl` (`v_leak`: that
+/// command, at the edge of the overlap), a pneumatic spring of stiffness
+/// `A kp / kpl` (37 N/mm with the defaults) about the held point.
 #[derive(Copy, Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
