@@ -318,24 +318,36 @@ fn back_in_envelope(tr: &Trace, faults: &[SensorFault<f64>], pe: f64, ps: f64) -
     recovery
 }
 
-fn burst_case(kind: Kind, s: Scenario, seed: u64, faults: &[SensorFault<f64>]) -> BurstResult {
+/// The peaks of the two fault-free realisations (bare run, placebo with
+/// the 0.1 um offsets at the burst starts 2.5, 7.5, 12.5, 17.5 s), shared
+/// by the burst tests (computed once per kind, scenario and seed).
+fn fault_free_peaks(kind: Kind, s: Scenario, seed: u64) -> ((f64, f64), (f64, f64)) {
+    type Key = (Kind, Scenario, u64);
+    static CACHE: std::sync::Mutex<Vec<(Key, ((f64, f64), (f64, f64)))>> =
+        std::sync::Mutex::new(Vec::new());
+    let key = (kind, s, seed);
+    if let Some((_, v)) = CACHE.lock().unwrap().iter().find(|(k, _)| *k == key) {
+        return *v;
+    }
     let mut bare = make(kind);
     let clean = run(&mut bare, s, seed, 20.0, &[]);
-    let placebo_faults: Vec<SensorFault<f64>> = faults
-        .iter()
-        .map(|f| SensorFault {
-            channel: Channel::Position,
-            kind: FaultKind::Spike(1e-7),
-            duration: TS,
-            ..*f
-        })
-        .collect();
+    let placebo_faults = bursts(Channel::Position, FaultKind::Spike(1e-7), TS);
     let mut bare2 = make(kind);
     let placebo = run(&mut bare2, s, seed, 20.0, &placebo_faults);
+    let v = (peaks(&clean.trace), peaks(&placebo.trace));
+    CACHE.lock().unwrap().push((key, v));
+    v
+}
+
+fn burst_case(kind: Kind, s: Scenario, seed: u64, faults: &[SensorFault<f64>]) -> BurstResult {
+    // Every schedule's bursts start where the placebo's offsets are.
+    assert!(faults
+        .iter()
+        .zip(bursts(Channel::Position, FaultKind::Nan, TS))
+        .all(|(f, p)| f.start == p.start));
+    let ((pe0, ps0), (pe2, ps2)) = fault_free_peaks(kind, s, seed);
     let mut g = guarded(kind, GuardConfig::paper());
     let faulty = run(&mut g, s, seed, 20.0, faults);
-    let (pe0, ps0) = peaks(&clean.trace);
-    let (pe2, ps2) = peaks(&placebo.trace);
     let (pe, ps) = (pe0.max(pe2), ps0.max(ps2));
     let (pe1, ps1) = peaks(&faulty.trace);
     let tr = &faulty.trace;
