@@ -318,13 +318,15 @@ fn back_in_envelope(tr: &Trace, faults: &[SensorFault<f64>], pe: f64, ps: f64) -
     recovery
 }
 
+/// Peak |e| and |sigma| of the bare run and of the placebo run, m.
+type TwoPeaks = ((f64, f64), (f64, f64));
+
 /// The peaks of the two fault-free realisations (bare run, placebo with
 /// the 0.1 um offsets at the burst starts 2.5, 7.5, 12.5, 17.5 s), shared
 /// by the burst tests (computed once per kind, scenario and seed).
-fn fault_free_peaks(kind: Kind, s: Scenario, seed: u64) -> ((f64, f64), (f64, f64)) {
+fn fault_free_peaks(kind: Kind, s: Scenario, seed: u64) -> TwoPeaks {
     type Key = (Kind, Scenario, u64);
-    static CACHE: std::sync::Mutex<Vec<(Key, ((f64, f64), (f64, f64)))>> =
-        std::sync::Mutex::new(Vec::new());
+    static CACHE: std::sync::Mutex<Vec<(Key, TwoPeaks)>> = std::sync::Mutex::new(Vec::new());
     let key = (kind, s, seed);
     if let Some((_, v)) = CACHE.lock().unwrap().iter().find(|(k, _)| *k == key) {
         return *v;
