@@ -105,7 +105,7 @@
 //! dead-reckoned position (its error is the random walk of the velocity
 //! noise, ~0.1 mm over 5 s with 1 mm/s rms at 1 kHz: 4 N on the spring).
 //! Measured (`tests/guard.rs`, every kind, sine-0.25 and sine-0.5, seeds
-//! 1-12): at rest with no drift (0.000 mm over 8..15 s), |sigma| <= 1.18 mm
+//! 1-12): at rest with no drift (0.000 mm over 8..15 s), |sigma| <= 1.17 mm
 //! from the fault on. The price of having no integrator: a load that
 //! changes during the hold deflects the axis by `dF / (A kp / kpl)`
 //! (2.7 mm per 100 N).

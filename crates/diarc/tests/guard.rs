@@ -768,7 +768,7 @@ fn lost_position_stops_and_holds() {
                     travel * 1e3, sig * 1e3, drift * 1e3, v_end
                 );
                 assert!(travel <= 20e-3, "{kind:?} {s:?} {seed}: travel {travel}");
-                // The figures, every kind. Measured: |sigma| <= 1.18 mm
+                // The figures, every kind. Measured: |sigma| <= 1.17 mm
                 // (paper law, sine-0.25 seed 3: its own fault-free sigma at the
                 // fault), drift 0.000 mm (seeds 1-12 checked): the guard's hold
                 // law ends the hunting of the paper law and the PID (before it:
