@@ -13,12 +13,22 @@
 //!   and air use;
 //! * [`table`]: the text table and the JSON document of the `pneu` command;
 //! * [`tune`]: the gain tuner (Nelder-Mead over the closed loop);
-//! * [`maps`]: robustness maps over valve bandwidth and friction.
+//! * [`maps`]: robustness maps over valve bandwidth and friction;
+//! * [`axis_io`]: the measurement / command interface of a rig (real or
+//!   simulated) and the supervisor of experiments on it;
+//! * [`plumbing`]: the plumbing / movement check (swapped tubes, inverted
+//!   valve, dead sensors);
+//! * [`identify`]: identification of every axis through that interface;
+//! * [`family`]: a family of rigs around a nominal one, sampled with a seed.
 
+pub mod axis_io;
 pub mod controllers;
+pub mod family;
 pub mod files;
+pub mod identify;
 pub mod maps;
 pub mod metrics;
+pub mod plumbing;
 pub mod record;
 pub mod reference;
 pub mod runner;
