@@ -64,7 +64,7 @@
 //! docs/identify.md gives the floors and the coverage measured on the
 //! family).
 
-use crate::axis_io::{AxisIo, Stop, Supervisor};
+use crate::axis_io::{AxisIo, SimulatedRig, Stop, Supervisor};
 use crate::plumbing::{self, CheckError, Fault, PlumbingReport};
 use nalgebra::{SMatrix, SVector, Vector1};
 use pneu_model::{Rig, RigConfig, Sensors};
@@ -990,5 +990,183 @@ fn regress_motion<const N: usize>(
         coulomb: Estimate::new(theta[2], se(2)),
         load: Estimate::new(-theta[3], se(3)),
         windows: n,
+    })
+}
+
+/// Identify a simulated rig: `truth` behind [`SimulatedRig`] with noise
+/// seed `seed`, measurement delay `delay` periods and (if `supply_sensed`)
+/// a supply sensor. The datasheet is `truth` itself (its geometry, gas and
+/// valve table: the per-axis values the run identifies are not read).
+pub fn identify_simulated<const N: usize>(
+    truth: &RigConfig<f64, N>,
+    seed: u64,
+    delay: usize,
+    supply_sensed: bool,
+    options: &IdentifyOptions,
+) -> Result<IdentifiedRig, IdentifyError> {
+    let mut io = SimulatedRig::new(*truth, seed, delay).map_err(IdentifyError::Options)?;
+    if !supply_sensed {
+        io = io.without_supply_sensor();
+    }
+    identify(&mut io, truth, options)
+}
+
+/// The true values of a simulated rig beside an identification, per
+/// axis: (name, unit, identified, true value).
+fn rows<const N: usize>(
+    r: &IdentifiedRig,
+    truth: Option<(&RigConfig<f64, N>, usize)>,
+) -> Vec<Vec<(&'static str, &'static str, Estimate, Option<f64>)>> {
+    r.axes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let t = truth.and_then(|(c, _)| c.axes.get(i).map(|t| (c, t)));
+            let dt = truth.map(|(_, d)| d as f64);
+            vec![
+                (
+                    "valve_frequency",
+                    "Hz",
+                    a.valve_frequency,
+                    t.map(|(_, t)| t.valve_frequency),
+                ),
+                (
+                    "valve_damping",
+                    "",
+                    a.valve_damping,
+                    t.map(|(_, t)| t.valve_damping),
+                ),
+                (
+                    "dead_time",
+                    "periods",
+                    Estimate::new(a.dead_time as f64, 0.0),
+                    dt,
+                ),
+                (
+                    "valve_null",
+                    "V",
+                    a.valve_null,
+                    t.map(|(c, _)| c.model.valve.centre),
+                ),
+                ("valve_gain", "", a.valve_gain, t.map(|(_, t)| t.valve_gain)),
+                ("mass", "kg", a.mass, t.map(|(_, t)| t.mass)),
+                ("viscous", "N s/m", a.viscous, t.map(|(_, t)| t.viscous)),
+                ("coulomb", "N", a.coulomb, t.map(|(_, t)| t.coulomb)),
+                ("stiction", "N", a.stiction, t.map(|(_, t)| t.stiction)),
+                ("load", "N", a.load, t.map(|_| 0.0)),
+                (
+                    "supply_pressure",
+                    "bar",
+                    Estimate::new(
+                        r.supply_pressure.value * 1e-5,
+                        r.supply_pressure.sigma * 1e-5,
+                    ),
+                    t.map(|(c, _)| c.model.supply_pressure * 1e-5),
+                ),
+            ]
+        })
+        .collect()
+}
+
+/// The text table of `pneu identify`: per axis identified +- one standard
+/// error, and (for a simulated rig) the true value and the error.
+pub fn report_table<const N: usize>(
+    r: &IdentifiedRig,
+    truth: Option<(&RigConfig<f64, N>, usize)>,
+) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "plumbing check: {} ({} periods); identification: {} periods = {:.1} s; supply from the {}",
+        match r.plumbing.first_fault() {
+            None => "ok".to_string(),
+            Some((i, f)) => format!("axis {}: {f}", i + 1),
+        },
+        r.plumbing.periods,
+        r.periods,
+        r.periods as f64 * r.ts,
+        match r.supply_source {
+            SupplySource::Sensor => "supply sensor",
+            SupplySource::Chambers => "chamber pressures (no supply sensor)",
+        }
+    );
+    for (i, axis) in rows(r, truth).into_iter().enumerate() {
+        let _ = writeln!(s, "\naxis {}", i + 1);
+        let _ = writeln!(
+            s,
+            "  {:<22} {:>10} {:>10}  {:>10} {:>8}  {:>6}",
+            "quantity", "identified", "+- 1 se", "true", "error", "z"
+        );
+        for (name, unit, e, t) in axis {
+            let label = if unit.is_empty() {
+                name.to_string()
+            } else {
+                format!("{name} [{unit}]")
+            };
+            let (tv, err, z) = match t {
+                Some(t) => {
+                    let err = if t.abs() > 0.0 {
+                        format!("{:+.1} %", 100.0 * (e.value - t) / t)
+                    } else {
+                        format!("{:+.3}", e.value - t)
+                    };
+                    let z = if e.sigma > 0.0 {
+                        format!("{:+.2}", (e.value - t) / e.sigma)
+                    } else {
+                        "-".into()
+                    };
+                    (format!("{t:.4}"), err, z)
+                }
+                None => ("-".into(), "-".into(), "-".into()),
+            };
+            let _ = writeln!(
+                s,
+                "  {:<22} {:>10.4} {:>10.4}  {:>10} {:>8}  {:>6}",
+                label, e.value, e.sigma, tv, err, z
+            );
+        }
+    }
+    s
+}
+
+/// The JSON document of `pneu identify --json` (schema `pneu.identify/1`):
+/// the result (every estimate with its `sigma`, the plumbing report), the
+/// identified rig as a rig file value (`rig_config`, loadable with
+/// `--rig-file`) and, for a simulated rig, the truth per axis.
+pub fn report_json<const N: usize>(
+    r: &IdentifiedRig,
+    datasheet: &RigConfig<f64, N>,
+    truth: Option<(&RigConfig<f64, N>, usize)>,
+) -> serde_json::Value {
+    let cfg = r
+        .to_rig_config(datasheet)
+        .ok()
+        .and_then(|c| serde_json::to_value(c).ok())
+        .map(|c| serde_json::json!({ "name": "identified", "axes": N, "config": c }))
+        .unwrap_or(serde_json::Value::Null);
+    let truth_v = truth.map(|(c, d)| {
+        serde_json::json!({
+            "delay": d,
+            "supply_pressure": c.model.supply_pressure,
+            "axes": c.axes.iter().map(|t| serde_json::json!({
+                "valve_frequency": t.valve_frequency,
+                "valve_damping": t.valve_damping,
+                "valve_null": c.model.valve.centre,
+                "valve_gain": t.valve_gain,
+                "mass": t.mass,
+                "viscous": t.viscous,
+                "coulomb": t.coulomb,
+                "stiction": t.stiction,
+            })).collect::<Vec<_>>(),
+        })
+    });
+    serde_json::json!({
+        "schema": "pneu.identify/1",
+        "version": env!("CARGO_PKG_VERSION"),
+        "result": serde_json::to_value(r).unwrap_or(serde_json::Value::Null),
+        "dead_time": r.dead_time(),
+        "rig_config": cfg,
+        "truth": truth_v.unwrap_or(serde_json::Value::Null),
     })
 }

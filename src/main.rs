@@ -48,6 +48,10 @@ enum Command {
     /// Robustness maps: configurations over a grid of valve natural
     /// frequency x Coulomb-friction scale.
     Map(MapArgs),
+    /// Identify a rig through its measurement / command interface (after a
+    /// plumbing check): valve frequency and damping, dead time, valve null
+    /// and gain, mass, friction, supply, each with its standard error.
+    Identify(IdentifyArgs),
     /// Print (or write) the file of a named controller, a rig preset or a
     /// preset scenario: the starting point of a `--config`, `--rig-file` or
     /// `--scenario-file` of your own.
@@ -72,6 +76,40 @@ struct ConfigArgs {
     axes: usize,
     /// Write to this file (JSON, or TOML for .toml) instead of printing.
     #[arg(long, short)]
+    output: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+struct IdentifyArgs {
+    /// Rig preset to simulate (paper-like or harsh).
+    #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
+    rig: RigPreset,
+    /// A two-axis rig file to simulate instead of the preset.
+    #[arg(long, value_name = "FILE", conflicts_with = "rig")]
+    rig_file: Option<PathBuf>,
+    /// Seed of the simulated sensor noise.
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
+    seed: u64,
+    /// Measurement delay of the simulated rig, periods (0..=8).
+    #[arg(long, default_value_t = 0)]
+    delay: usize,
+    /// Simulate a rig without a supply pressure sensor (the supply is then
+    /// identified from the chamber pressures).
+    #[arg(long)]
+    no_supply_sensor: bool,
+    /// Half width of the stroke window around mid-stroke, m.
+    #[arg(long, default_value_t = 0.05)]
+    window: f64,
+    /// Largest command offset from the valve centre, V.
+    #[arg(long, default_value_t = 1.5)]
+    max_offset: f64,
+    /// Print JSON (schema pneu.identify/1) instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write the identified rig as a rig file (JSON, or TOML for .toml),
+    /// loadable with --rig-file.
+    #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
 }
 
@@ -268,6 +306,7 @@ fn main() -> ExitCode {
         Some(Command::Tune(a)) => tune(a),
         Some(Command::Map(a)) => map(a),
         Some(Command::Config(a)) => config(a),
+        Some(Command::Identify(a)) => identify(a),
     };
     match result {
         Ok(code) => code,
@@ -291,6 +330,63 @@ fn check_ts_settle(ts: f64, settle: f64) -> Result<(), String> {
         return Err(format!("--settle must be >= 0, got {settle}"));
     }
     Ok(())
+}
+
+fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
+    use pneu::identify::{identify_simulated, report_json, report_table, IdentifyOptions};
+    let (cfg, label) = match &a.rig_file {
+        Some(f) => match pneu::files::load_rig(f)? {
+            RigSpec::Two(cfg, _) => (*cfg, f.display().to_string()),
+            RigSpec::Preset(p) => (p.config_n::<2>(1e-3), p.label().to_string()),
+            other => {
+                return Err(format!(
+                    "{}: identify runs two-axis rigs; this rig has {} axes",
+                    f.display(),
+                    other.axes().unwrap_or(0)
+                ))
+            }
+        },
+        None => (a.rig.config_n::<2>(1e-3), a.rig.label().to_string()),
+    };
+    if cfg.axes.iter().any(|t| !t.spool_dynamics) {
+        return Err(format!(
+            "--rig {label}: a rig without spool dynamics (the ideal rig) has no valve to identify"
+        ));
+    }
+    if cfg.sensors.pressure_noise == 0.0 && cfg.sensors.position_noise == 0.0 {
+        eprintln!(
+            "pneu identify: {label} has perfect sensors: the standard errors are floors only"
+        );
+    }
+    let options = IdentifyOptions {
+        window: a.window,
+        max_offset: a.max_offset,
+        ..IdentifyOptions::default()
+    };
+    let r = identify_simulated(&cfg, a.seed, a.delay, !a.no_supply_sensor, &options)
+        .map_err(|e| e.to_string())?;
+    let truth = Some((&cfg, a.delay));
+    if let Some(path) = &a.output {
+        let id = r.to_rig_config(&cfg)?;
+        let spec = RigSpec::Two(Box::new(id), "identified".into());
+        pneu::files::save_value(path, &pneu::files::rig_value(&spec, 2, cfg.ts))?;
+    }
+    if a.json {
+        let mut doc = report_json(&r, &cfg, truth);
+        doc["rig"] = label.clone().into();
+        doc["seed"] = a.seed.into();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+    } else {
+        println!(
+            "pneu identify: rig {label}, noise seed {}, measurement delay {} periods",
+            a.seed, a.delay
+        );
+        print!("{}", report_table(&r, truth));
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn tune(a: TuneArgs) -> Result<ExitCode, String> {

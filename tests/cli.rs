@@ -225,3 +225,107 @@ fn tune_accepts_a_rig_file() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn identify_prints_identified_and_true_values_with_uncertainties() {
+    let out = pneu(&[
+        "identify", "--rig", "harsh", "--seed", "5", "--delay", "1", "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["schema"], "pneu.identify/1");
+    assert_eq!(doc["rig"], "harsh");
+    assert_eq!(doc["seed"], 5);
+    assert_eq!(doc["dead_time"], 1);
+    assert_eq!(doc["truth"]["delay"], 1);
+    for (i, a) in doc["result"]["axes"].as_array().unwrap().iter().enumerate() {
+        let f = a["valve_frequency"]["value"].as_f64().unwrap();
+        assert!((f / 100.0 - 1.0).abs() < 0.15, "axis {i}: {f} Hz");
+        assert!(a["valve_frequency"]["sigma"].as_f64().unwrap() > 0.0);
+        let m = a["mass"]["value"].as_f64().unwrap();
+        let mt = doc["truth"]["axes"][i]["mass"].as_f64().unwrap();
+        assert!((m / mt - 1.0).abs() < 0.1, "axis {i}: {m} kg vs {mt}");
+        assert_eq!(a["dead_time"], 1);
+    }
+    assert_eq!(
+        doc["result"]["plumbing"]["axes"][0]["fault"],
+        serde_json::Value::Null
+    );
+    // The identified rig is a rig file.
+    assert_eq!(doc["rig_config"]["axes"], 2);
+    let ps = doc["rig_config"]["config"]["model"]["supply_pressure"]
+        .as_f64()
+        .unwrap();
+    assert!((ps / 7e5 - 1.0).abs() < 0.02, "{ps}");
+
+    // The table, from a rig file (the harsh preset as a file), and the
+    // identified rig written as a file that loads as --rig-file.
+    let dir = std::env::temp_dir().join(format!("pneu-identify-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rig = dir.join("harsh.json");
+    let ident = dir.join("identified.json");
+    assert!(
+        pneu(&["config", "--rig", "harsh", "-o", rig.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let out = pneu(&[
+        "identify",
+        "--rig-file",
+        rig.to_str().unwrap(),
+        "--seed",
+        "5",
+        "-o",
+        ident.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8_lossy(&out.stdout);
+    for s in [
+        "plumbing check: ok",
+        "axis 2",
+        "valve_frequency [Hz]",
+        "mass [kg]",
+        "+- 1 se",
+        "true",
+    ] {
+        assert!(table.contains(s), "{s}: {table}");
+    }
+    let out = pneu(&[
+        "identify",
+        "--rig-file",
+        ident.to_str().unwrap(),
+        "--seed",
+        "6",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn identify_refuses_bad_input_by_name() {
+    for (args, field) in [
+        (&["identify", "--delay", "99"][..], "delay"),
+        (&["identify", "--window", "0.5"][..], "window"),
+        (&["identify", "--max-offset", "9"][..], "max_offset"),
+        (&["identify", "--rig", "ideal"][..], "spool dynamics"),
+        (&["identify", "--seed", "-1"][..], "seed"),
+    ] {
+        let out = pneu(args);
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(field), "{args:?}: {err}");
+    }
+}
