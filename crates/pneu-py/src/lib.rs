@@ -13,7 +13,9 @@
 //! * [`sim`]: `simulate`, `run_suite` and `RunResult` (the closed loop in
 //!   Rust without the GIL; presets through `pneu::runner::run`);
 //! * [`analysis`]: `tune` (the gain tuner) and `robustness_map` (valve
-//!   frequency x friction maps), without the GIL.
+//!   frequency x friction maps), without the GIL;
+//! * [`identify`]: `identify` (plumbing check and identification, on the
+//!   simulated rig or through `measure`/`apply` callbacks), `IdentifyResult`.
 
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -22,6 +24,7 @@ pub mod analysis;
 pub mod config;
 pub mod controller;
 pub mod convert;
+pub mod identify;
 pub mod rig;
 pub mod sim;
 pub mod trajectory;
@@ -51,6 +54,7 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(controller::bench_step, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::tune, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::robustness_map, m)?)?;
+    identify::register(m)?;
     m.add("MAP_CONFIGS", PyList::new(m.py(), analysis::MAP_CONFIGS)?)?;
     let (kinds, rigs) = sim::names(m.py())?;
     m.add("CONTROLLERS", kinds)?;

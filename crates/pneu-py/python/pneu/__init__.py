@@ -30,6 +30,13 @@ Gain tuning and robustness maps (Rust, all cores, GIL released)::
     maps = pneu.robustness_map()   # valve Hz x friction scale, per config
     maps["maps"]["tuned"]["l2_sigma"]              # 2-D array [friction, Hz]
 
+Identification of a rig (plumbing check first; simulated, or a real rig
+through ``measure()`` / ``apply(u)`` callbacks)::
+
+    idr = pneu.identify(rig=pneu.RigConfig("harsh"), seed=3)
+    idr.axes[0].valve_frequency.value, idr.axes[0].mass.sigma
+    idr.to_rig_config(), idr.to_dict()
+
 The same maps on a Dask cluster: ``pneu.cluster.map_sweep(client, ...)``.
 
 Figures of the paper: ``pneu.plot`` (needs matplotlib) and
@@ -44,17 +51,22 @@ from ._pneu import (
     MAP_CONFIGS,
     RIG_PRESETS,
     RUST_VERSION,
+    AxisIdentification,
     ConfigSection,
     Controller,
     DiarcConfig,
+    Estimate,
     ExtendedConfig,
+    IdentifyResult,
     Measurement,
     PidConfig,
+    PlumbingError,
     Rig,
     RigConfig,
     RunResult,
     Scenario,
     Trajectory,
+    identify,
     load_controller_config,
     paper_figures,
     robustness_map,
@@ -98,18 +110,23 @@ __all__ = [
     "MAP_CONFIGS",
     "RIG_PRESETS",
     "RUST_VERSION",
+    "AxisIdentification",
     "ConfigSection",
     "Controller",
     "DiarcConfig",
+    "Estimate",
     "ExtendedConfig",
+    "IdentifyResult",
     "Measurement",
     "PidConfig",
+    "PlumbingError",
     "Rig",
     "RigConfig",
     "RunResult",
     "Scenario",
     "Trajectory",
     "__version__",
+    "identify",
     "load_controller_config",
     "paper_figures",
     "robustness_map",
