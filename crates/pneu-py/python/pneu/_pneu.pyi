@@ -727,3 +727,89 @@ def robustness_map(
     (config -> {l2_sigma, max_sigma, l2_e, at_limit, mean_abs_du,
     air_g_per_s: 2-D float arrays [friction, frequency], NaN where
     diverged; completed: 2-D bool array})."""
+
+class PlumbingError(RuntimeError):
+    """The plumbing check found a fault: the rig is refused. ``args`` is
+    (message naming the axis and fault, axis (0-based), fault name: one of
+    swapped_tubes, inverted_valve, inverted_position, dead_sensor:<signal>,
+    no_motion)."""
+
+@final
+class Estimate:
+    """An identified value with one standard error (same unit)."""
+
+    @property
+    def value(self) -> float: ...
+    @property
+    def sigma(self) -> float: ...
+    def __float__(self) -> float: ...
+
+@final
+class AxisIdentification:
+    """What pneu.identify found on one axis."""
+
+    @property
+    def valve_frequency(self) -> Estimate: ...
+    @property
+    def valve_damping(self) -> Estimate: ...
+    @property
+    def valve_gain(self) -> Estimate: ...
+    @property
+    def valve_null(self) -> Estimate: ...
+    @property
+    def dead_time(self) -> int: ...
+    @property
+    def dead_time_contrast(self) -> float: ...
+    @property
+    def mass(self) -> Estimate: ...
+    @property
+    def viscous(self) -> Estimate: ...
+    @property
+    def coulomb(self) -> Estimate: ...
+    @property
+    def stiction(self) -> Estimate: ...
+    @property
+    def load(self) -> Estimate: ...
+    @property
+    def periods(self) -> int: ...
+
+@final
+class IdentifyResult:
+    """The result of pneu.identify: per axis, the supply, the plumbing check."""
+
+    @property
+    def axes(self) -> List[AxisIdentification]: ...
+    @property
+    def supply_pressure(self) -> Estimate: ...
+    @property
+    def supply_source(self) -> str: ...
+    @property
+    def dead_time(self) -> int: ...
+    @property
+    def periods(self) -> int: ...
+    @property
+    def plumbing(self) -> Dict[str, Any]: ...
+    @property
+    def truth(self) -> Optional[RigConfig]: ...
+    def to_rig_config(self) -> RigConfig: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def table(self) -> str: ...
+
+def identify(
+    rig: Optional[RigLike] = None,
+    seed: Optional[int] = None,
+    *,
+    delay: int = 0,
+    supply_sensor: bool = True,
+    measure: Optional[Callable[[], MeasurementLike]] = None,
+    apply: Optional[Callable[[FloatArray], Any]] = None,
+    window: float = 0.05,
+    max_offset: float = 1.5,
+) -> IdentifyResult:
+    """Plumbing check, then identification of every axis (pneu::identify):
+    valve frequency and damping, dead time, valve null and gain, mass,
+    viscous, Coulomb and static friction, supply pressure, each with one
+    standard error. Simulated (``rig``, ``seed``, ``delay``,
+    ``supply_sensor``; GIL released) or a real rig through ``measure()`` /
+    ``apply(u)`` callbacks (``rig`` is then the datasheet). Raises
+    PlumbingError on a miswired rig, ValueError on bad options."""
