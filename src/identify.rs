@@ -1011,12 +1011,15 @@ pub fn identify_simulated<const N: usize>(
     identify(&mut io, truth, options)
 }
 
+/// One row of the report: name, unit, identified, true value.
+type Row = (&'static str, &'static str, Estimate, Option<f64>);
+
 /// The true values of a simulated rig beside an identification, per
-/// axis: (name, unit, identified, true value).
+/// axis.
 fn rows<const N: usize>(
     r: &IdentifiedRig,
     truth: Option<(&RigConfig<f64, N>, usize)>,
-) -> Vec<Vec<(&'static str, &'static str, Estimate, Option<f64>)>> {
+) -> Vec<Vec<Row>> {
     r.axes
         .iter()
         .enumerate()

@@ -201,9 +201,7 @@ impl AxisIo<2> for Faulty {
         let i = self.axis;
         match self.kind {
             Miswire::SwappedTubes => {
-                let pa = m.pa[i];
-                m.pa[i] = m.pb[i];
-                m.pb[i] = pa;
+                std::mem::swap(&mut m.pa[i], &mut m.pb[i]);
             }
             Miswire::InvertedValve => {}
             Miswire::InvertedPosition => {
