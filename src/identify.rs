@@ -382,7 +382,7 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
 
 /// PD loop on position, V per m and V per m/s.
 const KP: f64 = 60.0;
-const KD: f64 = 2.0;
+const KD: f64 = 5.0;
 /// The PD loop of the motion phase.
 const KP_MOTION: f64 = 100.0;
 const KD_MOTION: f64 = 3.0;
@@ -397,33 +397,49 @@ fn centre_axis<const N: usize, IO: AxisIo<N> + ?Sized>(
     axis: usize,
     null: f64,
     hold: usize,
-) -> Result<(), Stop> {
+) -> Result<(), IdentifyError> {
     let mut calm = 0usize;
     let first = sup.read_last_x(axis);
-    // Commands inside the valve's overlap move nothing: the loop adds
-    // most of the overlap in the direction it pushes.
     let lap = 0.8 * sup.overlap;
     if first.map(|x| x.abs() > CENTRED).unwrap_or(true) {
-        sup.run(axis, 1000, |_, m| {
+        let mut x_end = 0.0;
+        let mut done = false;
+        sup.run(axis, 1500, |_, m| {
             let (x, v) = (m.x[axis], m.xdot[axis]);
             if v.abs() < 0.005 {
                 calm += 1;
             } else {
                 calm = 0;
             }
-            let done =
-                (calm >= 30 && x.abs() < CENTRED) || (calm >= 150 && x.abs() < 2.0 * CENTRED);
-            let pd = -KP * x - KD * v;
-            let u = if x.abs() < 0.3 * CENTRED {
-                null
-            } else {
-                null + (pd + lap * pd.signum()).clamp(-1.0, 1.0)
-            };
-            (u, !done)
-        })?;
+            x_end = x;
+            done = (calm >= 30 && x.abs() < CENTRED) || (calm >= 150 && x.abs() < 2.0 * CENTRED);
+            (null + position_loop(-x, v, KP, KD, lap), !done)
+        })
+        .map_err(IdentifyError::Stopped)?;
+        if !done && x_end.abs() > 2.0 * CENTRED {
+            return Err(IdentifyError::Failed {
+                axis,
+                what: format!(
+                    "centring: the piston stays at {:.1} mm (stick-slip or a load the +-1 V loop cannot hold)",
+                    x_end * 1e3
+                ),
+            });
+        }
     }
-    sup.run(axis, hold, |_, _| (null, true))?;
+    sup.run(axis, hold, |_, _| (null, true))
+        .map_err(IdentifyError::Stopped)?;
     Ok(())
+}
+
+/// The PD position loop of the experiment: `kp e - kd v` plus most of the
+/// valve's overlap in the direction it pushes (commands inside the overlap
+/// move nothing), clamped to +-1 V; nothing inside 1 mm at rest.
+fn position_loop(e: f64, v: f64, kp: f64, kd: f64, lap: f64) -> f64 {
+    if e.abs() < 1e-3 && v.abs() < 0.01 {
+        return 0.0;
+    }
+    let pd = kp * e - kd * v;
+    (pd + lap * pd.signum()).clamp(-1.0, 1.0)
 }
 
 impl<const N: usize, IO: AxisIo<N> + ?Sized> Supervisor<'_, N, IO> {
@@ -590,8 +606,8 @@ fn identify_axis<const N: usize, IO: AxisIo<N> + ?Sized>(
         // in the chambers and let it run.
         let lap = 0.8 * sup.overlap;
         sup.run(axis, 150, |_, m| {
-            let pd = KP * (x0 - m.x[axis]) - KD * m.xdot[axis];
-            (null + (pd + lap * pd.signum()).clamp(-1.0, 1.0), true)
+            let u = position_loop(x0 - m.x[axis], m.xdot[axis], KP, KD, lap);
+            (null + u, true)
         })?;
     }
     let stiction_v = 0.5 * (breakaway[0] - breakaway[1]);
