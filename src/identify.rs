@@ -12,11 +12,13 @@
 //!
 //! | phase | excitation | identifies | why it is safe |
 //! |---|---|---|---|
-//! | centre | PD position loop to mid-stroke, then 0.3 s centred | - | +-1 V, stops inside the window |
+//! | centre | PD position loop (+-1 V) to mid-stroke, then 0.3 s centred | - | stops within 10 mm of mid-stroke, or a named error |
 //! | quiet | 0.15 s centred | noise levels; the supply pressure where sensed (mean) | no flow but leakage |
-//! | valve pulses | 8 pulse pairs: `+-d` V (0.5 ... 1.5 V) for 4-12 periods, the opposite for as long, 40 periods centred | spool natural frequency and damping, dead time, valve null and gain (and the supply pressure where it is not sensed) | the pressure-difference force stays below ~25 N: the piston stays stuck |
-//! | breakaway ramps | a force loop ramps `A (p_a - p_b)` at 300 N/s, once each way, until the piston moves 20 um | static friction (and a constant load) | the valve is centred as soon as the piston moves |
-//! | motion | PD loop on a reference of steps (+-20 mm) and sines (15 mm, 1-3 Hz) | moving mass, viscous and Coulomb friction | the reference stays within +-25 mm, the command within the bound |
+//! | valve pulses | 8 pulse pairs: `+-d` V (0.5 ... 1.5 V) for 4-12 periods, the opposite for as long, 40 periods centred | spool natural frequency and damping, dead time, valve null and gain (and the supply pressure where it is not sensed) | the pressure-difference force stays below ~25 N: the piston stays stuck (a pulse in which it moved is dropped) |
+//!
+//! About 5.5-7 s per axis; docs/identify.md has the measured accuracy.
+//! | breakaway ramps | a force loop ramps `A (p_a - p_b)` at 400 N/s, once each way, until the piston moves 20 um | static friction (and a constant load) | as soon as the piston moves a PD loop catches it (a centred valve would lock the breakaway force in) |
+//! | motion | PD loop on a reference of steps (+-20 mm, 0.2 s each) and sines (15 mm at 1, 2, 3 Hz, 0.7 s each) | moving mass, viscous and Coulomb friction | the reference stays within +-20 mm, the command within the bound |
 //!
 //! **Valve, dead time, null, gain.** While the piston is stuck the chamber
 //! pressures are driven by the valve alone: their rate is the orifice flow
