@@ -1099,7 +1099,7 @@ pub fn report_table<const N: usize>(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "plumbing check: {} ({} periods); identification: {} periods = {:.1} s; supply from the {}",
+        "plumbing check: {} ({} periods); whole run, check included: {} periods = {:.1} s; supply from the {}",
         match r.plumbing.first_fault() {
             None => "ok".to_string(),
             Some((i, f)) => format!("axis {}: {f}", i + 1),
@@ -1113,7 +1113,16 @@ pub fn report_table<const N: usize>(
         }
     );
     for (i, axis) in rows(r, truth).into_iter().enumerate() {
-        let _ = writeln!(s, "\naxis {}", i + 1);
+        let a = &r.axes[i];
+        let _ = writeln!(
+            s,
+            "\naxis {} ({} periods = {:.1} s; dead-time contrast {:.2}, {} force-balance windows)",
+            i + 1,
+            a.periods,
+            a.periods as f64 * r.ts,
+            a.dead_time_contrast,
+            a.motion_windows
+        );
         let _ = writeln!(
             s,
             "  {:<22} {:>10} {:>10}  {:>10} {:>8}  {:>6}",
