@@ -96,6 +96,12 @@ impl<const N: usize> SimulatedRig<N> {
         &self.rig
     }
 
+    /// The simulated rig, to change it while it runs (block an axis, set a
+    /// load): what a test of a faulty rig needs.
+    pub fn rig_mut(&mut self) -> &mut Rig<f64, N> {
+        &mut self.rig
+    }
+
     /// The measurement delay, periods.
     pub fn delay(&self) -> usize {
         self.delay

@@ -186,6 +186,8 @@ enum Miswire {
     InvertedPosition,
     /// One signal frozen at its first reading.
     Frozen(Signal),
+    /// One signal reading NaN.
+    Nan(Signal),
 }
 
 struct Faulty {
@@ -208,8 +210,12 @@ impl AxisIo<2> for Faulty {
                 m.x[i] = -m.x[i];
                 m.xdot[i] = -m.xdot[i];
             }
-            Miswire::Frozen(s) => {
-                let v = *self.frozen.get_or_insert(s.of(&m, i));
+            Miswire::Frozen(_) | Miswire::Nan(_) => {
+                let (s, v) = match self.kind {
+                    Miswire::Frozen(s) => (s, *self.frozen.get_or_insert(s.of(&m, i))),
+                    Miswire::Nan(s) => (s, f64::NAN),
+                    _ => unreachable!(),
+                };
                 match s {
                     Signal::Position => m.x[i] = v,
                     Signal::Velocity => m.xdot[i] = v,
@@ -254,6 +260,14 @@ fn plumbing_check_names_every_miswiring_and_identify_refuses() {
             Miswire::Frozen(Signal::PressureB),
             Fault::DeadSensor(Signal::PressureB),
         ),
+        (
+            Miswire::Nan(Signal::PressureA),
+            Fault::DeadSensor(Signal::PressureA),
+        ),
+        (
+            Miswire::Nan(Signal::Velocity),
+            Fault::DeadSensor(Signal::Velocity),
+        ),
     ];
     let area = nominal().model.cylinder.area;
     for axis in 0..2 {
@@ -287,6 +301,21 @@ fn plumbing_check_names_every_miswiring_and_identify_refuses() {
             assert!(msg.contains("refusing"), "{msg}");
         }
     }
+}
+
+#[test]
+fn plumbing_check_reports_a_blocked_axis() {
+    let area = nominal().model.cylinder.area;
+    let mut io = SimulatedRig::new(nominal(), 3, 0).unwrap();
+    io.rig_mut().set_blocked(1, true);
+    let report = plumbing::check(&mut io, SVector::repeat(5.0), 0.05, area).unwrap();
+    assert_eq!(
+        report.first_fault(),
+        Some((1, Fault::NoMotion)),
+        "{report:?}"
+    );
+    // The pressures responded the right way round.
+    assert!(report.axes[1].pressure_response > 1e4, "{report:?}");
 }
 
 #[test]
