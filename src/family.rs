@@ -20,6 +20,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// A closed range `[lo, hi]`, sampled uniformly.
 #[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Range {
     /// Lower end.
     pub lo: f64,
@@ -50,6 +51,7 @@ impl Range {
 
 /// Ranges of the rig parameters around a nominal rig.
 #[derive(Copy, Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RigFamily {
     /// Valve (spool) natural frequency, Hz.
     pub valve_frequency: Range,

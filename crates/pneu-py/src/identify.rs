@@ -46,7 +46,10 @@ impl PyEstimate {
         self.inner.value
     }
     fn __repr__(&self) -> String {
-        format!("Estimate({:.6} +- {:.6})", self.inner.value, self.inner.sigma)
+        format!(
+            "Estimate({:.6} +- {:.6})",
+            self.inner.value, self.inner.sigma
+        )
     }
 }
 
