@@ -160,6 +160,11 @@ pub struct AxisIdentified {
     /// Residual of the second-best dead time over the best's (> 1; the
     /// larger, the clearer).
     pub dead_time_contrast: f64,
+    /// The same as a likelihood-ratio statistic: the second-best dead
+    /// time's residual minus the best's, over the fit's noise variance
+    /// (chi-square with about one degree of freedom under the second-best:
+    /// above ~10 the data decide).
+    pub dead_time_chi2: f64,
     /// Moving mass including payload, kg.
     pub mass: Estimate,
     /// Viscous friction b, N s/m.
@@ -660,6 +665,7 @@ fn identify_axis<const N: usize, IO: AxisIo<N> + ?Sized>(
         valve_null: valve.null.floor(0.0, 0.01),
         dead_time: valve.dead_time,
         dead_time_contrast: valve.contrast,
+        dead_time_chi2: valve.chi2,
         mass: reg.mass.floor(FLOOR_MASS, 0.0),
         viscous: reg.viscous.floor(FLOOR_FRICTION, 1.0),
         coulomb: reg.coulomb.floor(FLOOR_FRICTION, 1.0),
@@ -679,6 +685,7 @@ struct ValveFit {
     supply: Option<Estimate>,
     dead_time: usize,
     contrast: f64,
+    chi2: f64,
 }
 
 /// The parameters of the valve fit: natural frequency (Hz), damping, gain,
@@ -858,6 +865,7 @@ fn fit_valve<const N: usize>(
         },
         dead_time,
         contrast: second / best_sse,
+        chi2: (second - best_sse) / s2,
     })
 }
 
@@ -1116,11 +1124,12 @@ pub fn report_table<const N: usize>(
         let a = &r.axes[i];
         let _ = writeln!(
             s,
-            "\naxis {} ({} periods = {:.1} s; dead-time contrast {:.2}, {} force-balance windows)",
+            "\naxis {} ({} periods = {:.1} s; dead time: residual contrast {:.2}, chi2 {:.0}; {} force-balance windows)",
             i + 1,
             a.periods,
             a.periods as f64 * r.ts,
             a.dead_time_contrast,
+            a.dead_time_chi2,
             a.motion_windows
         );
         let _ = writeln!(

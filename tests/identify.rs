@@ -70,6 +70,14 @@ fn check_rig(label: &str, cfg: &RigConfig<f64, 2>, delay: usize, r: &IdentifiedR
     for (i, a) in r.axes.iter().enumerate() {
         let t = cfg.axes[i];
         assert_eq!(a.dead_time, delay, "{label} axis {}: dead time", i + 1);
+        lines.push(format!(
+            "axis {} dead time {} contrast {:.3} chi2 {:.1}",
+            i + 1,
+            a.dead_time,
+            a.dead_time_contrast,
+            a.dead_time_chi2
+        ));
+        assert!(a.dead_time_chi2 > 10.0, "{label} axis {}: {a:?}", i + 1);
         check(
             "valve_frequency",
             i,

@@ -95,6 +95,11 @@ impl PyAxisIdentification {
     fn dead_time_contrast(&self) -> f64 {
         self.inner.dead_time_contrast
     }
+    /// (second-best residual - best) / noise variance of the fit.
+    #[getter]
+    fn dead_time_chi2(&self) -> f64 {
+        self.inner.dead_time_chi2
+    }
     /// Moving mass including payload, kg.
     #[getter]
     fn mass(&self) -> PyEstimate {
