@@ -58,6 +58,9 @@ if [ -f tests/soak.rs ]; then
   cargo test --release --test soak
 fi
 
+step "commissioning: identify, family, robust tune (release build)"
+cargo test --release --test commission
+
 if [ -x scripts/ffi-header.sh ]; then
   step "C header of crates/diarc-ffi (cbindgen, must match the committed one)"
   bash scripts/ffi-header.sh

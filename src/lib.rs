@@ -22,6 +22,7 @@
 //! * [`family`]: a family of rigs around a nominal one, sampled with a seed.
 
 pub mod axis_io;
+pub mod commission;
 pub mod controllers;
 pub mod family;
 pub mod files;

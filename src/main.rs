@@ -52,6 +52,10 @@ enum Command {
     /// plumbing check): valve frequency and damping, dead time, valve null
     /// and gain, mass, friction, supply, each with its standard error.
     Identify(IdentifyArgs),
+    /// Commission a rig: identify it, build a family of rigs around what
+    /// was identified (its uncertainties widen it), tune the DIARC gains
+    /// for that family; write the configuration and print the report.
+    Commission(CommissionArgs),
     /// Print (or write) the file of a named controller, a rig preset or a
     /// preset scenario: the starting point of a `--config`, `--rig-file` or
     /// `--scenario-file` of your own.
@@ -316,6 +320,7 @@ fn main() -> ExitCode {
         Some(Command::Map(a)) => map(a),
         Some(Command::Config(a)) => config(a),
         Some(Command::Identify(a)) => identify(a),
+        Some(Command::Commission(a)) => commission(a),
     };
     match result {
         Ok(code) => code,
@@ -339,6 +344,105 @@ fn check_ts_settle(ts: f64, settle: f64) -> Result<(), String> {
         return Err(format!("--settle must be >= 0, got {settle}"));
     }
     Ok(())
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+struct CommissionArgs {
+    /// Rig preset to simulate (paper-like or harsh).
+    #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
+    rig: RigPreset,
+    /// A two-axis rig file to simulate instead of the preset (the "real"
+    /// rig; the commissioning sees it only through measure / apply).
+    #[arg(long, value_name = "FILE", conflicts_with = "rig")]
+    rig_file: Option<PathBuf>,
+    /// Seed of the simulated sensor noise.
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
+    seed: u64,
+    /// Measurement delay of the simulated rig, periods (0..=8).
+    #[arg(long, default_value_t = 0)]
+    delay: usize,
+    /// Rigs drawn from the family around the identified one.
+    #[arg(long, default_value_t = 4)]
+    draws: usize,
+    /// Seed of the family's draws.
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
+    family_seed: u64,
+    /// Standard errors the family spans on each side.
+    #[arg(long, default_value_t = 3.0)]
+    widen: f64,
+    /// Smallest relative half width of the family (0..=0.5).
+    #[arg(long, default_value_t = 0.1)]
+    floor: f64,
+    /// How the objective combines the rigs: mean, worst or cvar:ALPHA.
+    #[arg(long, default_value = "cvar:0.3")]
+    aggregate: String,
+    /// Nelder-Mead iterations.
+    #[arg(long, default_value_t = 60)]
+    iterations: u64,
+    /// Write the commissioned controller file here (loadable with --config).
+    #[arg(long, short, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Print JSON (schema pneu.commission/1) instead of the text report.
+    #[arg(long)]
+    json: bool,
+}
+
+fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
+    use pneu::commission::{commission, CommissionOptions};
+    let (cfg, label) = match &a.rig_file {
+        Some(f) => match pneu::files::load_rig(f)? {
+            RigSpec::Two(cfg, _) => (*cfg, f.display().to_string()),
+            RigSpec::Preset(p) => (p.config_n::<2>(1e-3), p.label().to_string()),
+            other => {
+                return Err(format!(
+                    "{}: commission runs two-axis rigs; this rig has {} axes",
+                    f.display(),
+                    other.axes().unwrap_or(0)
+                ))
+            }
+        },
+        None => (a.rig.config_n::<2>(1e-3), a.rig.label().to_string()),
+    };
+    if cfg.axes.iter().any(|t| !t.spool_dynamics) {
+        return Err(format!(
+            "--rig {label}: a rig without spool dynamics (the ideal rig) has no valve to identify"
+        ));
+    }
+    let opts = CommissionOptions {
+        draws: a.draws,
+        family_seed: a.family_seed,
+        widen: a.widen,
+        floor: a.floor,
+        aggregate: pneu::tune::Aggregate::parse(&a.aggregate).map_err(|e| format!("--{e}"))?,
+        iterations: a.iterations,
+        ..CommissionOptions::default()
+    };
+    let mut io = pneu::axis_io::SimulatedRig::new(cfg, a.seed, a.delay)?;
+    eprintln!(
+        "pneu commission: rig {label} (noise seed {}, measurement delay {} periods): identify, family of {} draws, tune {} iterations",
+        a.seed, a.delay, a.draws, a.iterations
+    );
+    let r = commission(&mut io, &cfg, &opts)?;
+    if let Some(path) = &a.output {
+        pneu::files::save_controller(
+            path,
+            "commissioned",
+            &pneu::controllers::ControllerConfig::<2>::Diarc(r.tune.config),
+        )?;
+    }
+    if a.json {
+        let mut doc = r.json();
+        doc["rig"] = label.into();
+        doc["seed"] = a.seed.into();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
+        );
+    } else {
+        print!("{}", r.render());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {

@@ -1,0 +1,314 @@
+//! Commissioning (issue 16): identify the rig through its measurement /
+//! command interface, build a family of rigs around what was identified
+//! (its uncertainties widen it), tune the DIARC gains for that family and
+//! hand back a configuration with a report.
+//!
+//! [`commission`] runs, in order:
+//!
+//! 1. [`crate::identify::identify`] (plumbing check first: a miswired rig is
+//!    refused by name) on any [`AxisIo`];
+//! 2. [`UncertainFamily::around`]: per axis and quantity a relative half
+//!    width of `widen` standard errors plus a floor (`floor`, default 10 %:
+//!    the identification's own model error, e.g. the valve table's shape,
+//!    which it does not estimate), the dead time as identified and one
+//!    period more (a real controller adds its computation time);
+//! 3. [`crate::tune::tune`] on the identified rig plus `draws` rigs of that
+//!    family, combined by [`CommissionOptions::aggregate`] (default CVaR
+//!    0.3: the mean of the worst 30 % of the rigs), with the valve activity
+//!    and the limit-cycle term in the objective.
+//!
+//! The report has the identified values with their uncertainties, the
+//! family, the tuned gains and the predicted metrics on every rig of the
+//! family (the tuner's runs), beside the paper's figures.
+
+use crate::axis_io::AxisIo;
+use crate::identify::{identify, IdentifiedRig, IdentifyOptions};
+use crate::tune::{tune, Aggregate, FamilyRig, TuneOptions, TuneReport, Weights};
+use diarc::DiarcConfig;
+use pneu_model::RigConfig;
+use rand_xoshiro::rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::fmt::Write;
+
+/// Relative half widths of the family around an identified rig, per axis.
+#[derive(Copy, Clone, Debug, PartialEq, serde::Serialize)]
+pub struct AxisSpread {
+    /// Valve natural frequency.
+    pub valve_frequency: f64,
+    /// Valve damping.
+    pub valve_damping: f64,
+    /// Valve gain.
+    pub valve_gain: f64,
+    /// Moving mass.
+    pub mass: f64,
+    /// Coulomb friction.
+    pub coulomb: f64,
+    /// Static friction.
+    pub stiction: f64,
+}
+
+/// A family of rigs around an identified one: every quantity uniform in
+/// `value (1 +- spread)`, the dead time uniform in `delay`.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct UncertainFamily {
+    /// The identified rig (the centre).
+    pub centre: RigConfig<f64, 2>,
+    /// Per axis.
+    pub axes: [AxisSpread; 2],
+    /// Supply pressure, relative half width.
+    pub supply: f64,
+    /// Measurement delay, periods (inclusive).
+    pub delay: (usize, usize),
+}
+
+impl UncertainFamily {
+    /// The family around `id` on the datasheet `datasheet`: half widths of
+    /// `widen` standard errors, at least `floor` (relative).
+    pub fn around(
+        id: &IdentifiedRig,
+        datasheet: &RigConfig<f64, 2>,
+        widen: f64,
+        floor: f64,
+    ) -> Result<Self, String> {
+        let centre = id.to_rig_config(datasheet)?;
+        let rel = |e: crate::identify::Estimate| {
+            let r = if e.value.abs() > 0.0 {
+                widen * e.sigma / e.value.abs()
+            } else {
+                f64::INFINITY
+            };
+            r.max(floor).min(0.5)
+        };
+        let mut axes = [AxisSpread {
+            valve_frequency: floor,
+            valve_damping: floor,
+            valve_gain: floor,
+            mass: floor,
+            coulomb: floor,
+            stiction: floor,
+        }; 2];
+        for (s, a) in axes.iter_mut().zip(id.axes.iter()) {
+            *s = AxisSpread {
+                valve_frequency: rel(a.valve_frequency),
+                valve_damping: rel(a.valve_damping),
+                valve_gain: rel(a.valve_gain),
+                mass: rel(a.mass),
+                coulomb: rel(a.coulomb),
+                stiction: rel(a.stiction),
+            };
+        }
+        let d = id.dead_time();
+        Ok(Self {
+            centre,
+            axes,
+            supply: rel(id.supply_pressure).min(0.2),
+            delay: (d, d + 1),
+        })
+    }
+
+    /// Draw `k` of seed `seed` (reproducible, independent of the other
+    /// draws). Errors name the drawn rig's invalid field.
+    pub fn sample(&self, seed: u64, k: u64) -> Result<FamilyRig, String> {
+        let mix = seed.wrapping_mul(0xD1B5_4A32_D192_ED03) ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(mix);
+        let mut u = move || 2.0 * ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) - 1.0;
+        let mut c = self.centre;
+        c.model.supply_pressure *= 1.0 + self.supply * u();
+        for (t, s) in c.axes.iter_mut().zip(self.axes.iter()) {
+            t.valve_frequency *= 1.0 + s.valve_frequency * u();
+            t.valve_damping *= 1.0 + s.valve_damping * u();
+            t.valve_gain *= 1.0 + s.valve_gain * u();
+            t.mass *= 1.0 + s.mass * u();
+            t.coulomb *= 1.0 + s.coulomb * u();
+            t.stiction = (t.stiction * (1.0 + s.stiction * u())).max(t.coulomb);
+        }
+        let span = self.delay.1 - self.delay.0 + 1;
+        let delay = self.delay.0 + ((0.5 * (u() + 1.0) * span as f64) as usize).min(span - 1);
+        c.validate()
+            .map_err(|e| format!("family draw {k} of seed {seed}: {e}"))?;
+        Ok(FamilyRig { config: c, delay })
+    }
+}
+
+/// Options of [`commission`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CommissionOptions {
+    /// The identification run.
+    pub identify: IdentifyOptions,
+    /// Standard errors the family spans on each side.
+    pub widen: f64,
+    /// Smallest relative half width of the family.
+    pub floor: f64,
+    /// Rigs drawn from the family for the tuning (besides the identified one).
+    pub draws: usize,
+    /// Seed of the draws.
+    pub family_seed: u64,
+    /// How the per-rig objectives combine.
+    pub aggregate: Aggregate,
+    /// Nelder-Mead iterations.
+    pub iterations: u64,
+    /// Weights of the objective.
+    pub weights: Weights,
+    /// Where the search starts (None: [`crate::tune::start_for_valve`] at
+    /// the identified rig's slowest valve).
+    pub start: Option<DiarcConfig<f64, 2>>,
+    /// Seed of the tuner's initial simplex.
+    pub seed: u64,
+}
+
+impl Default for CommissionOptions {
+    /// Identification defaults; 3 standard errors, at least 10 %; 4 draws
+    /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
+    /// 1, 0, 1 (limit cycle); from `DiarcConfig::tuned()` (on an 80 Hz
+    /// valve with one period of delay, 40 iterations ended at objective
+    /// 10.3 from it and at 12.1 from the valve's start).
+    fn default() -> Self {
+        Self {
+            identify: IdentifyOptions::default(),
+            widen: 3.0,
+            floor: 0.1,
+            draws: 4,
+            family_seed: 1,
+            aggregate: Aggregate::Cvar(0.3),
+            iterations: 60,
+            weights: Weights {
+                air: 0.05,
+                ..Weights::default()
+            },
+            start: Some(DiarcConfig::tuned()),
+            seed: 1,
+        }
+    }
+}
+
+/// What [`commission`] found.
+#[derive(Clone, Debug)]
+pub struct CommissionReport {
+    /// The identification.
+    pub identified: IdentifiedRig,
+    /// The family around it.
+    pub family: UncertainFamily,
+    /// The rigs tuned on (0: the identified rig, then the draws).
+    pub rigs: Vec<FamilyRig>,
+    /// The tuning (its runs are the predicted metrics on every rig).
+    pub tune: TuneReport,
+}
+
+/// Commission a rig (see the module docs) through `io`, with `datasheet`
+/// for what the identification does not estimate (geometry, gas, valve
+/// table shape, sensors).
+pub fn commission<IO: AxisIo<2> + ?Sized>(
+    io: &mut IO,
+    datasheet: &RigConfig<f64, 2>,
+    opts: &CommissionOptions,
+) -> Result<CommissionReport, String> {
+    if !(opts.widen.is_finite() && opts.widen >= 0.0) {
+        return Err(format!("widen: must be >= 0, got {}", opts.widen));
+    }
+    if !(opts.floor.is_finite() && (0.0..=0.5).contains(&opts.floor)) {
+        return Err(format!("floor: must be in [0, 0.5], got {}", opts.floor));
+    }
+    let identified = identify(io, datasheet, &opts.identify).map_err(|e| e.to_string())?;
+    let family = UncertainFamily::around(&identified, datasheet, opts.widen, opts.floor)?;
+    let mut rigs = vec![FamilyRig {
+        config: family.centre,
+        delay: identified.dead_time(),
+    }];
+    for k in 0..opts.draws as u64 {
+        rigs.push(family.sample(opts.family_seed, k)?);
+    }
+    let mut t = TuneOptions::for_rig(family.centre, "identified");
+    t.family = rigs[1..].to_vec();
+    t.family_label = Some(format!(
+        "{} draws around the identified rig ({} sigma, at least {:.0} %), seed {}",
+        opts.draws,
+        opts.widen,
+        100.0 * opts.floor,
+        opts.family_seed
+    ));
+    t.aggregate = opts.aggregate;
+    t.weights = opts.weights;
+    t.iterations = opts.iterations;
+    if let Some(s) = opts.start {
+        t.start = s;
+    }
+    t.seed = opts.seed;
+    // The identified rig's own delay: the scenarios carry it for rig 0.
+    for s in t.scenarios.iter_mut() {
+        s.delay = crate::scenario::Delay::all(identified.dead_time());
+    }
+    // The draws carry their own delay on top of the scenario's: remove
+    // the identified one from theirs.
+    for r in t.family.iter_mut() {
+        r.delay = r.delay.saturating_sub(identified.dead_time());
+    }
+    let report = tune(&t)?;
+    Ok(CommissionReport {
+        identified,
+        family,
+        rigs,
+        tune: report,
+    })
+}
+
+impl CommissionReport {
+    /// A text report: identified values, the family, the gains, the
+    /// predicted metrics on every rig beside the paper's figures.
+    pub fn render(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "== identified (value +- one standard error)");
+        out.push_str(&crate::identify::report_table::<2>(&self.identified, None));
+        let _ = writeln!(
+            out,
+            "== family: {} (dead time {}..={} periods, supply +-{:.1} %)",
+            self.tune.family_description(),
+            self.family.delay.0,
+            self.family.delay.1,
+            100.0 * self.family.supply
+        );
+        for (i, s) in self.family.axes.iter().enumerate() {
+            let _ = writeln!(
+                out,
+                "  axis {}: +-{:.0} % valve frequency, {:.0} % damping, {:.0} % gain, {:.0} % mass, {:.0} % Coulomb, {:.0} % static friction",
+                i + 1,
+                100.0 * s.valve_frequency,
+                100.0 * s.valve_damping,
+                100.0 * s.valve_gain,
+                100.0 * s.mass,
+                100.0 * s.coulomb,
+                100.0 * s.stiction
+            );
+        }
+        let _ = writeln!(
+            out,
+            "== tuning (predicted metrics on every rig of the family)"
+        );
+        out.push_str(&self.tune.render());
+        let _ = writeln!(out, "paper's figures (mm):");
+        for sc in &self.tune.options.scenarios {
+            let p = &sc.paper;
+            let _ = writeln!(
+                out,
+                "  {:<12} L2[e] {:?} max|e| {:?} L2[sigma] {:?} max|sigma| {:?}",
+                sc.name, p.l2_e, p.max_e, p.l2_sigma, p.max_sigma
+            );
+        }
+        out
+    }
+
+    /// The report as JSON (schema `pneu.commission/1`).
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "schema": "pneu.commission/1",
+            "identified": self.identified,
+            "family": {
+                "description": self.tune.family_description(),
+                "axes": self.family.axes,
+                "supply": self.family.supply,
+                "delay": [self.family.delay.0, self.family.delay.1],
+            },
+            "rig_delays": self.rigs.iter().map(|r| r.delay).collect::<Vec<_>>(),
+            "tune": self.tune.json(),
+        })
+    }
+}

@@ -1,0 +1,106 @@
+//! `pneu commission` on a rig the shipped gains do not fit: the paper-like
+//! rig with an 80 Hz valve (damping 0.7) and one period of measurement
+//! delay. The commissioning sees it only through measure / apply
+//! (`SimulatedRig`); the result is judged on the true rig with noise seeds
+//! the tuning never saw.
+//!
+//! Release only (an identification and a tuning over a family of rigs take
+//! about a minute there, far longer in a debug build): `scripts/test.sh`
+//! runs `cargo test --release --test commission`.
+
+use diarc::DiarcConfig;
+use pneu::axis_io::SimulatedRig;
+use pneu::commission::{commission, CommissionOptions};
+use pneu::metrics::Metrics;
+use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
+use pneu::scenario::{Delay, Scenario};
+use pneu_model::RigConfig;
+
+fn slow_valve() -> RigConfig<f64, 2> {
+    let mut r = RigConfig::<f64, 2>::paper_like();
+    for a in r.axes.iter_mut() {
+        a.valve_frequency = 80.0;
+        a.valve_damping = 0.7;
+    }
+    r
+}
+
+/// Median over noise seeds 11-15 of each scenario's (L2[sigma], at-limit
+/// fraction, limit-cycle s) on the true rig with one period of delay.
+fn judge(cfg: DiarcConfig<f64, 2>) -> Vec<(String, f64, f64, f64)> {
+    let mut jobs = Vec::new();
+    for n in ["sine-0.25", "sine-0.5", "multisine"] {
+        for seed in 11..=15u64 {
+            let mut sc = Scenario::preset(n).unwrap();
+            sc.delay = Delay::all(1);
+            let mut o = RunOptions::new(sc, ControllerSpec::diarc(cfg));
+            o.rig = RigSpec::Two(Box::new(slow_valve()), "80 Hz + delay".into());
+            o.seed = seed;
+            jobs.push(o);
+        }
+    }
+    let res = run_all(&jobs, |_, _, _| {});
+    res.chunks(5)
+        .map(|c| {
+            let m: Vec<&Metrics> = c
+                .iter()
+                .map(|r| r.metrics.as_ref().expect("completed"))
+                .collect();
+            let med = |f: &dyn Fn(&Metrics) -> f64| {
+                let mut v: Vec<f64> = m.iter().map(|x| f(x)).collect();
+                v.sort_by(f64::total_cmp);
+                v[2]
+            };
+            (
+                c[0].options.scenario.name.clone(),
+                med(&|x| x.l2_sigma),
+                med(&|x| x.valve.at_limit_fraction),
+                med(&|x| x.limit_cycle_s),
+            )
+        })
+        .collect()
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn commissioning_a_slow_valve_with_delay() {
+    let truth = slow_valve();
+    let mut io = SimulatedRig::new(truth, 3, 1).unwrap();
+    let opts = CommissionOptions {
+        draws: 2,
+        iterations: 30,
+        ..CommissionOptions::default()
+    };
+    let r = commission(&mut io, &truth, &opts).unwrap();
+    println!("{}", r.render());
+    // Identified: the dead time exactly, the valve within 15 %.
+    assert_eq!(r.identified.dead_time(), 1);
+    for a in &r.identified.axes {
+        assert!((a.valve_frequency.value / 80.0 - 1.0).abs() < 0.15);
+    }
+    // The family is centred on the identified rig and tuned over.
+    assert_eq!(r.rigs.len(), 3);
+    assert_eq!(r.tune.per_rig.len(), 3);
+    assert!(r.tune.objective < r.tune.start_objective);
+    // Judged on the true rig, held-out seeds: better than the shipped
+    // tuned() (which limit-cycles there) in L2[sigma] and valve activity.
+    let commissioned = judge(r.tune.config);
+    let shipped = judge(DiarcConfig::tuned());
+    for ((name, s_c, lim_c, cyc_c), (_, s_t, lim_t, cyc_t)) in commissioned.iter().zip(&shipped) {
+        println!(
+            "{name}: commissioned L2[sigma] {s_c:.3} mm, at limit {:.1} %, limit cycle {cyc_c:.2} s; tuned() {s_t:.3} mm, {:.1} %, {cyc_t:.2} s",
+            lim_c * 100.0,
+            lim_t * 100.0
+        );
+        assert!(s_c < s_t, "{name}: L2[sigma]");
+        assert!(lim_c < lim_t, "{name}: at-limit fraction");
+    }
+    // The report names the family and carries the paper's figures.
+    let text = r.render();
+    assert!(text.contains("draws around the identified rig"));
+    assert!(text.contains("paper's figures"));
+    assert_eq!(r.json()["schema"], "pneu.commission/1");
+}
