@@ -3,7 +3,8 @@
 //!
 //! A name means one thing everywhere (CLI, Python, JSON): `diarc-tuned` is
 //! always `DiarcConfig::tuned()` (the 150 Hz valve's gains), whatever rig it
-//! runs on; `diarc-tuned-harsh` is `DiarcConfig::tuned_harsh()` (100 Hz).
+//! runs on; `diarc-tuned-harsh` is `DiarcConfig::tuned_harsh()` (100 Hz);
+//! `diarc-robust` is `DiarcConfig::robust()` (a family around paper-like).
 
 use crate::record::Diagnosed;
 use clap::ValueEnum;
@@ -26,6 +27,10 @@ pub enum ControllerKind {
     /// DIARC with the gains `pneu tune` found for the 100 Hz valve of the
     /// harsh rig (`DiarcConfig::tuned_harsh()`).
     DiarcTunedHarsh,
+    /// DIARC with the gains tuned for a family of rigs around the
+    /// paper-like rig (`DiarcConfig::robust()`): a smooth default for a rig
+    /// that is not the nominal one.
+    DiarcRobust,
     /// DIARC with the paper's gains without cross-coupling (beta = 0,
     /// K_sigma = 0).
     DiarcUncoupled,
@@ -37,10 +42,11 @@ pub enum ControllerKind {
 }
 
 /// Every kind, in the order the CLI lists them.
-pub const KINDS: [ControllerKind; 6] = [
+pub const KINDS: [ControllerKind; 7] = [
     ControllerKind::Diarc,
     ControllerKind::DiarcTuned,
     ControllerKind::DiarcTunedHarsh,
+    ControllerKind::DiarcRobust,
     ControllerKind::DiarcUncoupled,
     ControllerKind::Pid,
     ControllerKind::DiarcExtended,
@@ -64,6 +70,7 @@ impl ControllerKind {
             ControllerKind::Diarc => "diarc",
             ControllerKind::DiarcTuned => "diarc-tuned",
             ControllerKind::DiarcTunedHarsh => "diarc-tuned-harsh",
+            ControllerKind::DiarcRobust => "diarc-robust",
             ControllerKind::DiarcUncoupled => "diarc-uncoupled",
             ControllerKind::Pid => "pid",
             ControllerKind::DiarcExtended => "diarc-extended",
@@ -91,6 +98,9 @@ impl ControllerKind {
             ControllerKind::DiarcTuned => ControllerConfig::Diarc(DiarcConfig::tuned().with_ts(ts)),
             ControllerKind::DiarcTunedHarsh => {
                 ControllerConfig::Diarc(DiarcConfig::tuned_harsh().with_ts(ts))
+            }
+            ControllerKind::DiarcRobust => {
+                ControllerConfig::Diarc(DiarcConfig::robust().with_ts(ts))
             }
             ControllerKind::DiarcUncoupled => {
                 ControllerConfig::Diarc(DiarcConfig::paper().uncoupled().with_ts(ts))

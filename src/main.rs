@@ -66,7 +66,7 @@ enum Command {
 #[command(allow_negative_numbers = true)]
 struct ConfigArgs {
     /// A controller name (diarc, diarc-tuned, diarc-tuned-harsh,
-    /// diarc-uncoupled, pid, diarc-extended).
+    /// diarc-robust, diarc-uncoupled, pid, diarc-extended).
     #[arg(value_enum, conflicts_with_all = ["rig", "scenario"])]
     controller: Option<ControllerKind>,
     /// A rig preset instead.

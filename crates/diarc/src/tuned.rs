@@ -127,4 +127,50 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
         cfg.theta1.theta0[1] = c(1.3452406005618587);
         cfg
     }
+
+    /// Gains tuned for a family of rigs around the paper-like rig (issue
+    /// 16's documented family: valve 80-250 Hz, damping 0.5-0.9,
+    /// measurement delay 0-1 period, supply 5-7 bar absolute, payload 0-4
+    /// kg per axis, Coulomb and static friction 0.5-1.5x, valve gain
+    /// +-10 %): `pneu::tune` from `tuned()`, 200 iterations over every
+    /// gain of `pneu::tune::Param`, on `paper_like()` plus 8 draws of that
+    /// family (`pneu::family::RigFamily::paper()`, seed 101), sine-0.25,
+    /// sine-0.5 and multisine, noise seed 1, CVaR 0.3 of the per-rig mean
+    /// scores, weights acc 1, sync 1, valve 5, air 0.05, peak 1, limit
+    /// cycle 1 per s. Chosen from two such runs (started from `tuned()`
+    /// and `tuned_harsh()`) on 20 draws of seed 202 (noise seed 7);
+    /// judged on 20 draws of seed 303 (noise seed 8) it never saw (README,
+    /// `tests/robust.rs`). A smooth default for a rig that is not the
+    /// nominal one: it trades the nominal rig's peak figures for the
+    /// family's.
+    pub fn robust() -> Self {
+        let v = |x: f64| SVector::<T, N>::repeat(c(x));
+        let mut cfg = Self::paper();
+        cfg.beta = v(0.3136492534232896);
+        cfg.lambda = v(188.71224268031253);
+        cfg.k_sigma = v(60.45720995370652);
+        cfg.k_p = SVector::from_fn(|i, _| {
+            c(if i % 2 == 0 {
+                25.30755977743427
+            } else {
+                38.340687030762965
+            })
+        });
+        cfg.k_q = v(10.280267871609196);
+        cfg.eta1 = SVector::from_fn(|i, _| {
+            c(if i % 2 == 0 {
+                4.741666168343862
+            } else {
+                4.173112492001583
+            })
+        });
+        cfg.eta2 = v(389.0949195056209);
+        cfg.gamma_c1 = v(19834.127530893362);
+        cfg.dc1_max = v(216.04592748888848);
+        cfg.theta1.theta_min[2] = c(-2.1675293855066697);
+        cfg.theta1.theta_max[1] = c(2.0471825904740357);
+        cfg.theta1.theta_max[2] = c(2.1675293855066697);
+        cfg.theta1.theta0[1] = c(2.0471825904740357);
+        cfg
+    }
 }

@@ -1092,8 +1092,9 @@ fn diarc_preset(name: &str) -> PyResult<DiarcCfg> {
         "faithful" => Ok(DiarcCfg::paper()),
         "tuned" => Ok(DiarcCfg::tuned()),
         "tuned-harsh" | "tuned_harsh" => Ok(DiarcCfg::tuned_harsh()),
+        "robust" | "diarc-robust" => Ok(DiarcCfg::robust()),
         _ => Err(value_error(format!(
-            "unknown DiarcConfig preset `{name}` (one of: paper, uncoupled, tuned, tuned-harsh, extended)"
+            "unknown DiarcConfig preset `{name}` (one of: paper, uncoupled, tuned, tuned-harsh, robust, extended)"
         ))),
     }
 }

@@ -20,10 +20,11 @@ changing it would not change the controller; edit cfg = controller.config.copy()
 pneu.Controller(cfg)";
 
 /// The controller kind names (the CLI's, in its order).
-pub const KINDS: [&str; 6] = [
+pub const KINDS: [&str; 7] = [
     "diarc",
     "diarc-tuned",
     "diarc-tuned-harsh",
+    "diarc-robust",
     "diarc-uncoupled",
     "pid",
     "diarc-extended",

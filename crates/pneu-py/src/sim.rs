@@ -962,7 +962,7 @@ fn prepare(
 ///   xdot, xddot, xdddot, or a dict of arrays; missing derivatives by
 ///   finite differences); or a Python callable `f(t) -> (x, xdot, xddot,
 ///   xdddot)` (called once per period with the GIL taken: slower; two axes).
-/// * `controller`: a name ("diarc", "diarc-tuned", "diarc-tuned-harsh",
+/// * `controller`: a name ("diarc", "diarc-tuned", "diarc-tuned-harsh", "diarc-robust",
 ///   "diarc-uncoupled", "pid", "diarc-extended"), a `DiarcConfig`, a
 ///   `PidConfig`, an `ExtendedConfig` or a `Controller` (its configuration,
 ///   from a fresh state).

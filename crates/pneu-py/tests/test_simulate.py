@@ -126,8 +126,8 @@ def test_csv(tmp_path):
 
 def test_run_suite_and_scenarios():
     assert pneu.scenarios() == ["sine-0.25", "sine-0.5", "smooth-step", "multisine", "disturbance"]
-    assert pneu.CONTROLLERS == ["diarc", "diarc-tuned", "diarc-tuned-harsh", "diarc-uncoupled", "pid",
-                                "diarc-extended"]
+    assert pneu.CONTROLLERS == ["diarc", "diarc-tuned", "diarc-tuned-harsh", "diarc-robust",
+                                "diarc-uncoupled", "pid", "diarc-extended"]
     sc = pneu.scenario("disturbance")
     assert sc.duration == 20.0 and sc.load == {"axis": 0, "force": 100.0, "start": 7.5, "end": 12.5}
     assert sc.load_at(8.0).tolist() == [100.0, 0.0]

@@ -31,7 +31,8 @@ FloatArray = npt.NDArray[np.float64]
 ScenarioName = Literal["sine-0.25", "sine-0.5", "smooth-step", "multisine", "disturbance"]
 #: The controller names (``pneu.CONTROLLERS``).
 ControllerName = Literal[
-    "diarc", "diarc-tuned", "diarc-tuned-harsh", "diarc-uncoupled", "pid", "diarc-extended"
+    "diarc", "diarc-tuned", "diarc-tuned-harsh", "diarc-robust", "diarc-uncoupled", "pid",
+    "diarc-extended"
 ]
 #: The rig presets (``pneu.RIG_PRESETS``).
 RigName = Literal["paper-like", "ideal", "harsh"]
@@ -41,8 +42,8 @@ GuardName = Literal["off", "on", "position-only"]
 MapConfigName = Literal["faithful", "tuned", "tuned-harsh"]
 #: The presets of ``DiarcConfig(preset)``.
 DiarcPreset = Literal[
-    "paper", "faithful", "uncoupled", "tuned", "tuned-harsh", "extended", "diarc",
-    "diarc-uncoupled", "diarc-extended",
+    "paper", "faithful", "uncoupled", "tuned", "tuned-harsh", "robust", "extended", "diarc",
+    "diarc-uncoupled", "diarc-extended", "diarc-robust",
 ]
 #: The presets of ``PidConfig(preset)``.
 PidPreset = Literal["tuned", "pid", "uncoupled"]

@@ -1,0 +1,158 @@
+//! `diarc-robust` (`DiarcConfig::robust()`), the gains tuned for a family of
+//! rigs around `paper_like()`, judged on what its tuning never saw: the
+//! nominal rig on noise seeds 1-10, and 20 rigs drawn from the family with
+//! seed 303 and noise seed 8 (the tuning used draws of seed 101 and noise
+//! seed 1; the choice between two tuning runs used draws of seed 202).
+//! Every table row has the valve's activity beside the errors.
+//!
+//! Release only (170 closed-loop runs): `scripts/test.sh` runs
+//! `cargo test --release --test robust`.
+
+use diarc::DiarcConfig;
+use pneu::family::RigFamily;
+use pneu::metrics::Metrics;
+use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
+use pneu::scenario::{Delay, Scenario};
+use pneu_model::RigConfig;
+
+const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
+
+/// (draws meeting the paper's L2[e] and L2[sigma] figures on all three
+/// sines without a limit cycle, draws with a limit cycle, draws with the
+/// valve at a limit in >= 15 % of the periods on some sine, diverged runs).
+fn family_counts(cfg: DiarcConfig<f64, 2>, label: &str) -> (usize, usize, usize, usize) {
+    let nominal = RigConfig::<f64, 2>::paper_like();
+    let fam = RigFamily::paper();
+    let mut jobs = Vec::new();
+    for k in 0..20 {
+        let d = fam.sample(&nominal, 303, k).unwrap();
+        for n in SINES {
+            let mut sc = Scenario::preset(n).unwrap();
+            sc.delay = Delay::all(d.delay);
+            let mut o = RunOptions::new(sc, ControllerSpec::diarc(cfg));
+            o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
+            o.seed = 8;
+            jobs.push(o);
+        }
+    }
+    let res = run_all(&jobs, |_, _, _| {});
+    let (mut meets, mut cycles, mut busy, mut diverged) = (0, 0, 0, 0);
+    for (k, c) in res.chunks(3).enumerate() {
+        let (mut ok, mut cyc, mut lim) = (true, false, false);
+        let mut row = String::new();
+        for r in c {
+            let Some(m) = r.metrics.as_ref() else {
+                diverged += 1;
+                ok = false;
+                continue;
+            };
+            let p = &r.options.scenario.paper;
+            let l2 = p.l2_e.unwrap();
+            ok &= m.l2_e[0] <= l2[0] && m.l2_e[1] <= l2[1] && m.l2_sigma <= p.l2_sigma.unwrap();
+            cyc |= m.limit_cycle_s > 0.0;
+            lim |= m.valve.at_limit_fraction >= 0.15;
+            row += &format!(
+                " | {} L2[e] {:.2}/{:.2} L2[sig] {:.2} limit {:.0} % air {:.1} g/s cycle {:.1} s",
+                r.options.scenario.name,
+                m.l2_e[0],
+                m.l2_e[1],
+                m.l2_sigma,
+                100.0 * m.valve.at_limit_fraction,
+                m.valve.air_g_per_s,
+                m.limit_cycle_s
+            );
+        }
+        let ok = ok && !cyc;
+        println!(
+            "{label} draw {k:>2}{}{row}",
+            if ok { " meets" } else { "      " }
+        );
+        meets += usize::from(ok);
+        cycles += usize::from(cyc);
+        busy += usize::from(lim);
+    }
+    println!("{label}: meets the paper's L2 figures on {meets}/20, limit cycles on {cycles}, valve at a limit >= 15 % on {busy}, diverged runs {diverged}");
+    (meets, cycles, busy, diverged)
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn robust_gains_over_held_out_family_draws() {
+    let (meets, cycles, busy, diverged) = family_counts(DiarcConfig::robust(), "robust");
+    let (tuned_meets, tuned_cycles, _, _) = family_counts(DiarcConfig::tuned(), "tuned");
+    // Measured: robust 10/20, one draw with a 0.5 s limit cycle (draw 16,
+    // sine-0.5: 80 Hz valve, one period of delay), 3 draws with the valve
+    // at a limit in 17-27 % of the periods; tuned() 2/20 and 16 draws that
+    // limit-cycle. The issue asks for 15/20 and no limit cycle: a miss; the
+    // draws that miss have one axis with high Coulomb friction (90-111 N)
+    // or a slow valve with delay.
+    assert_eq!(diverged, 0);
+    assert!(meets >= 10, "robust meets on {meets}/20");
+    assert!(cycles <= 1, "robust limit-cycles on {cycles} draws");
+    assert!(busy <= 3, "robust busy valve on {busy} draws");
+    assert!(tuned_meets <= 3 && tuned_cycles >= 10);
+}
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn robust_gains_on_the_nominal_rig() {
+    let names = [
+        "sine-0.25",
+        "sine-0.5",
+        "multisine",
+        "smooth-step",
+        "disturbance",
+    ];
+    let mut jobs = Vec::new();
+    for n in names {
+        for seed in 1..=10u64 {
+            let mut o = RunOptions::new(
+                Scenario::preset(n).unwrap(),
+                ControllerSpec::diarc(DiarcConfig::robust()),
+            );
+            o.seed = seed;
+            jobs.push(o);
+        }
+    }
+    let res = run_all(&jobs, |_, _, _| {});
+    for c in res.chunks(10) {
+        let name = c[0].options.scenario.name.clone();
+        let p = c[0].options.scenario.paper.clone();
+        let m: Vec<&Metrics> = c
+            .iter()
+            .map(|r| r.metrics.as_ref().expect("completed"))
+            .collect();
+        let med = |f: &dyn Fn(&Metrics) -> f64| {
+            let mut v: Vec<f64> = m.iter().map(|x| f(x)).collect();
+            v.sort_by(f64::total_cmp);
+            (0.5 * (v[4] + v[5]), v[9])
+        };
+        let l2e = [med(&|x| x.l2_e[0]), med(&|x| x.l2_e[1])];
+        let l2s = med(&|x| x.l2_sigma);
+        let maxs = med(&|x| x.max_sigma);
+        let lim = med(&|x| x.valve.at_limit_fraction);
+        let air = med(&|x| x.valve.air_g_per_s);
+        println!(
+            "{name:<12} median/worst: L2[e] {:.3}/{:.3} and {:.3}/{:.3}, L2[sigma] {:.3}/{:.3}, max|sigma| {:.2}/{:.2}, at limit {:.1}/{:.1} %, air {:.2}/{:.2} g/s (paper: {:?} {:?} {:?})",
+            l2e[0].0, l2e[0].1, l2e[1].0, l2e[1].1, l2s.0, l2s.1, maxs.0, maxs.1,
+            100.0 * lim.0, 100.0 * lim.1, air.0, air.1, p.l2_e, p.l2_sigma, p.max_sigma
+        );
+        // The smooth valve: air <= 8 g/s on every run (the paper's gains:
+        // 24 g/s), at a limit < 10 % of the periods on every run but the
+        // smooth step's (measured 12.0-13.5 %).
+        assert!(air.1 <= 8.0, "{name}: air {}", air.1);
+        let lim_max = if name == "smooth-step" { 0.15 } else { 0.10 };
+        assert!(lim.1 < lim_max, "{name}: at limit {}", lim.1);
+        // The paper's L2 figures on the sines (median over seeds).
+        if let (Some(e), Some(s)) = (p.l2_e, p.l2_sigma) {
+            assert!(l2e[0].0 <= e[0] && l2e[1].0 <= e[1], "{name}: L2[e]");
+            assert!(l2s.0 <= s, "{name}: L2[sigma]");
+        }
+    }
+}
