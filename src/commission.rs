@@ -159,9 +159,9 @@ pub struct CommissionOptions {
 impl Default for CommissionOptions {
     /// Identification defaults; 3 standard errors, at least 10 %; 4 draws
     /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
-    /// 1, 0, 1 (limit cycle); from `DiarcConfig::tuned()` (on an 80 Hz
-    /// valve with one period of delay, 40 iterations ended at objective
-    /// 10.3 from it and at 12.1 from the valve's start).
+    /// 1, 0, 1 (limit cycle); from `DiarcConfig::robust()` (on 80 Hz valves
+    /// with one period of delay, 30 iterations ended at objective 9.05 from
+    /// it, 40 at 10.3 from `tuned()` and at 12.1 from the valve's start).
     fn default() -> Self {
         Self {
             identify: IdentifyOptions::default(),
@@ -175,7 +175,7 @@ impl Default for CommissionOptions {
                 air: 0.05,
                 ..Weights::default()
             },
-            start: Some(DiarcConfig::tuned()),
+            start: Some(DiarcConfig::robust()),
             seed: 1,
         }
     }

@@ -89,6 +89,23 @@ fn commissioning_a_slow_valve_with_delay() {
     // tuned() (which limit-cycles there) in L2[sigma] and valve activity.
     let commissioned = judge(r.tune.config);
     let shipped = judge(DiarcConfig::tuned());
+    let robust = judge(DiarcConfig::robust());
+    for (name, s, lim, cyc) in &robust {
+        println!(
+            "{name}: robust() L2[sigma] {s:.3} mm, at limit {:.1} %, limit cycle {cyc:.2} s",
+            lim * 100.0
+        );
+    }
+    // Against robust() (tuned for a family that reaches down to 80 Hz, but
+    // not on both axes with a delay): it limit-cycles here (measured 68-77
+    // % at a limit, 16-20 s of limit cycle); the commissioned gains keep the
+    // valve calm, with L2[sigma] 0.96 / 1.04 / 0.99 mm against 0.81 / 1.84
+    // / 1.16 mm.
+    for ((name, s_c, lim_c, cyc_c), (_, s_r, lim_r, cyc_r)) in commissioned.iter().zip(&robust) {
+        assert!(*lim_c < 0.5 * lim_r, "{name}: at-limit vs robust()");
+        assert!(*cyc_c < 0.5 * cyc_r, "{name}: limit cycle vs robust()");
+        assert!(*s_c <= 1.25 * s_r, "{name}: L2[sigma] vs robust()");
+    }
     for ((name, s_c, lim_c, cyc_c), (_, s_t, lim_t, cyc_t)) in commissioned.iter().zip(&shipped) {
         println!(
             "{name}: commissioned L2[sigma] {s_c:.3} mm, at limit {:.1} %, limit cycle {cyc_c:.2} s; tuned() {s_t:.3} mm, {:.1} %, {cyc_t:.2} s",
