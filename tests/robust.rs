@@ -123,7 +123,7 @@ fn robust_gains_on_the_nominal_rig() {
     let res = run_all(&jobs, |_, _, _| {});
     for c in res.chunks(10) {
         let name = c[0].options.scenario.name.clone();
-        let p = c[0].options.scenario.paper.clone();
+        let p = c[0].options.scenario.paper;
         let m: Vec<&Metrics> = c
             .iter()
             .map(|r| r.metrics.as_ref().expect("completed"))
