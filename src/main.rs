@@ -168,6 +168,15 @@ struct TuneArgs {
     /// (the mean of the worst fraction ALPHA of the rigs).
     #[arg(long, default_value = "mean")]
     aggregate: String,
+    /// Rigs drawn from issue 16's family around the rig
+    /// (`pneu::family::RigFamily::paper()`: valve 80-250 Hz, damping
+    /// 0.5-0.9, delay 0-1 period, supply 5-7 bar, payload 0-4 kg,
+    /// friction 0.5-1.5x, valve gain +-10 %) for the objective.
+    #[arg(long, default_value_t = 0)]
+    family_draws: usize,
+    /// Seed of those draws.
+    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
+    family_seed: u64,
     /// Gains searched, repeatable or comma-separated (k_r, k_r_ratio, k_pl,
     /// lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max; default
     /// all; see `pneu::tune::Param`).
@@ -547,6 +556,26 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
             }
         }
         o.family_names.push(f.display().to_string());
+    }
+    if a.family_draws > 0 {
+        let nominal = {
+            let mut r = o.rig_config.unwrap_or_else(|| o.rig.config(a.ts));
+            r.ts = a.ts;
+            r
+        };
+        let fam = pneu::family::RigFamily::paper();
+        for k in 0..a.family_draws as u64 {
+            let d = fam.sample(&nominal, a.family_seed, k)?;
+            o.family.push(pneu::tune::FamilyRig {
+                config: d.config,
+                delay: d.delay,
+            });
+        }
+        o.family_draws = Some((a.family_draws, a.family_seed));
+        o.family_label = Some(format!(
+            "RigFamily::paper() around the rig, {} draws of seed {}",
+            a.family_draws, a.family_seed
+        ));
     }
     if !a.params.is_empty() {
         o.params = a

@@ -439,6 +439,9 @@ pub struct TuneOptions {
     pub family_names: Vec<String>,
     /// What the family is (e.g. its distribution and seed), for the report.
     pub family_label: Option<String>,
+    /// The family came from `RigFamily::paper()` around the rig: (draws,
+    /// seed) (for the report's command).
+    pub family_draws: Option<(usize, u64)>,
     /// How the per-rig objectives combine (default: the mean).
     pub aggregate: Aggregate,
     /// The scenarios of every evaluation.
@@ -481,6 +484,7 @@ impl TuneOptions {
             family: Vec::new(),
             family_names: Vec::new(),
             family_label: None,
+            family_draws: None,
             aggregate: Aggregate::Mean,
             scenarios: ["sine-0.25", "sine-0.5", "multisine"]
                 .iter()
@@ -1095,6 +1099,9 @@ impl TuneReport {
         }
         for f in &o.family_names {
             let _ = write!(s, " --family-rig {f}");
+        }
+        if let Some((k, seed)) = o.family_draws {
+            let _ = write!(s, " --family-draws {k} --family-seed {seed}");
         }
         if o.aggregate != Aggregate::Mean {
             let _ = write!(s, " --aggregate {}", o.aggregate.to_arg());

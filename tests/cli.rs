@@ -201,6 +201,37 @@ fn tune_accepts_a_rig_file() {
         "objective: harsh preset {} = harsh file {}; 80 Hz file {}",
         preset["objective"], same["objective"], other["objective"]
     );
+    // A family: the slow file as a family rig, or draws of issue 16's
+    // family; the objective is their aggregate, the command reproduces it.
+    let fam = tune(&[
+        "--rig",
+        "harsh",
+        "--family-rig",
+        slow.to_str().unwrap(),
+        "--aggregate",
+        "worst",
+    ]);
+    assert_eq!(fam["family_size"], 1);
+    let per: Vec<f64> = fam["per_rig_objective"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(fam["objective"].as_f64().unwrap(), per[0].max(per[1]));
+    let draws = tune(&[
+        "--family-draws",
+        "2",
+        "--family-seed",
+        "7",
+        "--aggregate",
+        "cvar:0.5",
+    ]);
+    assert_eq!(draws["family_size"], 2);
+    assert!(draws["command"]
+        .as_str()
+        .unwrap()
+        .contains("--family-draws 2 --family-seed 7 --aggregate cvar:0.5"));
     // A three-axis rig and a missing file are refused, naming the file.
     let three = dir.join("three.json");
     let out = pneu(&[
