@@ -137,7 +137,9 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
     /// family (`pneu::family::RigFamily::paper()`, seed 101), sine-0.25,
     /// sine-0.5 and multisine, noise seed 1, CVaR 0.3 of the per-rig mean
     /// scores, weights acc 1, sync 1, valve 5, air 0.05, peak 1, limit
-    /// cycle 1 per s. Chosen from two such runs (started from `tuned()`
+    /// cycle 1 per s; reproduced bit for bit by `pneu tune --start tuned
+    /// --family-draws 8 --family-seed 101 --aggregate cvar:0.3 --weights
+    /// 1,1,5,0.05,1,0,1 --iterations 200` (about 4 minutes on 2 cores). Chosen from two such runs (started from `tuned()`
     /// and `tuned_harsh()`) on 20 draws of seed 202 (noise seed 7);
     /// judged on 20 draws of seed 303 (noise seed 8) it never saw (README,
     /// `tests/robust.rs`). A smooth default for a rig that is not the
