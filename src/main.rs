@@ -397,27 +397,39 @@ struct CommissionArgs {
     json: bool,
 }
 
-fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
-    use pneu::commission::{commission, CommissionOptions};
-    let (cfg, label) = match &a.rig_file {
+/// The two-axis rig `identify` / `commission` simulate (the preset or the
+/// file) and its label; refused by name: other axis counts and rigs
+/// without a valve to identify.
+fn identifiable_rig(
+    rig: RigPreset,
+    rig_file: Option<&std::path::Path>,
+    what: &str,
+) -> Result<(pneu_model::RigConfig<f64, 2>, String), String> {
+    let (cfg, label) = match rig_file {
         Some(f) => match pneu::files::load_rig(f)? {
             RigSpec::Two(cfg, _) => (*cfg, f.display().to_string()),
             RigSpec::Preset(p) => (p.config_n::<2>(1e-3), p.label().to_string()),
             other => {
                 return Err(format!(
-                    "{}: commission runs two-axis rigs; this rig has {} axes",
+                    "{}: {what} runs two-axis rigs; this rig has {} axes",
                     f.display(),
                     other.axes().unwrap_or(0)
                 ))
             }
         },
-        None => (a.rig.config_n::<2>(1e-3), a.rig.label().to_string()),
+        None => (rig.config_n::<2>(1e-3), rig.label().to_string()),
     };
     if cfg.axes.iter().any(|t| !t.spool_dynamics) {
         return Err(format!(
             "--rig {label}: a rig without spool dynamics (the ideal rig) has no valve to identify"
         ));
     }
+    Ok((cfg, label))
+}
+
+fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
+    use pneu::commission::{commission, CommissionOptions};
+    let (cfg, label) = identifiable_rig(a.rig, a.rig_file.as_deref(), "commission")?;
     let opts = CommissionOptions {
         draws: a.draws,
         family_seed: a.family_seed,
@@ -456,25 +468,7 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
 
 fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
     use pneu::identify::{identify_simulated, report_json, report_table, IdentifyOptions};
-    let (cfg, label) = match &a.rig_file {
-        Some(f) => match pneu::files::load_rig(f)? {
-            RigSpec::Two(cfg, _) => (*cfg, f.display().to_string()),
-            RigSpec::Preset(p) => (p.config_n::<2>(1e-3), p.label().to_string()),
-            other => {
-                return Err(format!(
-                    "{}: identify runs two-axis rigs; this rig has {} axes",
-                    f.display(),
-                    other.axes().unwrap_or(0)
-                ))
-            }
-        },
-        None => (a.rig.config_n::<2>(1e-3), a.rig.label().to_string()),
-    };
-    if cfg.axes.iter().any(|t| !t.spool_dynamics) {
-        return Err(format!(
-            "--rig {label}: a rig without spool dynamics (the ideal rig) has no valve to identify"
-        ));
-    }
+    let (cfg, label) = identifiable_rig(a.rig, a.rig_file.as_deref(), "identify")?;
     if cfg.sensors.pressure_noise == 0.0 && cfg.sensors.position_noise == 0.0 {
         eprintln!(
             "pneu identify: {label} has perfect sensors: the standard errors are floors only"
