@@ -18,7 +18,6 @@ use pneu_model::{Measurement, RigConfig};
 use rayon::prelude::*;
 
 const FAMILY_SEED: u64 = 2026;
-const DRAWS: u64 = 12;
 
 fn nominal() -> RigConfig<f64, 2> {
     RigConfig::paper_like()
@@ -149,14 +148,19 @@ fn identifies_the_nominal_rig() {
     );
 }
 
+/// The 20 draws `tests/robust.rs` judges the robust gains on (family seed
+/// 303, draws 0-19), with noise seeds of their own (8000 + k): the rigs
+/// the commissioning claims are made over.
+const JUDGED_SEED: u64 = 303;
+
 #[test]
 fn identifies_family_draws_with_held_out_seeds() {
     let fam = RigFamily::paper();
-    let results: Vec<Vec<String>> = (1..=DRAWS)
+    let results: Vec<Vec<String>> = (0..20u64)
         .into_par_iter()
         .map(|k| {
-            let d = fam.sample(&nominal(), FAMILY_SEED, k).unwrap();
-            let mut io = SimulatedRig::new(d.config, 5000 + k, d.delay).unwrap();
+            let d = fam.sample(&nominal(), JUDGED_SEED, k).unwrap();
+            let mut io = SimulatedRig::new(d.config, 8000 + k, d.delay).unwrap();
             let r = identify(&mut io, &nominal(), &IdentifyOptions::default())
                 .unwrap_or_else(|e| panic!("draw {k}: {e}"));
             check_rig(&format!("draw {k}"), &d.config, d.delay, &r)
