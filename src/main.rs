@@ -83,9 +83,10 @@ struct ConfigArgs {
     output: Option<PathBuf>,
 }
 
+/// The simulated rig `identify` and `commission` run on: the "real" rig,
+/// seen only through measure / apply.
 #[derive(Args, Debug)]
-#[command(allow_negative_numbers = true)]
-struct IdentifyArgs {
+struct SimulatedRigArgs {
     /// Rig preset to simulate (paper-like or harsh).
     #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
     rig: RigPreset,
@@ -98,6 +99,13 @@ struct IdentifyArgs {
     /// Measurement delay of the simulated rig, periods (0..=8).
     #[arg(long, default_value_t = 0)]
     delay: usize,
+}
+
+#[derive(Args, Debug)]
+#[command(allow_negative_numbers = true)]
+struct IdentifyArgs {
+    #[command(flatten)]
+    sim: SimulatedRigArgs,
     /// Simulate a rig without a supply pressure sensor (the supply is then
     /// identified from the chamber pressures).
     #[arg(long)]
@@ -358,19 +366,8 @@ fn check_ts_settle(ts: f64, settle: f64) -> Result<(), String> {
 #[derive(Args, Debug)]
 #[command(allow_negative_numbers = true)]
 struct CommissionArgs {
-    /// Rig preset to simulate (paper-like or harsh).
-    #[arg(long, value_enum, default_value_t = RigPreset::PaperLike)]
-    rig: RigPreset,
-    /// A two-axis rig file to simulate instead of the preset (the "real"
-    /// rig; the commissioning sees it only through measure / apply).
-    #[arg(long, value_name = "FILE", conflicts_with = "rig")]
-    rig_file: Option<PathBuf>,
-    /// Seed of the simulated sensor noise.
-    #[arg(long, default_value_t = 1, value_parser = parse_seed)]
-    seed: u64,
-    /// Measurement delay of the simulated rig, periods (0..=8).
-    #[arg(long, default_value_t = 0)]
-    delay: usize,
+    #[command(flatten)]
+    sim: SimulatedRigArgs,
     /// Rigs drawn from the family around the identified one.
     #[arg(long, default_value_t = 4)]
     draws: usize,
@@ -401,11 +398,11 @@ struct CommissionArgs {
 /// file) and its label; refused by name: other axis counts and rigs
 /// without a valve to identify.
 fn identifiable_rig(
-    rig: RigPreset,
-    rig_file: Option<&std::path::Path>,
+    sim: &SimulatedRigArgs,
     what: &str,
 ) -> Result<(pneu_model::RigConfig<f64, 2>, String), String> {
-    let (cfg, label) = match rig_file {
+    let rig = sim.rig;
+    let (cfg, label) = match sim.rig_file.as_deref() {
         Some(f) => match pneu::files::load_rig(f)? {
             RigSpec::Two(cfg, _) => (*cfg, f.display().to_string()),
             RigSpec::Preset(p) => (p.config_n::<2>(1e-3), p.label().to_string()),
@@ -429,7 +426,7 @@ fn identifiable_rig(
 
 fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
     use pneu::commission::{commission, CommissionOptions};
-    let (cfg, label) = identifiable_rig(a.rig, a.rig_file.as_deref(), "commission")?;
+    let (cfg, label) = identifiable_rig(&a.sim, "commission")?;
     let opts = CommissionOptions {
         draws: a.draws,
         family_seed: a.family_seed,
@@ -439,10 +436,11 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
         iterations: a.iterations,
         ..CommissionOptions::default()
     };
-    let mut io = pneu::axis_io::SimulatedRig::new(cfg, a.seed, a.delay)?;
+    let (seed, delay) = (a.sim.seed, a.sim.delay);
+    let mut io = pneu::axis_io::SimulatedRig::new(cfg, seed, delay)?;
     eprintln!(
         "pneu commission: rig {label} (noise seed {}, measurement delay {} periods): identify, family of {} draws, tune {} iterations",
-        a.seed, a.delay, a.draws, a.iterations
+        seed, delay, a.draws, a.iterations
     );
     let r = commission(&mut io, &cfg, &opts)?;
     if let Some(path) = &a.output {
@@ -455,7 +453,7 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
     if a.json {
         let mut doc = r.json();
         doc["rig"] = label.into();
-        doc["seed"] = a.seed.into();
+        doc["seed"] = seed.into();
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
@@ -468,7 +466,7 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
 
 fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
     use pneu::identify::{identify_simulated, report_json, report_table, IdentifyOptions};
-    let (cfg, label) = identifiable_rig(a.rig, a.rig_file.as_deref(), "identify")?;
+    let (cfg, label) = identifiable_rig(&a.sim, "identify")?;
     if cfg.sensors.pressure_noise == 0.0 && cfg.sensors.position_noise == 0.0 {
         eprintln!(
             "pneu identify: {label} has perfect sensors: the standard errors are floors only"
@@ -479,9 +477,10 @@ fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
         max_offset: a.max_offset,
         ..IdentifyOptions::default()
     };
-    let r = identify_simulated(&cfg, a.seed, a.delay, !a.no_supply_sensor, &options)
+    let (seed, delay) = (a.sim.seed, a.sim.delay);
+    let r = identify_simulated(&cfg, seed, delay, !a.no_supply_sensor, &options)
         .map_err(|e| e.to_string())?;
-    let truth = Some((&cfg, a.delay));
+    let truth = Some((&cfg, delay));
     if let Some(path) = &a.output {
         let id = r.to_rig_config(&cfg)?;
         let spec = RigSpec::Two(Box::new(id), "identified".into());
@@ -490,7 +489,7 @@ fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
     if a.json {
         let mut doc = report_json(&r, &cfg, truth);
         doc["rig"] = label.clone().into();
-        doc["seed"] = a.seed.into();
+        doc["seed"] = seed.into();
         println!(
             "{}",
             serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?
@@ -498,7 +497,7 @@ fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
     } else {
         println!(
             "pneu identify: rig {label}, noise seed {}, measurement delay {} periods",
-            a.seed, a.delay
+            seed, delay
         );
         print!("{}", report_table(&r, truth));
     }
