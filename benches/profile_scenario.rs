@@ -11,8 +11,16 @@
 //!
 //! Under `cargo bench` it runs once (about 0.1 s) unless a filter is given
 //! that does not name it.
+//!
+//! Modes `ctrl64` / `ctrl32` profile the controller alone: the 2000
+//! recorded periods of the `controller` bench replayed through
+//! `Controller::update` (f64 / f32), from a fresh controller each time,
+//! 10 times or as often as a numeric argument says.
 
 use std::time::Instant;
+
+#[allow(dead_code)]
+mod common;
 
 use diarc::trajectory::Trajectory;
 use diarc::Controller;
@@ -29,7 +37,7 @@ fn main() {
         .map(String::as_str)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    let modes = ["diarc", "pid", "bare"];
+    let modes = ["diarc", "pid", "bare", "ctrl64", "ctrl32"];
     let mode = words
         .iter()
         .copied()
@@ -38,13 +46,19 @@ fn main() {
     // `cargo bench -- FILTER`: FILTER reaches every bench binary.
     let filtered_out = words
         .iter()
-        .any(|w| !modes.contains(w) && !NAME.contains(w));
+        .any(|w| !modes.contains(w) && !NAME.contains(w) && w.parse::<usize>().is_err());
     if filtered_out {
         return;
     }
+    let repeats = words
+        .iter()
+        .find_map(|w| w.parse::<usize>().ok())
+        .unwrap_or(10);
     let sc = Scenario::preset("sine-0.25").expect("sine-0.25 is a preset");
     let start = Instant::now();
     let summary = match mode {
+        "ctrl64" => replay(&common::record_diarc::<f64, 2>(), repeats),
+        "ctrl32" => replay(&common::to_f32(&common::record_diarc::<f64, 2>()), repeats),
         "bare" => {
             // The engine's closed loop without the record and the metrics.
             let opts = RunOptions::new(sc.clone(), ControllerKind::Diarc);
@@ -76,4 +90,21 @@ fn main() {
         "{NAME}: sine-0.25, paper-like, {mode}: {:.3} ms ({summary})",
         dt.as_secs_f64() * 1e3
     );
+}
+
+/// Replays `rec` `repeats` times through a fresh `Controller::update`; the
+/// sum of the commands keeps the work observable.
+fn replay<T: nalgebra::RealField + Copy>(rec: &common::Recording<T, 2>, repeats: usize) -> String {
+    let mut sum = T::zero();
+    for _ in 0..repeats {
+        let mut ctrl = Controller::<T, 2>::paper().expect("paper configuration is valid");
+        for k in 0..rec.len() {
+            let out = ctrl.update(
+                std::hint::black_box(&rec.measurements[k]),
+                &rec.references[k],
+            );
+            sum += out.u[0] + out.u[1];
+        }
+    }
+    format!("{} periods, sum of commands {sum:?}", repeats * rec.len())
 }

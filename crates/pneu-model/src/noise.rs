@@ -40,7 +40,10 @@ impl Noise {
         let u2 = self.uniform();
         let radius = ComplexField::sqrt(-2.0 * ComplexField::ln(u1));
         let angle = 2.0 * core::f64::consts::PI * u2;
-        self.spare = Some(radius * ComplexField::sin(angle));
-        radius * ComplexField::cos(angle)
+        // sin and cos from one argument reduction: the same bits as the
+        // two calls (libm's sincos takes their branches).
+        let (sin, cos) = ComplexField::sin_cos(angle);
+        self.spare = Some(radius * sin);
+        radius * cos
     }
 }

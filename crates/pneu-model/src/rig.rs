@@ -519,10 +519,19 @@ impl<T: RealField + Copy> SpoolStep<T> {
     }
 }
 
+/// Buckets of [`FastMap`]'s segment index.
+const MAP_BUCKETS: usize = 64;
+
 /// The valve map of one axis (already scaled by its gain) with the
 /// slope of every segment precomputed: a lookup without a division (the
 /// rig looks the map up four times per sub-step). The same map as
 /// [`ValveMap::area`] / [`ValveMap::port_areas`] to rounding.
+///
+/// The segment is found from a table over equal buckets of the offset
+/// (`bucket_start`, at most as wide as the narrowest segment where the
+/// 64 buckets allow it): the bucket gives a first segment that is never
+/// past the right one, and comparisons with the next points move it on
+/// (usually none or one).
 #[derive(Copy, Clone, Debug, PartialEq)]
 struct FastMap<T> {
     offsets: [T; MAX_POINTS],
@@ -530,6 +539,10 @@ struct FastMap<T> {
     slopes: [T; MAX_POINTS],
     len: usize,
     centre: T,
+    /// 1 / bucket width.
+    inv_bucket: T,
+    /// Per bucket b: a segment index at most that of any offset in it.
+    bucket_start: [u8; MAP_BUCKETS],
 }
 
 impl<T: RealField + Copy> FastMap<T> {
@@ -540,6 +553,8 @@ impl<T: RealField + Copy> FastMap<T> {
             slopes: [T::zero(); MAX_POINTS],
             len: map.offsets().len(),
             centre: map.centre,
+            inv_bucket: T::zero(),
+            bucket_start: [1; MAP_BUCKETS],
         };
         f.offsets[..f.len].copy_from_slice(map.offsets());
         f.areas[..f.len].copy_from_slice(map.areas());
@@ -547,18 +562,41 @@ impl<T: RealField + Copy> FastMap<T> {
             // Offsets increase strictly (validated): no division by zero.
             f.slopes[k] = (f.areas[k] - f.areas[k - 1]) / (f.offsets[k] - f.offsets[k - 1]);
         }
+        let to_f64 = |v: T| nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN);
+        let offsets: [f64; MAX_POINTS] = core::array::from_fn(|k| to_f64(f.offsets[k]));
+        let last = f.len - 1;
+        let narrowest = (1..f.len)
+            .map(|k| offsets[k] - offsets[k - 1])
+            .fold(f64::INFINITY, f64::min);
+        let width = narrowest.max(offsets[last] / (MAP_BUCKETS - 1) as f64);
+        if width.is_finite() && width > 0.0 {
+            f.inv_bucket = c(1.0 / width);
+            // The segment index (as `area` counts it) at the bucket's lower
+            // edge less half a bucket: never past that of an offset whose
+            // product with `inv_bucket` rounds into the bucket.
+            for (b, start) in f.bucket_start.iter_mut().enumerate() {
+                let edge = (b as f64 - 1.5) * width;
+                let below = offsets[1..last].iter().filter(|&&p| p < edge).count();
+                *start = (1 + below).min(last) as u8;
+            }
+        }
         f
     }
 
-    /// `ValveMap::area`. The segment is found by counting the points below
-    /// the offset (no data-dependent branch: the spool sweeps the table).
+    /// `ValveMap::area`: the segment k is the first with `o <= offsets[k]`
+    /// (or the last), found from the bucket of `o`.
     #[inline]
     fn area(&self, offset: T) -> T {
         let last = self.len - 1;
         let o = clamp(offset.abs(), T::zero(), self.offsets[last]);
-        let mut k = 1usize;
-        for &p in self.offsets[1..last].iter() {
-            k += usize::from(o > p);
+        // The bucket in f32 (a hardware conversion on the M4F too; its
+        // rounding is far below the half bucket `bucket_start` allows).
+        // `as` saturates (NaN -> 0); the index is clamped into the table.
+        let scaled = nalgebra::try_convert::<T, f32>(o * self.inv_bucket).unwrap_or(0.0);
+        let bucket = (scaled as usize).min(MAP_BUCKETS - 1);
+        let mut k = usize::from(self.bucket_start[bucket]).max(1).min(last);
+        while k < last && o > self.offsets[k] {
+            k += 1;
         }
         self.areas[k - 1] + self.slopes[k] * (o - self.offsets[k - 1])
     }
@@ -1509,5 +1547,78 @@ impl<T: RealField + Copy, const N: usize> Rig<T, N> {
                 wn * wn * (u - s[SPOOL]) - c::<T>(2.0) * axis.valve_damping * wn * s[SPOOL_RATE];
         }
         d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::{vec, vec::Vec};
+
+    /// The segment index by counting the points below the offset (the
+    /// lookup before the bucket table).
+    fn counted<T: RealField + Copy>(f: &FastMap<T>, offset: T) -> T {
+        let last = f.len - 1;
+        let o = clamp(offset.abs(), T::zero(), f.offsets[last]);
+        let mut k = 1usize;
+        for &p in f.offsets[1..last].iter() {
+            k += usize::from(o > p);
+        }
+        f.areas[k - 1] + f.slopes[k] * (o - f.offsets[k - 1])
+    }
+
+    fn tables<T: RealField + Copy>() -> Vec<ValveMap<T>> {
+        let v = |x: &[f64]| x.iter().map(|&x| c::<T>(x)).collect::<Vec<T>>();
+        let (lo, hi) = (T::zero(), c(10.0));
+        let mut out = vec![ValveMap::paper()];
+        // Narrow segments (more than the 64 buckets can separate), a
+        // two-point table, and the full 16 points.
+        let narrow = v(&[0.0, 1e-3, 2e-3, 0.5, 0.5001, 3.0, 5.0]);
+        let narrow_a = v(&[0.0, 1e-9, 2e-9, 1e-7, 2e-7, 3e-6, 5e-6]);
+        let two = v(&[0.0, 5.0]);
+        let two_a = v(&[1e-9, 5e-6]);
+        let full: Vec<f64> = (0..MAX_POINTS).map(|k| 0.3 * k as f64).collect();
+        let full_a: Vec<f64> = (0..MAX_POINTS).map(|k| 1e-7 * (k * k) as f64).collect();
+        for (o, a) in [(narrow, narrow_a), (two, two_a), (v(&full), v(&full_a))] {
+            if let Ok(m) = ValveMap::new(&o, &a, c(5.0), lo, hi) {
+                out.push(m);
+            }
+        }
+        assert_eq!(out.len(), 4, "every table is valid");
+        out
+    }
+
+    fn bucket_lookup_is_the_counted_lookup<T: RealField + Copy>() {
+        for map in tables::<T>() {
+            let f = FastMap::new(&map);
+            let full = f.offsets[f.len - 1];
+            // A fine sweep past both ends, every point and its neighbours.
+            let mut probes: Vec<T> = (0..=20_000)
+                .map(|k| full * c::<T>(-1.2 + 2.4 * k as f64 / 20_000.0))
+                .collect();
+            for &p in &f.offsets[..f.len] {
+                let d = p * c::<T>(1e-6) + c::<T>(1e-12);
+                probes.extend([p, p - d, p + d, -p]);
+            }
+            probes.push(T::zero() / T::zero());
+            for o in probes {
+                let (a, b) = (f.area(o), counted(&f, o));
+                assert!(
+                    a == b || (a.partial_cmp(&a).is_none() && b.partial_cmp(&b).is_none()),
+                    "offset {o:?}: {a:?} vs {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn bucket_lookup_is_the_counted_lookup_f64() {
+        bucket_lookup_is_the_counted_lookup::<f64>();
+    }
+
+    #[test]
+    fn bucket_lookup_is_the_counted_lookup_f32() {
+        bucket_lookup_is_the_counted_lookup::<f32>();
     }
 }
