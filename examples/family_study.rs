@@ -49,9 +49,13 @@ fn worst(v: &[f64]) -> f64 {
 }
 
 /// Commission `truth` (with `delay`) through its interface; the gains.
-fn commissioned(truth: &RigConfig<f64, 2>, delay: usize, opts: &CommissionOptions) -> DiarcConfig<f64, 2> {
-    let run = SimulatedRig::new(*truth, 3, delay)
-        .and_then(|mut io| commission(&mut io, truth, opts));
+fn commissioned(
+    truth: &RigConfig<f64, 2>,
+    delay: usize,
+    opts: &CommissionOptions,
+) -> DiarcConfig<f64, 2> {
+    let run =
+        SimulatedRig::new(*truth, 3, delay).and_then(|mut io| commission(&mut io, truth, opts));
     match run {
         Ok(r) => r.tune.config,
         Err(e) => {
@@ -99,8 +103,10 @@ fn nominal_table(entries: &[Entry]) {
         let fig = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
         println!(
             "| {name} | *paper's figures* | {} | {} | {} | {} | {} | | | | |",
-            p.l2_e.map_or("-".into(), |v| format!("{:.2}/{:.2}", v[0], v[1])),
-            p.max_e.map_or("-".into(), |v| format!("{:.2}/{:.2}", v[0], v[1])),
+            p.l2_e
+                .map_or("-".into(), |v| format!("{:.2}/{:.2}", v[0], v[1])),
+            p.max_e
+                .map_or("-".into(), |v| format!("{:.2}/{:.2}", v[0], v[1])),
             fig(p.l2_sigma),
             fig(p.max_sigma),
             fig(p.end_of_dwell_sigma),
@@ -216,7 +222,10 @@ fn family_summary(label: &str, rows: &[DrawRow]) {
         .iter()
         .filter(|r| r.iter().any(|c| c.is_some_and(|c| c.2 >= 0.15)))
         .count();
-    let diverged: usize = rows.iter().map(|r| r.iter().filter(|c| c.is_none()).count()).sum();
+    let diverged: usize = rows
+        .iter()
+        .map(|r| r.iter().filter(|c| c.is_none()).count())
+        .sum();
     let all: Vec<(f64, f64, f64, f64, bool)> = rows.iter().flatten().flatten().copied().collect();
     let l2s: Vec<f64> = all.iter().map(|c| c.1).collect();
     let lim: Vec<f64> = all.iter().map(|c| 100.0 * c.2).collect();
@@ -283,13 +292,18 @@ fn main() {
         }
         let rows = family_runs(&|k| ControllerSpec::diarc(gains[k as usize]));
         family_summary(
-            &format!("commissioned ({} iterations, {} draws)", opts.iterations, opts.draws),
+            &format!(
+                "commissioned ({} iterations, {} draws)",
+                opts.iterations, opts.draws
+            ),
             &rows,
         );
         per.push(("commissioned".into(), rows));
     }
 
-    println!("\n### Per draw: L2[sigma] mm / at limit % on sine-0.25, sine-0.5, multisine (* = meets)\n");
+    println!(
+        "\n### Per draw: L2[sigma] mm / at limit % on sine-0.25, sine-0.5, multisine (* = meets)\n"
+    );
     let mut head = "| draw | valve Hz (damping) | delay | mass kg | Coulomb N |".to_string();
     let mut rule = "|---|---|---|---|---|".to_string();
     for (label, _) in &per {
@@ -320,7 +334,12 @@ fn main() {
             let cells: Vec<String> = rows[k as usize]
                 .iter()
                 .map(|c| match c {
-                    Some(c) => format!("{:.2}/{:.0}{}", c.1, 100.0 * c.2, if c.4 { "*" } else { "" }),
+                    Some(c) => format!(
+                        "{:.2}/{:.0}{}",
+                        c.1,
+                        100.0 * c.2,
+                        if c.4 { "*" } else { "" }
+                    ),
                     None => "diverged".into(),
                 })
                 .collect();
