@@ -19,7 +19,6 @@
 
 use std::time::Instant;
 
-#[allow(dead_code)]
 mod common;
 
 use diarc::trajectory::Trajectory;

@@ -99,7 +99,7 @@ fn nominal_table(entries: &[Entry]) {
         let Some(sc) = Scenario::preset(name) else {
             continue;
         };
-        let p = sc.paper.clone();
+        let p = sc.paper;
         let fig = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
         println!(
             "| {name} | *paper's figures* | {} | {} | {} | {} | {} | | | | |",
