@@ -23,7 +23,7 @@
 
 use crate::axis_io::AxisIo;
 use crate::identify::{identify, IdentifiedRig, IdentifyOptions};
-use crate::tune::{tune, Aggregate, FamilyRig, TuneOptions, TuneReport, Weights};
+use crate::tune::{tune_with, Aggregate, FamilyRig, Hooks, TuneOptions, TuneReport, Weights};
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
@@ -194,6 +194,20 @@ pub struct CommissionReport {
     pub tune: TuneReport,
 }
 
+impl CommissionOptions {
+    /// Check the options of the family (the identification's and the
+    /// tuner's are checked where they are used). Errors name the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.widen.is_finite() && self.widen >= 0.0) {
+            return Err(format!("widen: must be >= 0, got {}", self.widen));
+        }
+        if !(self.floor.is_finite() && (0.0..=0.5).contains(&self.floor)) {
+            return Err(format!("floor: must be in [0, 0.5], got {}", self.floor));
+        }
+        Ok(())
+    }
+}
+
 /// Commission a rig (see the module docs) through `io`, with `datasheet`
 /// for what the identification does not estimate (geometry, gas, valve
 /// table shape, sensors).
@@ -202,13 +216,22 @@ pub fn commission<IO: AxisIo<2> + ?Sized>(
     datasheet: &RigConfig<f64, 2>,
     opts: &CommissionOptions,
 ) -> Result<CommissionReport, String> {
-    if !(opts.widen.is_finite() && opts.widen >= 0.0) {
-        return Err(format!("widen: must be >= 0, got {}", opts.widen));
-    }
-    if !(opts.floor.is_finite() && (0.0..=0.5).contains(&opts.floor)) {
-        return Err(format!("floor: must be in [0, 0.5], got {}", opts.floor));
-    }
+    opts.validate()?;
     let identified = identify(io, datasheet, &opts.identify).map_err(|e| e.to_string())?;
+    commission_identified(identified, datasheet, opts, &Hooks::default())
+}
+
+/// Steps 2 and 3 of [`commission`] on a rig already identified (e.g. by a
+/// caller that drives the rig itself): the family around `identified` and
+/// the tuning, with [`Hooks`] (progress, cancellation, and where the
+/// tuner's runs are evaluated) passed to [`crate::tune::tune_with`].
+pub fn commission_identified(
+    identified: IdentifiedRig,
+    datasheet: &RigConfig<f64, 2>,
+    opts: &CommissionOptions,
+    hooks: &Hooks,
+) -> Result<CommissionReport, String> {
+    opts.validate()?;
     let family = UncertainFamily::around(&identified, datasheet, opts.widen, opts.floor)?;
     let mut rigs = vec![FamilyRig {
         config: family.centre,
@@ -242,13 +265,44 @@ pub fn commission<IO: AxisIo<2> + ?Sized>(
     for r in t.family.iter_mut() {
         r.delay = r.delay.saturating_sub(identified.dead_time());
     }
-    let report = tune(&t)?;
+    let report = tune_with(&t, hooks)?;
     Ok(CommissionReport {
         identified,
         family,
         rigs,
         tune: report,
     })
+}
+
+/// The predicted metrics of the tuned configuration on one rig of the
+/// family: the means over that rig's runs (scenarios x noise seeds) that
+/// completed.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PredictedRig {
+    /// 0: the identified rig, k: draw k - 1.
+    pub rig: usize,
+    /// Its measurement delay, periods.
+    pub delay: usize,
+    /// Its objective (the mean score of its runs).
+    pub objective: f64,
+    /// Runs on it, and how many completed (the means are over those).
+    pub runs: usize,
+    /// Runs that completed.
+    pub completed: usize,
+    /// Mean of `L2[e1]`, `L2[e2]`, mm.
+    pub l2_e: f64,
+    /// `L2[sigma]`, mm.
+    pub l2_sigma: f64,
+    /// The largest max|sigma| of the runs, mm.
+    pub max_sigma: f64,
+    /// Fraction of periods with a valve command at a limit.
+    pub at_limit_fraction: f64,
+    /// Mean |u(k) - u(k-1)|, V.
+    pub mean_abs_du: f64,
+    /// Air use, g/s.
+    pub air_g_per_s: f64,
+    /// Time in a limit cycle, s.
+    pub limit_cycle_s: f64,
 }
 
 impl CommissionReport {
@@ -296,6 +350,45 @@ impl CommissionReport {
         out
     }
 
+    /// The predicted metrics on every rig of the family (0: the identified
+    /// rig, then the draws), from the tuner's runs of the chosen gains.
+    pub fn predicted(&self) -> Vec<PredictedRig> {
+        let runs = &self.tune.runs;
+        self.rigs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let mine: Vec<_> = runs.iter().filter(|s| s.rig == i).collect();
+                let done: Vec<_> = mine.iter().filter_map(|s| s.metrics.as_ref()).collect();
+                let mean = |f: &dyn Fn(&crate::metrics::Metrics) -> f64| {
+                    if done.is_empty() {
+                        f64::NAN
+                    } else {
+                        done.iter().map(|m| f(m)).sum::<f64>() / done.len() as f64
+                    }
+                };
+                PredictedRig {
+                    rig: i,
+                    delay: r.delay,
+                    objective: self.tune.per_rig.get(i).copied().unwrap_or(f64::NAN),
+                    runs: mine.len(),
+                    completed: done.len(),
+                    l2_e: mean(&|m| m.l2_e.iter().sum::<f64>() / m.l2_e.len().max(1) as f64),
+                    l2_sigma: mean(&|m| m.l2_sigma),
+                    max_sigma: if done.is_empty() {
+                        f64::NAN
+                    } else {
+                        done.iter().map(|m| m.max_sigma).fold(0.0, f64::max)
+                    },
+                    at_limit_fraction: mean(&|m| m.valve.at_limit_fraction),
+                    mean_abs_du: mean(&|m| m.valve.mean_abs_du),
+                    air_g_per_s: mean(&|m| m.valve.air_g_per_s),
+                    limit_cycle_s: mean(&|m| m.limit_cycle_s),
+                }
+            })
+            .collect()
+    }
+
     /// The report as JSON (schema `pneu.commission/1`).
     pub fn json(&self) -> serde_json::Value {
         serde_json::json!({
@@ -308,6 +401,7 @@ impl CommissionReport {
                 "delay": [self.family.delay.0, self.family.delay.1],
             },
             "rig_delays": self.rigs.iter().map(|r| r.delay).collect::<Vec<_>>(),
+            "predicted": self.predicted(),
             "tune": self.tune.json(),
         })
     }

@@ -245,18 +245,18 @@ fn map_config(name: &str) -> PyResult<MapConfig> {
         })
 }
 
-/// Weights from None, a dict (accuracy, sync, valve, air, peak, du,
-/// limit_cycle), a string "acc,sync,valve,air[,peak[,du[,cycle]]]" or a
-/// sequence of 4 to 7 numbers.
-fn extract_weights(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Weights> {
+/// Weights from None (`base`), a dict (accuracy, sync, valve, air, peak,
+/// du, limit_cycle; missing keys keep `base`'s), a string
+/// "acc,sync,valve,air[,peak[,du[,cycle]]]" or a sequence of 4 to 7 numbers.
+pub(crate) fn extract_weights(obj: Option<&Bound<'_, PyAny>>, base: Weights) -> PyResult<Weights> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
-        return Ok(Weights::default());
+        return Ok(base);
     };
     if let Ok(s) = obj.extract::<String>() {
         return Weights::parse(&s).map_err(value_error);
     }
     if let Ok(d) = obj.cast::<PyDict>() {
-        let mut w = Weights::default();
+        let mut w = base;
         for (k, v) in d.iter() {
             let k: String = k
                 .extract()
@@ -378,7 +378,7 @@ pub fn tune<'py>(
             })
             .collect::<PyResult<_>>()?;
     }
-    opts.weights = extract_weights(weights)?;
+    opts.weights = extract_weights(weights, Weights::default())?;
     opts.aggregate = pneu::tune::Aggregate::parse(aggregate).map_err(value_error)?;
     for (i, f) in family.unwrap_or_default().iter().enumerate() {
         let (rig, delay) = match f.extract::<(Bound<'py, PyAny>, usize)>() {

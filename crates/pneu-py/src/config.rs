@@ -1081,7 +1081,7 @@ macro_rules! config_class {
     };
 }
 
-fn diarc_preset(name: &str) -> PyResult<DiarcCfg> {
+pub(crate) fn diarc_preset(name: &str) -> PyResult<DiarcCfg> {
     match name {
         // The extended controller's inner law: the paper's gains (its options
         // beyond the paper, compensation_velocity and estimation_min_speed,

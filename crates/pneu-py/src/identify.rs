@@ -147,6 +147,18 @@ pub struct PyIdentifyResult {
     truth: Option<(RigConfig<f64, 2>, usize)>,
 }
 
+impl PyIdentifyResult {
+    /// The identification.
+    pub(crate) fn identified(&self) -> &IdentifiedRig {
+        &self.inner
+    }
+
+    /// The datasheet it was made with.
+    pub(crate) fn datasheet(&self) -> RigConfig<f64, 2> {
+        self.datasheet
+    }
+}
+
 #[pymethods]
 impl PyIdentifyResult {
     /// Per axis.
@@ -303,14 +315,51 @@ pub fn identify(
     window: f64,
     max_offset: f64,
 ) -> PyResult<PyIdentifyResult> {
-    let cfg = match rig {
-        Some(r) if !r.is_none() => extract_rig_config(r)?.0,
-        _ => RigConfig::paper_like(),
+    let rig = RigArgs {
+        rig,
+        seed,
+        delay,
+        supply_sensor,
+        measure,
+        apply,
     };
     let options = IdentifyOptions {
         window,
         max_offset,
         ..IdentifyOptions::default()
+    };
+    identify_rig(py, &rig, &options)
+}
+
+/// The arguments of `pneu.identify` (and `pneu.commission`) that say which
+/// rig is identified: the simulated one or one driven by callbacks.
+pub(crate) struct RigArgs<'a, 'py> {
+    pub rig: Option<&'a Bound<'py, PyAny>>,
+    pub seed: Option<&'a Bound<'py, PyAny>>,
+    pub delay: usize,
+    pub supply_sensor: bool,
+    pub measure: Option<&'a Bound<'py, PyAny>>,
+    pub apply: Option<&'a Bound<'py, PyAny>>,
+}
+
+/// Identify the rig `args` names with `options` (see [`identify`]).
+pub(crate) fn identify_rig(
+    py: Python<'_>,
+    args: &RigArgs<'_, '_>,
+    options: &IdentifyOptions,
+) -> PyResult<PyIdentifyResult> {
+    let RigArgs {
+        rig,
+        seed,
+        delay,
+        supply_sensor,
+        measure,
+        apply,
+    } = *args;
+    let options = *options;
+    let cfg = match rig {
+        Some(r) if !r.is_none() => extract_rig_config(r)?.0,
+        _ => RigConfig::paper_like(),
     };
     match (measure, apply) {
         (Some(m), Some(a)) => {

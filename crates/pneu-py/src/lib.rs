@@ -15,12 +15,15 @@
 //! * [`analysis`]: `tune` (the gain tuner) and `robustness_map` (valve
 //!   frequency x friction maps), without the GIL;
 //! * [`identify`]: `identify` (plumbing check and identification, on the
-//!   simulated rig or through `measure`/`apply` callbacks), `IdentifyResult`.
+//!   simulated rig or through `measure`/`apply` callbacks), `IdentifyResult`;
+//! * [`commission`]: `commission` (identification, family, tuning) and
+//!   `CommissionResult`.
 
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
 pub mod analysis;
+pub mod commission;
 pub mod config;
 pub mod controller;
 pub mod convert;
@@ -55,6 +58,7 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analysis::tune, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::robustness_map, m)?)?;
     identify::register(m)?;
+    commission::register(m)?;
     m.add("MAP_CONFIGS", PyList::new(m.py(), analysis::MAP_CONFIGS)?)?;
     let (kinds, rigs) = sim::names(m.py())?;
     m.add("CONTROLLERS", kinds)?;

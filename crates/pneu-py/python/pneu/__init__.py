@@ -37,6 +37,12 @@ through ``measure()`` / ``apply(u)`` callbacks)::
     idr.axes[0].valve_frequency.value, idr.axes[0].mass.sigma
     idr.to_rig_config(), idr.to_dict()
 
+Commissioning: identify, a family of rigs around the identification, gains
+tuned for that family (``pneu commission``)::
+
+    com = pneu.commission(rig=pneu.RigConfig("harsh"), seed=3, iterations=20)
+    com.config, com.predicted, print(com.report)   # DiarcConfig, per-rig rows
+
 The same maps on a Dask cluster: ``pneu.cluster.map_sweep(client, ...)``.
 
 Figures of the paper: ``pneu.plot`` (needs matplotlib) and
@@ -52,6 +58,7 @@ from ._pneu import (
     RIG_PRESETS,
     RUST_VERSION,
     AxisIdentification,
+    CommissionResult,
     ConfigSection,
     Controller,
     DiarcConfig,
@@ -66,6 +73,7 @@ from ._pneu import (
     RunResult,
     Scenario,
     Trajectory,
+    commission,
     identify,
     load_controller_config,
     paper_figures,
@@ -111,6 +119,7 @@ __all__ = [
     "RIG_PRESETS",
     "RUST_VERSION",
     "AxisIdentification",
+    "CommissionResult",
     "ConfigSection",
     "Controller",
     "DiarcConfig",
@@ -126,6 +135,7 @@ __all__ = [
     "Scenario",
     "Trajectory",
     "__version__",
+    "commission",
     "identify",
     "load_controller_config",
     "paper_figures",

@@ -1,6 +1,7 @@
 """Conversions of a :class:`pneu.RunResult` to pandas, xarray and
 python-control (behind ``RunResult.to_pandas``, ``to_xarray`` and
-``to_control``). Each library is imported only when its method is called.
+``to_control``), and of a :class:`pneu.CommissionResult`'s predicted
+metrics to pandas (``CommissionResult.to_pandas``). Each library is imported only when its method is called.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Tuple
 import numpy as np
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ._pneu import RunResult
+    from ._pneu import CommissionResult, RunResult
 
 #: theta1's parameters: column suffix, long name, unit.
 THETA1: Tuple[Tuple[str, str, str], ...] = (
@@ -30,14 +31,14 @@ PER_AXIS = (
 )
 
 
-def _need(module: str, method: str, pip: str) -> Any:
+def _need(module: str, method: str, pip: str, owner: str = "RunResult") -> Any:
     import importlib
 
     try:
         return importlib.import_module(module)
     except ImportError as e:
         raise ImportError(
-            f"RunResult.{method}() needs {pip}: pip install {pip}"
+            f"{owner}.{method}() needs {pip}: pip install {pip}"
         ) from e
 
 
@@ -94,6 +95,15 @@ def to_pandas(result: "RunResult") -> Any:
     df.attrs["units"] = {"t [s]": "s", **col_units}
     df.attrs.update(_meta(result))
     df.attrs["metrics"] = result.metrics()
+    return df
+
+
+def commission_to_pandas(result: "CommissionResult") -> Any:
+    """``CommissionResult.predicted`` as a DataFrame indexed by rig."""
+    pd = _need("pandas", "to_pandas", "pandas", "CommissionResult")
+    df = pd.DataFrame(result.predicted).set_index("rig")
+    df.attrs["family"] = result.family["description"]
+    df.attrs["objective"] = result.objective
     return df
 
 

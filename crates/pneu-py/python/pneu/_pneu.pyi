@@ -3,13 +3,14 @@
 # public name here exists at run time and vice versa.
 
 from os import PathLike
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union, final
+from typing import Any, Callable, Dict, List, Literal, Mapping, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 from typing_extensions import Self, disjoint_base
 
 from .types import (
+    CommissionFamily,
     ControllerName,
     Diagnostics,
     DiarcPreset,
@@ -18,6 +19,7 @@ from .types import (
     MapConfigName,
     Metrics,
     PidPreset,
+    PredictedRig,
     RigName,
     ScenarioName,
 )
@@ -819,3 +821,60 @@ def identify(
     ``supply_sensor``; GIL released) or a real rig through ``measure()`` /
     ``apply(u)`` callbacks (``rig`` is then the datasheet). Raises
     PlumbingError on a miswired rig, ValueError on bad options."""
+
+@final
+class CommissionResult:
+    """The result of pneu.commission: the identification, the family, the
+    commissioned configuration and its predicted metrics on every rig."""
+
+    @property
+    def identified(self) -> IdentifyResult: ...
+    @property
+    def family(self) -> CommissionFamily: ...
+    @property
+    def config(self) -> DiarcConfig: ...
+    @property
+    def gains(self) -> Dict[str, float]: ...
+    @property
+    def objective(self) -> float: ...
+    @property
+    def start_objective(self) -> float: ...
+    @property
+    def rig_delays(self) -> List[int]: ...
+    @property
+    def predicted(self) -> List[PredictedRig]: ...
+    @property
+    def runs(self) -> List[Dict[str, Any]]: ...
+    @property
+    def report(self) -> str: ...
+    def to_dict(self) -> Dict[str, Any]: ...
+    def to_pandas(self) -> Any: ...
+
+def commission(
+    rig: Optional[RigLike] = None,
+    seed: Optional[int] = None,
+    *,
+    delay: int = 0,
+    supply_sensor: bool = True,
+    measure: Optional[Callable[[], MeasurementLike]] = None,
+    apply: Optional[Callable[[FloatArray], Any]] = None,
+    window: float = 0.05,
+    max_offset: float = 1.5,
+    widen: float = 3.0,
+    floor: float = 0.1,
+    draws: int = 4,
+    family_seed: int = 1,
+    aggregate: str = "cvar:0.3",
+    weights: Union[None, str, Sequence[float], Mapping[str, float]] = None,
+    iterations: int = 60,
+    start: Union[None, DiarcConfig, DiarcPreset, Literal["valve"]] = None,
+    tune_seed: int = 1,
+    progress: Union[None, bool, Callable[[int, int], Any]] = None,
+) -> CommissionResult:
+    """Commission a rig (pneu::commission): identify it as pneu.identify
+    does (simulated, or through measure() / apply(u)), build a family of
+    rigs around the identification (widen standard errors, at least floor,
+    draws rigs of seed family_seed) and tune the DIARC gains on it
+    (aggregate, weights, iterations, start, tune_seed; GIL released, Ctrl-C
+    raises KeyboardInterrupt). Defaults: those of `pneu commission`.
+    Raises PlumbingError on a miswired rig, ValueError naming a bad option."""

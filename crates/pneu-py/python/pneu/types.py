@@ -3,7 +3,7 @@
 ``Literal`` types of the accepted names (scenarios, controllers, rigs,
 guard settings, configuration presets) and ``TypedDict`` s of the dicts the
 API returns (``RunResult.metrics()``, ``Controller.diagnostics``,
-``Controller.estimates``). They exist at run time too, so they can be
+``Controller.estimates``, ``CommissionResult.family`` and ``.predicted``). They exist at run time too, so they can be
 imported::
 
     from pneu.types import Metrics, ScenarioName
@@ -20,7 +20,7 @@ keys than DIARC's.
 
 from __future__ import annotations
 
-from typing import Dict, List, Literal, Optional, TypedDict
+from typing import Any, Dict, List, Literal, Optional, Tuple, TypedDict
 
 import numpy as np
 import numpy.typing as npt
@@ -168,7 +168,51 @@ class Estimates(TypedDict):
     last_command: FloatArray
 
 
+class AxisSpread(TypedDict):
+    """``CommissionResult.family["axes"][i]``: relative half widths of the
+    family around the identified axis."""
+
+    valve_frequency: float
+    valve_damping: float
+    valve_gain: float
+    mass: float
+    coulomb: float
+    stiction: float
+
+
+class CommissionFamily(TypedDict):
+    """``CommissionResult.family``: the rigs the gains were tuned for
+    (``centre`` is a ``pneu.RigConfig``)."""
+
+    centre: Any
+    axes: List[AxisSpread]
+    supply: float
+    delay: Tuple[int, int]
+    description: str
+
+
+class PredictedRig(TypedDict):
+    """``CommissionResult.predicted[k]``: the commissioned configuration on
+    rig k of the family (0: the identified rig), means over its completed
+    runs (max_sigma: the largest), mm, V, g/s, s."""
+
+    rig: int
+    delay: int
+    objective: float
+    runs: int
+    completed: int
+    l2_e: float
+    l2_sigma: float
+    max_sigma: float
+    at_limit_fraction: float
+    mean_abs_du: float
+    air_g_per_s: float
+    limit_cycle_s: float
+
+
 __all__ = [
+    "AxisSpread",
+    "CommissionFamily",
     "ControllerName",
     "DiarcPreset",
     "Diagnostics",
@@ -181,6 +225,7 @@ __all__ = [
     "MeasurementFault",
     "Metrics",
     "PidPreset",
+    "PredictedRig",
     "RigName",
     "ScenarioName",
     "ValveActivity",

@@ -1,0 +1,243 @@
+//! `pneu.commission`: `pneu::commission` from Python. The identification
+//! runs as in `pneu.identify` (the simulated rig without the GIL, or a rig
+//! driven by `measure()` / `apply(u)` callbacks on the calling thread); the
+//! family and the tuning then run like `pneu.tune`, on a worker thread
+//! without the GIL, interruptible by Ctrl-C ([`crate::analysis::interruptible`]).
+
+use crate::analysis::{extract_weights, interruptible, Reporter};
+use crate::config::{diarc_preset, PyDiarcConfig, PyRigConfig};
+use crate::convert::{to_py, type_error, type_name, value_error};
+use crate::identify::{identify_rig, PyIdentifyResult, RigArgs};
+use pneu::commission::{commission_identified, CommissionOptions, CommissionReport};
+use pneu::identify::IdentifyOptions;
+use pneu::tune::Aggregate;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The result of `pneu.commission`.
+#[pyclass(module = "pneu._pneu", name = "CommissionResult", frozen)]
+pub struct PyCommissionResult {
+    report: CommissionReport,
+    identified: Py<PyIdentifyResult>,
+}
+
+#[pymethods]
+impl PyCommissionResult {
+    /// The identification (what `pneu.identify` returns).
+    #[getter]
+    fn identified(&self, py: Python<'_>) -> Py<PyIdentifyResult> {
+        self.identified.clone_ref(py)
+    }
+    /// The family of rigs the gains were tuned for: a dict with centre (the
+    /// identified rig, a `RigConfig`), axes (per axis the relative half
+    /// widths valve_frequency, valve_damping, valve_gain, mass, coulomb,
+    /// stiction), supply (relative half width), delay ((lowest, highest)
+    /// dead time, periods) and description.
+    #[getter]
+    fn family<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let f = &self.report.family;
+        let d = PyDict::new(py);
+        d.set_item("centre", PyRigConfig::new(f.centre))?;
+        d.set_item("axes", to_py(py, &f.axes)?)?;
+        d.set_item("supply", f.supply)?;
+        d.set_item("delay", f.delay)?;
+        d.set_item("description", self.report.tune.family_description())?;
+        Ok(d)
+    }
+    /// The commissioned controller configuration (the tuned gains).
+    #[getter]
+    fn config(&self) -> PyDiarcConfig {
+        PyDiarcConfig::new(self.report.tune.config)
+    }
+    /// The tuned gains (name -> value).
+    #[getter]
+    fn gains<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (p, v) in &self.report.tune.gains {
+            d.set_item(p.name(), *v)?;
+        }
+        Ok(d)
+    }
+    /// The tuner's objective of `config` (the aggregate over the rigs).
+    #[getter]
+    fn objective(&self) -> f64 {
+        self.report.tune.objective
+    }
+    /// The objective of the start configuration.
+    #[getter]
+    fn start_objective(&self) -> f64 {
+        self.report.tune.start_objective
+    }
+    /// The measurement delay of every rig tuned on (0: the identified
+    /// rig, then the draws), periods.
+    #[getter]
+    fn rig_delays(&self) -> Vec<usize> {
+        self.report.rigs.iter().map(|r| r.delay).collect()
+    }
+    /// The predicted metrics of `config`, one dict per rig of the family
+    /// (0: the identified rig, then the draws): rig, delay, objective, runs,
+    /// completed, and the means over its completed runs of l2_e, l2_sigma,
+    /// at_limit_fraction, mean_abs_du, air_g_per_s, limit_cycle_s (and the
+    /// largest max_sigma), mm, V, g/s, s.
+    #[getter]
+    fn predicted<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.report.predicted())
+    }
+    /// Every run of `config` the tuner made (rig, scenario, noise_seed,
+    /// outcome, metrics, score), as the `runs` of `pneu.tune`.
+    #[getter]
+    fn runs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.report.tune.runs)
+    }
+    /// The text report of `pneu commission`.
+    #[getter]
+    fn report(&self) -> String {
+        self.report.render()
+    }
+    /// Everything as plain Python values: the JSON document of `pneu
+    /// commission --json` (schema pneu.commission/1; the command adds the
+    /// simulated rig's name and seed).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        to_py(py, &self.report.json())
+    }
+    /// `predicted` as a pandas DataFrame indexed by rig (needs pandas).
+    fn to_pandas<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
+        slf.py()
+            .import("pneu._frames")?
+            .getattr("commission_to_pandas")?
+            .call1((slf,))
+    }
+    fn __repr__(&self) -> String {
+        let t = &self.report.tune;
+        format!(
+            "CommissionResult(rigs={}, objective={:.5}, start_objective={:.5}, evaluations={})",
+            self.report.rigs.len(),
+            t.objective,
+            t.start_objective,
+            t.evaluations
+        )
+    }
+}
+
+/// Where the tuner starts: None (the default of `CommissionOptions`), a
+/// `DiarcConfig`, a preset name or "valve".
+fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<diarc::DiarcConfig<f64, 2>>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(CommissionOptions::default().start);
+    };
+    if let Ok(c) = obj.cast::<PyDiarcConfig>() {
+        return Ok(Some(c.borrow().inner));
+    }
+    if let Ok(s) = obj.extract::<String>() {
+        if s == "valve" {
+            return Ok(None);
+        }
+        return diarc_preset(&s)
+            .map(Some)
+            .map_err(|e| value_error(format!("start: {e}")));
+    }
+    Err(type_error(format!(
+        "start: expected None, a DiarcConfig, a preset name or \"valve\", got {}",
+        type_name(obj)
+    )))
+}
+
+/// Commission a rig (`pneu::commission`, the engine of `pneu commission`):
+/// identify it (plumbing check first: `PlumbingError` on a miswired rig),
+/// build a family of rigs around what was identified (half widths of
+/// `widen` standard errors, at least `floor`; the dead time as identified
+/// and one period more), tune the DIARC gains on the identified rig plus
+/// `draws` rigs of that family and return a `CommissionResult`.
+///
+/// * The rig, as in `pneu.identify`: simulated (`rig`, `seed` (its sensor
+///   noise), `delay`, `supply_sensor`; GIL released) or a real rig through
+///   `measure()` / `apply(u)` (`rig` is then the datasheet); `window`,
+///   `max_offset`: the identification's stroke window (m) and largest
+///   command offset (V).
+/// * The family: `widen`, `floor` (0..=0.5), `draws`, `family_seed`.
+/// * The tuning: `aggregate` ("mean", "worst" or "cvar:ALPHA"), `weights`
+///   (as `pneu.tune`; missing keys keep the commissioning defaults: air
+///   0.05), `iterations`, `start` (None: `DiarcConfig.robust()`, a
+///   `DiarcConfig`, a preset name, or "valve": the start for the identified
+///   rig's slowest valve), `tune_seed` (the initial simplex).
+/// * `progress`: as `pneu.tune` (Nelder-Mead iterations).
+///
+/// The defaults are those of `pneu commission`. Ctrl-C during the tuning
+/// raises KeyboardInterrupt within about one closed-loop run; during the
+/// identification of a rig driven by callbacks, at the next period.
+/// Errors: ValueError naming the option.
+#[pyfunction]
+#[pyo3(signature = (rig = None, seed = None, *, delay = 0, supply_sensor = true, measure = None, apply = None, window = 0.05, max_offset = 1.5, widen = 3.0, floor = 0.1, draws = 4, family_seed = 1, aggregate = "cvar:0.3", weights = None, iterations = 60, start = None, tune_seed = 1, progress = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn commission<'py>(
+    py: Python<'py>,
+    rig: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+    delay: usize,
+    supply_sensor: bool,
+    measure: Option<&Bound<'py, PyAny>>,
+    apply: Option<&Bound<'py, PyAny>>,
+    window: f64,
+    max_offset: f64,
+    widen: f64,
+    floor: f64,
+    draws: i128,
+    family_seed: i128,
+    aggregate: &str,
+    weights: Option<&Bound<'py, PyAny>>,
+    iterations: i128,
+    start: Option<&Bound<'py, PyAny>>,
+    tune_seed: i128,
+    progress: Option<&Bound<'py, PyAny>>,
+) -> PyResult<PyCommissionResult> {
+    let d = CommissionOptions::default();
+    let int = |v: i128, name: &str| {
+        u64::try_from(v).map_err(|_| value_error(format!("{name}: must be in [0, 2**64), got {v}")))
+    };
+    let draws = int(draws, "draws")?;
+    let opts = CommissionOptions {
+        identify: IdentifyOptions {
+            window,
+            max_offset,
+            ..d.identify
+        },
+        widen,
+        floor,
+        draws: usize::try_from(draws)
+            .map_err(|_| value_error(format!("draws: too large, got {draws}")))?,
+        family_seed: int(family_seed, "family_seed")?,
+        aggregate: Aggregate::parse(aggregate).map_err(value_error)?,
+        iterations: int(iterations, "iterations")?,
+        weights: extract_weights(weights, d.weights)?,
+        start: extract_start(start)?,
+        seed: int(tune_seed, "tune_seed")?,
+    };
+    // Bad options before the rig moves.
+    opts.validate().map_err(value_error)?;
+    let mut reporter = Reporter::new(py, progress, "commission")?;
+    let rig = RigArgs {
+        rig,
+        seed,
+        delay,
+        supply_sensor,
+        measure,
+        apply,
+    };
+    let identified = identify_rig(py, &rig, &opts.identify)?;
+    let (id, datasheet) = (identified.identified().clone(), identified.datasheet());
+    let report = interruptible(py, &mut reporter, move |hooks| {
+        commission_identified(id, &datasheet, &opts, hooks)
+    })?
+    .map_err(value_error)?;
+    Ok(PyCommissionResult {
+        report,
+        identified: Py::new(py, identified)?,
+    })
+}
+
+/// Register the class and the function.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyCommissionResult>()?;
+    m.add_function(wrap_pyfunction!(commission, m)?)?;
+    Ok(())
+}
