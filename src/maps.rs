@@ -369,6 +369,7 @@ mod tests {
         let hooks = Hooks {
             cancel: None,
             progress: Some(Arc::new(move |d, t| log.lock().unwrap().push((d, t)))),
+            evaluate: None,
         };
         let r = robustness_map_with(&o, &hooks).unwrap();
         assert_eq!(r, robustness_map(&o).unwrap());
@@ -378,7 +379,7 @@ mod tests {
 
         let cancelled = Hooks {
             cancel: Some(Arc::new(AtomicBool::new(true))),
-            progress: None,
+            ..Hooks::default()
         };
         assert_eq!(
             robustness_map_with(&o, &cancelled),

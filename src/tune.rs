@@ -49,13 +49,19 @@ use pneu_model::RigConfig;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// The error of a call stopped through [`Hooks::cancel`].
 pub const CANCELLED: &str = "cancelled";
+
+/// Runs the closed-loop runs of one tuner evaluation somewhere else than
+/// on this machine's threads (e.g. a cluster): gets the runs, returns one
+/// [`TuneRunResult`] per run, in order ([`TuneRun::run`] of each gives the
+/// numbers of the default path, bit for bit). An error stops the search.
+pub type Evaluator = Arc<dyn Fn(&[TuneRun]) -> Result<Vec<TuneRunResult>, String> + Send + Sync>;
 
 /// Hooks of a long call ([`tune_with`], [`crate::maps::robustness_map_with`]):
 /// stop it from another thread and follow its progress.
@@ -69,6 +75,9 @@ pub struct Hooks {
     /// iterations; maps: cells), from whichever thread made the progress.
     #[allow(clippy::type_complexity)]
     pub progress: Option<Arc<dyn Fn(usize, usize) + Send + Sync>>,
+    /// Where the tuner's runs go ([`tune_with`] only; None: in parallel on
+    /// this machine, rayon).
+    pub evaluate: Option<Evaluator>,
 }
 
 impl Hooks {
@@ -591,6 +600,66 @@ pub fn start_for_valve(valve_hz: f64) -> DiarcConfig<f64, 2> {
     c
 }
 
+/// One closed-loop run of a tuner evaluation, self-contained and
+/// serializable (what an [`Evaluator`] gets).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuneRun {
+    /// The rig's index in the objective (0: the options' rig, i: the
+    /// family's rig i - 1).
+    pub rig_index: usize,
+    /// The rig's name in the run.
+    pub rig_label: String,
+    /// The rig.
+    pub rig: RigConfig<f64, 2>,
+    /// The scenario, the rig's measurement delay included.
+    pub scenario: Scenario,
+    /// The candidate configuration.
+    pub controller: DiarcConfig<f64, 2>,
+    /// Controller sample period, s.
+    pub ts: f64,
+    /// Sensor-noise seed.
+    pub seed: u64,
+    /// Settling window of the metrics, s.
+    pub settle: f64,
+}
+
+/// What one [`TuneRun`] gave.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TuneRunResult {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// The metrics (None: diverged).
+    pub metrics: Option<Metrics>,
+}
+
+impl TuneRun {
+    /// The run's options for [`runner::run`].
+    pub fn options(&self) -> RunOptions {
+        RunOptions {
+            scenario: self.scenario.clone(),
+            controller: ControllerSpec::Two(
+                Box::new(ControllerConfig::Diarc(self.controller)),
+                "diarc (candidate)".into(),
+            ),
+            rig: RigSpec::Two(Box::new(self.rig), self.rig_label.clone()),
+            axes: 2,
+            guard: Default::default(),
+            ts: self.ts,
+            seed: self.seed,
+            settle: self.settle,
+        }
+    }
+
+    /// Run it (the tuner's default path does exactly this).
+    pub fn run(&self) -> TuneRunResult {
+        let r = runner::run(&self.options());
+        TuneRunResult {
+            outcome: r.outcome,
+            metrics: r.metrics,
+        }
+    }
+}
+
 /// One run of the best configuration.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunScore {
@@ -672,11 +741,14 @@ struct Objective<'a> {
     rigs: Vec<FamilyRig>,
     evals: Arc<AtomicUsize>,
     hooks: Hooks,
+    /// The first error of [`Hooks::evaluate`] (the search stops on it).
+    failure: Arc<Mutex<Option<String>>>,
 }
 
 impl Objective<'_> {
-    fn runs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<RunScore> {
-        let mut jobs: Vec<(usize, RunOptions)> = Vec::new();
+    /// The runs of one evaluation of `cfg`, rig by rig.
+    fn jobs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<TuneRun> {
+        let mut jobs = Vec::new();
         for (i, rig) in self.rigs.iter().enumerate() {
             let label = if i == 0 {
                 self.opts.rig_label().to_string()
@@ -695,43 +767,74 @@ impl Objective<'_> {
                     *v = (*v + rig.delay).min(crate::scenario::MAX_DELAY);
                 }
                 for &seed in &self.opts.noise_seeds {
-                    jobs.push((
-                        i,
-                        RunOptions {
-                            scenario: scenario.clone(),
-                            controller: ControllerSpec::Two(
-                                Box::new(ControllerConfig::Diarc(*cfg)),
-                                "diarc (candidate)".into(),
-                            ),
-                            rig: RigSpec::Two(Box::new(rig.config), label.clone()),
-                            axes: 2,
-                            guard: Default::default(),
-                            ts: self.opts.ts,
-                            seed,
-                            settle: self.opts.settle,
-                        },
-                    ));
+                    jobs.push(TuneRun {
+                        rig_index: i,
+                        rig_label: label.clone(),
+                        rig: rig.config,
+                        scenario: scenario.clone(),
+                        controller: *cfg,
+                        ts: self.opts.ts,
+                        seed,
+                        settle: self.opts.settle,
+                    });
                 }
             }
         }
+        jobs
+    }
+
+    /// Whether the search must stop: cancelled, or the evaluator failed.
+    fn stopped(&self) -> bool {
+        self.hooks.cancelled() || self.failure.lock().map_or(true, |f| f.is_some())
+    }
+
+    fn runs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<RunScore> {
+        let jobs = self.jobs(cfg);
         let w = self.opts.weights;
+        let score = |j: &TuneRun, r: TuneRunResult| RunScore {
+            rig: j.rig_index,
+            scenario: j.scenario.name.clone(),
+            noise_seed: j.seed,
+            score: w.score(r.metrics.as_ref()),
+            outcome: r.outcome,
+            metrics: r.metrics,
+        };
+        if self.stopped() {
+            return Vec::new();
+        }
+        if let Some(evaluate) = &self.hooks.evaluate {
+            let results = evaluate(&jobs).and_then(|r| {
+                if r.len() == jobs.len() {
+                    Ok(r)
+                } else {
+                    Err(format!(
+                        "evaluate: {} results for {} runs",
+                        r.len(),
+                        jobs.len()
+                    ))
+                }
+            });
+            return match results {
+                Ok(r) => jobs.iter().zip(r).map(|(j, r)| score(j, r)).collect(),
+                Err(e) => {
+                    if let Ok(mut f) = self.failure.lock() {
+                        f.get_or_insert(e);
+                    }
+                    Vec::new()
+                }
+            };
+        }
         // Once cancelled, the runs not yet started are skipped (the result
         // is then incomplete and thrown away).
         jobs.par_iter()
             .filter(|_| !self.hooks.cancelled())
-            .map(|(rig, j)| {
-                let r = runner::run(j);
-                let score = w.score(r.metrics.as_ref());
-                RunScore {
-                    rig: *rig,
-                    scenario: j.scenario.name.clone(),
-                    noise_seed: j.seed,
-                    outcome: r.outcome,
-                    metrics: r.metrics,
-                    score,
-                }
-            })
+            .map(|j| score(j, j.run()))
             .collect()
+    }
+
+    /// The evaluator's error, if it failed.
+    fn failure(&self) -> Option<String> {
+        self.failure.lock().ok().and_then(|f| f.clone())
     }
 
     /// The mean score of each rig's runs (runs come rig by rig).
@@ -789,6 +892,7 @@ struct Progress {
     history: Arc<Mutex<Vec<f64>>>,
     started: std::time::Instant,
     hooks: Hooks,
+    failure: Arc<Mutex<Option<String>>>,
 }
 
 type NmState = IterState<Vec<f64>, (), (), (), (), f64>;
@@ -803,6 +907,9 @@ impl Observe<NmState> for Progress {
         }
         if self.hooks.cancelled() {
             return Err(argmin::core::Error::msg(CANCELLED));
+        }
+        if let Some(e) = self.failure.lock().ok().and_then(|f| f.clone()) {
+            return Err(argmin::core::Error::msg(e));
         }
         self.hooks.report(done, self.total as usize);
         if self.enabled {
@@ -863,6 +970,7 @@ pub fn evaluate(
         rigs,
         evals: Arc::new(AtomicUsize::new(0)),
         hooks: Hooks::default(),
+        failure: Arc::default(),
     };
     let runs = objective.runs(&cfg);
     Ok((objective.combine(&runs), runs))
@@ -904,16 +1012,21 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     };
     let evals = Arc::new(AtomicUsize::new(0));
     let history = Arc::new(Mutex::new(Vec::new()));
+    let failure: Arc<Mutex<Option<String>>> = Arc::default();
     let objective = Objective {
         opts,
         space: &space,
         rigs: rigs.clone(),
         evals: evals.clone(),
         hooks: hooks.clone(),
+        failure: failure.clone(),
     };
     let start_runs = objective.runs(&start);
     if hooks.cancelled() {
         return Err(CANCELLED.into());
+    }
+    if let Some(e) = objective.failure() {
+        return Err(e);
     }
     let start_objective = objective.combine(&start_runs);
     hooks.report(0, opts.iterations as usize);
@@ -941,6 +1054,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
         history: history.clone(),
         started,
         hooks: hooks.clone(),
+        failure: failure.clone(),
     };
     let result = Executor::new(objective, solver)
         .configure(|s| s.max_iters(opts.iterations))
@@ -949,6 +1063,8 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
         .map_err(|e| {
             if hooks.cancelled() {
                 CANCELLED.to_string()
+            } else if let Some(f) = failure.lock().ok().and_then(|f| f.clone()) {
+                f
             } else {
                 format!("optimizer failed: {e}")
             }
@@ -968,10 +1084,14 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
         rigs,
         evals: evals.clone(),
         hooks: hooks.clone(),
+        failure: failure.clone(),
     };
     let mut runs = objective.runs(&config);
     if hooks.cancelled() {
         return Err(CANCELLED.into());
+    }
+    if let Some(e) = objective.failure() {
+        return Err(e);
     }
     let per_rig = objective.per_rig(&runs);
     let mut best = objective.combine(&runs);
@@ -1270,10 +1390,74 @@ mod tests {
         opts.iterations = 40;
         let hooks = Hooks {
             cancel: Some(Arc::new(AtomicBool::new(true))),
-            progress: None,
+            ..Hooks::default()
         };
         let t = std::time::Instant::now();
         assert_eq!(tune_with(&opts, &hooks).err().as_deref(), Some(CANCELLED));
         assert!(t.elapsed().as_secs_f64() < 1.0);
+    }
+
+    /// A tiny search: one scenario, one gain, one iteration, a family rig
+    /// with a delay.
+    fn tiny() -> TuneOptions {
+        let mut opts = TuneOptions::new(RigPreset::PaperLike);
+        opts.scenarios.truncate(1);
+        opts.params = vec![Param::KR];
+        opts.iterations = 1;
+        let mut rig = RigPreset::PaperLike.config(1e-3);
+        rig.axes[0].valve_frequency = 120.0;
+        opts.family = vec![FamilyRig {
+            config: rig,
+            delay: 1,
+        }];
+        opts
+    }
+
+    #[test]
+    fn an_evaluator_gives_the_numbers_of_the_default_path() {
+        let opts = tiny();
+        let calls = Arc::new(AtomicUsize::new(0));
+        let n = calls.clone();
+        // Every run through JSON and back, as on a cluster.
+        let evaluate: Evaluator = Arc::new(move |runs: &[TuneRun]| {
+            n.fetch_add(1, Ordering::SeqCst);
+            runs.iter()
+                .map(|r| {
+                    let v = serde_json::to_value(r).map_err(|e| e.to_string())?;
+                    let back: TuneRun = serde_json::from_value(v).map_err(|e| e.to_string())?;
+                    assert_eq!(&back, r);
+                    let out = serde_json::to_value(back.run()).map_err(|e| e.to_string())?;
+                    serde_json::from_value(out).map_err(|e| e.to_string())
+                })
+                .collect()
+        });
+        let hooks = Hooks {
+            evaluate: Some(evaluate),
+            ..Hooks::default()
+        };
+        let a = tune(&opts).unwrap();
+        let b = tune_with(&opts, &hooks).unwrap();
+        assert_eq!(calls.load(Ordering::SeqCst), b.evaluations + 2);
+        assert_eq!(a.objective.to_bits(), b.objective.to_bits());
+        assert_eq!(a.per_rig, b.per_rig);
+        assert_eq!(a.history, b.history);
+        assert_eq!(a.gains, b.gains);
+        assert_eq!(a.config, b.config);
+        assert_eq!(
+            serde_json::to_value(&a.runs).unwrap(),
+            serde_json::to_value(&b.runs).unwrap()
+        );
+    }
+
+    #[test]
+    fn an_evaluator_error_stops_the_search() {
+        let hooks = Hooks {
+            evaluate: Some(Arc::new(|_: &[TuneRun]| Err("cluster gone".to_string()))),
+            ..Hooks::default()
+        };
+        assert_eq!(
+            tune_with(&tiny(), &hooks).err().as_deref(),
+            Some("cluster gone")
+        );
     }
 }

@@ -170,6 +170,7 @@ where
                 waiting.unpark();
             })
         }),
+        evaluate: None,
     };
     let mut seen = None;
     let mut report = |reporter: &mut Reporter<'py>| -> PyResult<()> {
