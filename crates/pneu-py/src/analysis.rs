@@ -14,18 +14,18 @@
 //! touching nothing of Python's.
 
 use crate::config::PyDiarcConfig;
-use crate::convert::{float, to_py, type_error, type_name, value_error};
+use crate::convert::{float, from_py, to_py, type_error, type_name, value_error};
 use crate::trajectory::scenario_by_name;
 use numpy::{PyArray1, PyArrayMethods};
 use pneu::maps::{MapConfig, MapOptions, MapResult};
 use pneu::metrics::Metrics;
 use pneu::tune::Hooks;
-use pneu::tune::{Param, TuneOptions, Weights};
+use pneu::tune::{Evaluator, Param, TuneOptions, TuneRun, TuneRunResult, Weights};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// How often the waiting Python thread checks for signals and progress.
@@ -230,6 +230,97 @@ where
     out
 }
 
+/// The first Python exception of a Python evaluator (re-raised as it is).
+pub(crate) type PyFailure = Arc<Mutex<Option<PyErr>>>;
+
+/// A Python callable `evaluate(runs) -> results` as the tuner's
+/// [`Evaluator`]: it gets a list of dicts (each a [`TuneRun`]) and returns
+/// one result per run (the dict `_tune_run(run)` returns). Called from the
+/// tuner's worker thread with the GIL taken; its first exception is kept
+/// in the returned slot.
+pub(crate) fn python_evaluator(evaluate: &Bound<'_, PyAny>) -> PyResult<(Evaluator, PyFailure)> {
+    if !evaluate.is_callable() {
+        return Err(type_error(format!(
+            "evaluate: expected a callable (runs) -> results, got {}",
+            type_name(evaluate)
+        )));
+    }
+    let f: Py<PyAny> = evaluate.clone().unbind();
+    let slot: PyFailure = Arc::default();
+    let failure = slot.clone();
+    let ev: Evaluator = Arc::new(move |runs: &[TuneRun]| {
+        Python::attach(|py| {
+            let call = || -> PyResult<Vec<TuneRunResult>> {
+                let items = runs
+                    .iter()
+                    .map(|r| to_py(py, r))
+                    .collect::<PyResult<Vec<_>>>()?;
+                let out = f.bind(py).call1((PyList::new(py, items)?,))?;
+                out.try_iter()?
+                    .map(|x| {
+                        let v = from_py(py, &x?)?;
+                        serde_json::from_value(v)
+                            .map_err(|e| value_error(format!("evaluate: a result: {e}")))
+                    })
+                    .collect()
+            };
+            call().map_err(|e| {
+                let msg = format!("evaluate: {e}");
+                if let Ok(mut s) = failure.lock() {
+                    s.get_or_insert(e);
+                }
+                msg
+            })
+        })
+    });
+    Ok((ev, slot))
+}
+
+/// One closed-loop run of a tuner evaluation (the task of
+/// `pneu.cluster.tune`): `run` is a dict an `evaluate` callable of
+/// `tune` got; returns {outcome, metrics} (GIL released while it runs).
+#[pyfunction]
+#[pyo3(name = "_tune_run")]
+pub fn tune_run<'py>(py: Python<'py>, run: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    let job: TuneRun =
+        serde_json::from_value(from_py(py, run)?).map_err(|e| value_error(format!("run: {e}")))?;
+    let r = py.detach(|| job.run());
+    to_py(py, &r)
+}
+
+/// Run `work` with the hooks of [`interruptible`] and `evaluate` (a Python
+/// evaluator, or None: the rayon path); a Python exception of the
+/// evaluator is raised as it is.
+pub(crate) fn interruptible_with<'py, T, F>(
+    py: Python<'py>,
+    reporter: &mut Reporter<'py>,
+    evaluate: Option<&Bound<'py, PyAny>>,
+    work: F,
+) -> PyResult<Result<T, String>>
+where
+    T: Send + 'static,
+    F: FnOnce(&Hooks) -> Result<T, String> + Send + 'static,
+{
+    let (ev, failure) = match evaluate.filter(|e| !e.is_none()) {
+        Some(e) => {
+            let (ev, f) = python_evaluator(e)?;
+            (Some(ev), Some(f))
+        }
+        None => (None, None),
+    };
+    let r = interruptible(py, reporter, move |hooks| {
+        let mut hooks = hooks.clone();
+        hooks.evaluate = ev;
+        work(&hooks)
+    })?;
+    if r.is_err() {
+        if let Some(e) = failure.and_then(|f| f.lock().ok().and_then(|mut s| s.take())) {
+            return Err(e);
+        }
+    }
+    Ok(r)
+}
+
 /// The names of the robustness-map configurations.
 pub const MAP_CONFIGS: [&str; 3] = ["faithful", "tuned", "tuned-harsh"];
 
@@ -322,7 +413,13 @@ pub(crate) fn extract_weights(obj: Option<&Bound<'_, PyAny>>, base: Weights) -> 
 ///   lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max);
 /// * `progress`: None (default), True (a tqdm bar if tqdm is installed,
 ///   else lines on stderr) or a callable called with (done, total)
-///   iterations from the calling thread.
+///   iterations from the calling thread;
+/// * `evaluate`: None (default: every evaluation's runs in parallel here)
+///   or a callable that runs them elsewhere: it gets the list of one
+///   evaluation's runs (dicts) and returns, in order, for each the dict
+///   `pneu._pneu._tune_run(run)` returns (`pneu.cluster.tune` submits them
+///   to a Dask cluster); the numbers are the same, bit for bit. An
+///   exception from it stops the search and is raised.
 ///
 /// Ctrl-C (SIGINT) stops the search within about one closed-loop run and
 /// raises KeyboardInterrupt; an exception from `progress` stops it too.
@@ -334,7 +431,7 @@ pub(crate) fn extract_weights(obj: Option<&Bound<'_, PyAny>>, base: Weights) -> 
 /// configuration's runs with their metrics, scores and rig index: 0 the
 /// rig, i the family's rig i - 1), rig, aggregate, per_rig_objective.
 #[pyfunction]
-#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None, family = None, aggregate = "mean"))]
+#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None, family = None, aggregate = "mean", evaluate = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
     py: Python<'py>,
@@ -348,6 +445,7 @@ pub fn tune<'py>(
     progress: Option<&Bound<'py, PyAny>>,
     family: Option<Vec<Bound<'py, PyAny>>>,
     aggregate: &str,
+    evaluate: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut reporter = Reporter::new(py, progress, "tune")?;
     let mut opts = match rig {
@@ -398,7 +496,7 @@ pub fn tune<'py>(
     }
     opts.seed = seed;
     opts.iterations = iterations;
-    let report = interruptible(py, &mut reporter, move |hooks| {
+    let report = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
         pneu::tune::tune_with(&opts, hooks)
     })?
     .map_err(value_error)?;

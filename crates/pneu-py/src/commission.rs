@@ -4,7 +4,7 @@
 //! family and the tuning then run like `pneu.tune`, on a worker thread
 //! without the GIL, interruptible by Ctrl-C ([`crate::analysis::interruptible`]).
 
-use crate::analysis::{extract_weights, interruptible, Reporter};
+use crate::analysis::{extract_weights, interruptible_with, Reporter};
 use crate::config::{diarc_preset, PyDiarcConfig, PyRigConfig};
 use crate::convert::{to_py, type_error, type_name, value_error};
 use crate::identify::{identify_rig, PyIdentifyResult, RigArgs};
@@ -160,14 +160,15 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<diarc::Diarc
 ///   0.05), `iterations`, `start` (None: `DiarcConfig.robust()`, a
 ///   `DiarcConfig`, a preset name, or "valve": the start for the identified
 ///   rig's slowest valve), `tune_seed` (the initial simplex).
-/// * `progress`: as `pneu.tune` (Nelder-Mead iterations).
+/// * `progress`: as `pneu.tune` (Nelder-Mead iterations); `evaluate`: as
+///   `pneu.tune` (where the tuner's runs go; `pneu.cluster.commission`).
 ///
 /// The defaults are those of `pneu commission`. Ctrl-C during the tuning
 /// raises KeyboardInterrupt within about one closed-loop run; during the
 /// identification of a rig driven by callbacks, at the next period.
 /// Errors: ValueError naming the option.
 #[pyfunction]
-#[pyo3(signature = (rig = None, seed = None, *, delay = 0, supply_sensor = true, measure = None, apply = None, window = 0.05, max_offset = 1.5, widen = 3.0, floor = 0.1, draws = 4, family_seed = 1, aggregate = "cvar:0.3", weights = None, iterations = 60, start = None, tune_seed = 1, progress = None))]
+#[pyo3(signature = (rig = None, seed = None, *, delay = 0, supply_sensor = true, measure = None, apply = None, window = 0.05, max_offset = 1.5, widen = 3.0, floor = 0.1, draws = 4, family_seed = 1, aggregate = "cvar:0.3", weights = None, iterations = 60, start = None, tune_seed = 1, progress = None, evaluate = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn commission<'py>(
     py: Python<'py>,
@@ -189,6 +190,7 @@ pub fn commission<'py>(
     start: Option<&Bound<'py, PyAny>>,
     tune_seed: i128,
     progress: Option<&Bound<'py, PyAny>>,
+    evaluate: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<PyCommissionResult> {
     let d = CommissionOptions::default();
     let int = |v: i128, name: &str| {
@@ -225,7 +227,7 @@ pub fn commission<'py>(
     };
     let identified = identify_rig(py, &rig, &opts.identify)?;
     let (id, datasheet) = (identified.identified().clone(), identified.datasheet());
-    let report = interruptible(py, &mut reporter, move |hooks| {
+    let report = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
         commission_identified(id, &datasheet, &opts, hooks)
     })?
     .map_err(value_error)?;

@@ -56,6 +56,7 @@ fn _pneu(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::save_controller_config, m)?)?;
     m.add_function(wrap_pyfunction!(controller::bench_step, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(analysis::tune_run, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::robustness_map, m)?)?;
     identify::register(m)?;
     commission::register(m)?;

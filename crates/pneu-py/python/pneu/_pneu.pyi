@@ -715,6 +715,7 @@ def tune(
     progress: Union[None, bool, Callable[[int, int], Any]] = None,
     family: Optional[Sequence[Union[RigConfig, Tuple[RigConfig, int]]]] = None,
     aggregate: str = "mean",
+    evaluate: Optional[Callable[[List[Dict[str, Any]]], Sequence[Dict[str, Any]]]] = None,
 ) -> Dict[str, Any]:
     """Tune the DIARC gains (pneu::tune::tune, GIL released) on a rig preset
     or any two-axis RigConfig (None: paper-like; the search starts at the
@@ -726,8 +727,10 @@ def tune(
     weights, runs, rig, aggregate, per_rig_objective. progress: True (tqdm bar, or lines on stderr
     without tqdm) or a callable (done, total) over the iterations, called
     on the calling thread. Ctrl-C raises KeyboardInterrupt within about
-    one closed-loop run."""
+    one closed-loop run. evaluate: a callable that runs each evaluation's
+    runs elsewhere (pneu.cluster.tune); same numbers."""
 
+def _tune_run(run: Mapping[str, Any]) -> Dict[str, Any]: ...
 def robustness_map(
     frequencies: Optional[Sequence[float]] = None,
     friction_scales: Optional[Sequence[float]] = None,
@@ -882,6 +885,7 @@ def commission(
     start: Union[None, DiarcConfig, DiarcPreset, Literal["valve"]] = None,
     tune_seed: int = 1,
     progress: Union[None, bool, Callable[[int, int], Any]] = None,
+    evaluate: Optional[Callable[[List[Dict[str, Any]]], Sequence[Dict[str, Any]]]] = None,
 ) -> CommissionResult:
     """Commission a rig (pneu::commission): identify it as pneu.identify
     does (simulated, or through measure() / apply(u)), build a family of

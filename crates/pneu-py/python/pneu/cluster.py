@@ -1,4 +1,15 @@
-"""Sweeps on an existing cluster (Dask distributed) through the Python API.
+"""Sweeps and tunings on an existing cluster (Dask distributed) through the
+Python API.
+
+:func:`tune` and :func:`commission` are :func:`pneu.tune` and
+:func:`pneu.commission` with the tuner's closed-loop runs submitted to the
+cluster: the one tuner (Rust, on the calling machine) hands every
+evaluation's runs to an ``evaluate`` callable that submits each as a task
+(``pneu._pneu._tune_run``: the run the tuner would have made itself) and
+gathers their metrics. Same options, same evaluations, same numbers, bit
+for bit; the search itself stays sequential (each Nelder-Mead step needs
+the previous one's objective), so a cluster helps as far as one
+evaluation has runs (rigs x scenarios x noise seeds).
 
 :func:`map_sweep` computes the robustness maps of :func:`pneu.robustness_map`
 with one task per grid cell submitted to a ``dask.distributed.Client``:
@@ -18,13 +29,17 @@ imported only when :func:`map_sweep` runs::
     client = Client("tcp://scheduler:8786")
     result = pneu.cluster.map_sweep(client, [100, 150], [1.0, 2.0], ["tuned"])
     pneu.plot.robustness_maps(result, "maps/")
+    rep = pneu.cluster.tune(client, rig="harsh", iterations=20)   # as pneu.tune
 """
 
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pneu
 
 #: The map's default axes and configurations (as ``pneu.robustness_map``).
 DEFAULT_FREQUENCIES: Tuple[float, ...] = (60.0, 100.0, 150.0, 200.0, 250.0)
@@ -164,4 +179,48 @@ def map_sweep(
     }
 
 
-__all__ = ["cell_rig", "map_sweep", "run_cell"]
+def _need_dask(what: str) -> None:
+    try:
+        import dask.distributed  # noqa: F401  (lazy: dask is optional)
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            f"pneu.cluster.{what} needs dask[distributed]: pip install 'pneu[cluster]'"
+        ) from e
+
+
+def evaluator(client: Any) -> Callable[[List[Dict[str, Any]]], List[Dict[str, Any]]]:
+    """The ``evaluate`` callable of :func:`pneu.tune` / :func:`pneu.commission`
+    that runs every closed-loop run of an evaluation as one task on
+    ``client`` (a ``dask.distributed.Client``) and gathers the results in
+    order."""
+    from . import _pneu
+
+    def evaluate(runs: List[Dict[str, Any]]) -> List[Dict[str, Any]]:
+        futures = client.map(_pneu._tune_run, runs, pure=False)
+        results: List[Dict[str, Any]] = client.gather(futures)
+        return results
+
+    return evaluate
+
+
+def tune(client: Any, *args: Any, **kwargs: Any) -> Dict[str, Any]:
+    """:func:`pneu.tune` (same arguments, same result) with every closed-loop
+    run on ``client``, a ``dask.distributed.Client`` whose workers have
+    ``pneu`` installed."""
+    _need_dask("tune")
+    import pneu
+
+    return pneu.tune(*args, evaluate=evaluator(client), **kwargs)
+
+
+def commission(client: Any, *args: Any, **kwargs: Any) -> "pneu.CommissionResult":
+    """:func:`pneu.commission` (same arguments, same result) with the
+    tuning's closed-loop runs on ``client`` (the identification runs here:
+    it drives the rig)."""
+    _need_dask("commission")
+    import pneu
+
+    return pneu.commission(*args, evaluate=evaluator(client), **kwargs)
+
+
+__all__ = ["cell_rig", "commission", "evaluator", "map_sweep", "run_cell", "tune"]
