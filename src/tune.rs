@@ -6,8 +6,12 @@
 //! run with a weighted [`Weights`] objective and minimises the mean score
 //! with argmin's Nelder-Mead simplex (no gradients) over a handful of gains
 //! in log-space ([`Param`]). The runs of one evaluation go in parallel
-//! (rayon); the result is deterministic for given options (the simulation is
-//! bit-for-bit reproducible and the scores are summed in a fixed order).
+//! (rayon), or to an [`Evaluator`] ([`Hooks::evaluate`], e.g. a cluster:
+//! each [`TuneRun`] is self-contained and serializable, and
+//! [`TuneRun::run`] is what the default path does); the result is
+//! deterministic for given options (the simulation is bit-for-bit
+//! reproducible and the scores are summed in a fixed order), wherever the
+//! runs go.
 //!
 //! The objective of one run, in natural units:
 //!

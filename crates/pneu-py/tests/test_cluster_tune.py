@@ -84,7 +84,7 @@ def test_an_evaluate_error_is_raised() -> None:
     with pytest.raises(ValueError, match="1 results for 2 runs"):
         pneu.tune(**TINY, evaluate=lambda runs: [_pneu._tune_run(runs[0])])
     with pytest.raises(TypeError, match="evaluate"):
-        pneu.tune(**TINY, evaluate=3)
+        pneu.tune(**TINY, evaluate=3)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="run"):
         _pneu._tune_run({"rig_index": 0})
 

@@ -22,7 +22,7 @@ import pneu
 
 ROOT = Path(__file__).resolve().parents[3]
 #: A small run: two Nelder-Mead iterations on the identified rig and one draw.
-SMALL = {"draws": 1, "iterations": 2}
+SMALL: Dict[str, Any] = {"draws": 1, "iterations": 2}
 
 
 @pytest.fixture(scope="module")
