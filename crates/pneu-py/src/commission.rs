@@ -7,9 +7,11 @@
 use crate::analysis::{extract_weights, interruptible_with, Reporter};
 use crate::config::{diarc_preset, PyDiarcConfig, PyRigConfig};
 use crate::convert::{to_py, type_error, type_name, value_error};
-use crate::identify::{identify_rig, PyIdentifyResult, RigArgs};
+use crate::identify::{
+    identify_callbacks, rig_source, to_py_err, PyIdentifyResult, RigArgs, RigSource,
+};
 use pneu::commission::{commission_identified, CommissionOptions, CommissionReport};
-use pneu::identify::IdentifyOptions;
+use pneu::identify::{identify_simulated, IdentifyOptions};
 use pneu::tune::Aggregate;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -163,9 +165,11 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<diarc::Diarc
 /// * `progress`: as `pneu.tune` (Nelder-Mead iterations); `evaluate`: as
 ///   `pneu.tune` (where the tuner's runs go; `pneu.cluster.commission`).
 ///
-/// The defaults are those of `pneu commission`. Ctrl-C during the tuning
-/// raises KeyboardInterrupt within about one closed-loop run; during the
-/// identification of a rig driven by callbacks, at the next period.
+/// The defaults are those of `pneu commission`. Ctrl-C raises
+/// KeyboardInterrupt within about one closed-loop run (on the simulated rig
+/// during the identification too: the work runs on a worker thread as in
+/// `pneu.tune`); on a rig driven by callbacks, during its identification at
+/// the next period.
 /// Errors: ValueError naming the option.
 #[pyfunction]
 #[pyo3(signature = (rig = None, seed = None, *, delay = 0, supply_sensor = true, measure = None, apply = None, window = 0.05, max_offset = 1.5, widen = 3.0, floor = 0.1, draws = 4, family_seed = 1, aggregate = "cvar:0.3", weights = None, iterations = 60, start = None, tune_seed = 1, progress = None, evaluate = None))]
@@ -225,12 +229,44 @@ pub fn commission<'py>(
         measure,
         apply,
     };
-    let identified = identify_rig(py, &rig, &opts.identify)?;
-    let (id, datasheet) = (identified.identified().clone(), identified.datasheet());
-    let report = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
-        commission_identified(id, &datasheet, &opts, hooks)
-    })?
-    .map_err(value_error)?;
+    let (report, identified) = match rig_source(&rig)? {
+        RigSource::Callbacks {
+            datasheet,
+            measure,
+            apply,
+        } => {
+            // The callbacks need this thread; the tuning then goes to the
+            // worker.
+            let identified = identify_callbacks(py, datasheet, &measure, &apply, &opts.identify)?;
+            let id = identified.inner().clone();
+            let report = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
+                commission_identified(id, &datasheet, &opts, hooks)
+            })?
+            .map_err(value_error)?;
+            (report, identified)
+        }
+        RigSource::Simulated {
+            truth,
+            seed,
+            delay,
+            supply_sensor,
+        } => {
+            // Identification and tuning on the worker: Ctrl-C is honoured
+            // during both (a cancelled identification finishes in the
+            // background, then the tuning skips its runs).
+            let r = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
+                match identify_simulated(&truth, seed, delay, supply_sensor, &opts.identify) {
+                    Err(e) => Ok(Err(e)),
+                    Ok(id) => commission_identified(id, &truth, &opts, hooks).map(Ok),
+                }
+            })?
+            .map_err(value_error)?;
+            let report = r.map_err(to_py_err)?;
+            let identified =
+                PyIdentifyResult::new(report.identified.clone(), truth, Some((truth, delay)));
+            (report, identified)
+        }
+    };
     Ok(PyCommissionResult {
         report,
         identified: Py::new(py, identified)?,

@@ -148,14 +148,23 @@ pub struct PyIdentifyResult {
 }
 
 impl PyIdentifyResult {
-    /// The identification.
-    pub(crate) fn identified(&self) -> &IdentifiedRig {
-        &self.inner
+    /// The identification `inner` of a rig with datasheet `datasheet` (and
+    /// the simulated rig's truth and delay, if simulated).
+    pub(crate) fn new(
+        inner: IdentifiedRig,
+        datasheet: RigConfig<f64, 2>,
+        truth: Option<(RigConfig<f64, 2>, usize)>,
+    ) -> Self {
+        Self {
+            inner,
+            datasheet,
+            truth,
+        }
     }
 
-    /// The datasheet it was made with.
-    pub(crate) fn datasheet(&self) -> RigConfig<f64, 2> {
-        self.datasheet
+    /// The identification.
+    pub(crate) fn inner(&self) -> &IdentifiedRig {
+        &self.inner
     }
 }
 
@@ -273,7 +282,7 @@ impl AxisIo<2> for CallbackIo<'_> {
     }
 }
 
-fn to_py_err(e: IdentifyError) -> PyErr {
+pub(crate) fn to_py_err(e: IdentifyError) -> PyErr {
     match &e {
         IdentifyError::Plumbing { axis, fault } => {
             PlumbingError::new_err((e.to_string(), *axis, fault.name()))
@@ -342,50 +351,46 @@ pub(crate) struct RigArgs<'a, 'py> {
     pub apply: Option<&'a Bound<'py, PyAny>>,
 }
 
-/// Identify the rig `args` names with `options` (see [`identify`]).
-pub(crate) fn identify_rig(
-    py: Python<'_>,
-    args: &RigArgs<'_, '_>,
-    options: &IdentifyOptions,
-) -> PyResult<PyIdentifyResult> {
-    let RigArgs {
-        rig,
-        seed,
-        delay,
-        supply_sensor,
-        measure,
-        apply,
-    } = *args;
-    let options = *options;
-    let cfg = match rig {
+/// Which rig `pneu.identify` (or `pneu.commission`) identifies, checked.
+pub(crate) enum RigSource<'py> {
+    /// A rig driven by `measure()` / `apply(u)`; `datasheet` is its
+    /// datasheet.
+    Callbacks {
+        datasheet: RigConfig<f64, 2>,
+        measure: Bound<'py, PyAny>,
+        apply: Bound<'py, PyAny>,
+    },
+    /// The simulated rig `truth` (sensor-noise seed, measurement delay,
+    /// supply sensor).
+    Simulated {
+        truth: RigConfig<f64, 2>,
+        seed: u64,
+        delay: usize,
+        supply_sensor: bool,
+    },
+}
+
+/// The rig `args` names (errors name the argument).
+pub(crate) fn rig_source<'py>(args: &RigArgs<'_, 'py>) -> PyResult<RigSource<'py>> {
+    let cfg = match args.rig {
         Some(r) if !r.is_none() => extract_rig_config(r)?.0,
         _ => RigConfig::paper_like(),
     };
-    match (measure, apply) {
+    let seed = args.seed.filter(|s| !s.is_none());
+    match (args.measure, args.apply) {
         (Some(m), Some(a)) => {
             if !m.is_callable() || !a.is_callable() {
                 return Err(type_error("measure, apply: expected two callables"));
             }
-            if seed.is_some_and(|s| !s.is_none()) {
+            if seed.is_some() {
                 return Err(value_error(
                     "seed: only for the simulated rig (not with measure/apply)",
                 ));
             }
-            let mut io = CallbackIo {
-                py,
+            Ok(RigSource::Callbacks {
+                datasheet: cfg,
                 measure: m.clone(),
                 apply: a.clone(),
-                ts: cfg.ts,
-                error: None,
-            };
-            let r = run_identify(&mut io, &cfg, &options);
-            if let Some(e) = io.error.take() {
-                return Err(e);
-            }
-            Ok(PyIdentifyResult {
-                inner: r.map_err(to_py_err)?,
-                datasheet: cfg,
-                truth: None,
             })
         }
         (None, None) => {
@@ -394,20 +399,71 @@ pub(crate) fn identify_rig(
                     "rig: a rig without spool dynamics (the ideal rig) has no valve to identify",
                 ));
             }
-            let seed = match seed {
-                Some(s) if !s.is_none() => extract_seed(s)?,
-                _ => 1,
-            };
-            let r = py.detach(|| identify_simulated(&cfg, seed, delay, supply_sensor, &options));
-            Ok(PyIdentifyResult {
-                inner: r.map_err(to_py_err)?,
-                datasheet: cfg,
-                truth: Some((cfg, delay)),
+            Ok(RigSource::Simulated {
+                truth: cfg,
+                seed: seed.map(extract_seed).transpose()?.unwrap_or(1),
+                delay: args.delay,
+                supply_sensor: args.supply_sensor,
             })
         }
         _ => Err(type_error(
             "measure, apply: give both callbacks (a real rig) or neither (the simulated rig)",
         )),
+    }
+}
+
+/// Identify a rig driven by callbacks on this thread (an exception of a
+/// callback, or Ctrl-C, stops the run and is raised).
+pub(crate) fn identify_callbacks(
+    py: Python<'_>,
+    datasheet: RigConfig<f64, 2>,
+    measure: &Bound<'_, PyAny>,
+    apply: &Bound<'_, PyAny>,
+    options: &IdentifyOptions,
+) -> PyResult<PyIdentifyResult> {
+    let mut io = CallbackIo {
+        py,
+        measure: measure.clone(),
+        apply: apply.clone(),
+        ts: datasheet.ts,
+        error: None,
+    };
+    let r = run_identify(&mut io, &datasheet, options);
+    if let Some(e) = io.error.take() {
+        return Err(e);
+    }
+    Ok(PyIdentifyResult::new(
+        r.map_err(to_py_err)?,
+        datasheet,
+        None,
+    ))
+}
+
+/// Identify the rig `args` names with `options` (see [`identify`]).
+pub(crate) fn identify_rig(
+    py: Python<'_>,
+    args: &RigArgs<'_, '_>,
+    options: &IdentifyOptions,
+) -> PyResult<PyIdentifyResult> {
+    match rig_source(args)? {
+        RigSource::Callbacks {
+            datasheet,
+            measure,
+            apply,
+        } => identify_callbacks(py, datasheet, &measure, &apply, options),
+        RigSource::Simulated {
+            truth,
+            seed,
+            delay,
+            supply_sensor,
+        } => {
+            let r = py.detach(|| identify_simulated(&truth, seed, delay, supply_sensor, options));
+            Ok(PyIdentifyResult::new(
+                r.map_err(to_py_err)?,
+                truth,
+                Some((truth, delay)),
+            ))
+        }
     }
 }
 

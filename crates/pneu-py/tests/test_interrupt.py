@@ -1,5 +1,5 @@
 """Ctrl-C and progress reports of the long calls (pneu.tune,
-pneu.robustness_map): SIGINT raises KeyboardInterrupt within 0.2 s, the work
+pneu.robustness_map, pneu.commission): SIGINT raises KeyboardInterrupt within 0.2 s, the work
 stops and the interpreter stays usable; `progress` gets (done, total) on the
 calling thread."""
 
@@ -33,6 +33,9 @@ print("second", "ok", flush=True)
 """
 
 CALLS = {
+    # SIGINT arrives during the simulated rig's identification (~4 s).
+    "commission": ("pneu.commission(iterations=40)",
+                   'pneu.tune(rig="harsh", scenarios=["sine-0.25"], iterations=1, params=["k_r"])'),
     "tune": ("pneu.tune(iterations=40)",
              'pneu.tune(rig="harsh", scenarios=["sine-0.25"], iterations=1, params=["k_r"])'),
     "robustness_map": ("pneu.robustness_map()",
