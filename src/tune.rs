@@ -1401,11 +1401,14 @@ mod tests {
         assert!(t.elapsed().as_secs_f64() < 1.0);
     }
 
-    /// A tiny search: one scenario, one gain, one iteration, a family rig
-    /// with a delay.
+    /// A tiny search: 1.5 s of one scenario, one gain, one iteration, a
+    /// family rig with a delay (cheap in a debug build too).
     fn tiny() -> TuneOptions {
         let mut opts = TuneOptions::new(RigPreset::PaperLike);
         opts.scenarios.truncate(1);
+        opts.scenarios[0].duration = 1.5;
+        opts.scenarios[0].settle = 0.5;
+        opts.settle = 0.5;
         opts.params = vec![Param::KR];
         opts.iterations = 1;
         let mut rig = RigPreset::PaperLike.config(1e-3);
