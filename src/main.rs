@@ -187,9 +187,16 @@ struct TuneArgs {
     family_seed: u64,
     /// Gains searched, repeatable or comma-separated (k_r, k_r_ratio, k_pl,
     /// lambda, k_sigma, beta, gamma_c1, dc1_max, af_max, fl_max; default
-    /// all; see `pneu::tune::Param`).
+    /// all; see `pneu::tune::Param`); with `--extended` also the
+    /// extension's (k_i, k_i_rest, shift_max, hold_band, hold_release,
+    /// estimation_min_speed; `pneu::tune::ExtParam`; default all).
     #[arg(long = "param", visible_alias = "params", value_delimiter = ',')]
     params: Vec<String>,
+    /// Tune the extended controller (`diarc::extended`,
+    /// `ExtendedConfig::paper_like()` around the start gains): the DIARC
+    /// gains inside it and the extension's parameters.
+    #[arg(long)]
+    extended: bool,
     /// Size of the initial simplex (natural log).
     #[arg(long, default_value_t = 0.5)]
     spread: f64,
@@ -505,7 +512,7 @@ fn identify(a: IdentifyArgs) -> Result<ExitCode, String> {
 }
 
 fn tune(a: TuneArgs) -> Result<ExitCode, String> {
-    use pneu::tune::{Param, TuneOptions, Weights};
+    use pneu::tune::{TuneOptions, Weights};
     check_ts_settle(a.ts, a.settle)?;
     let mut o = match &a.rig_file {
         Some(f) => match pneu::files::load_rig(f)? {
@@ -570,19 +577,14 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
             a.family_draws, a.family_seed
         ));
     }
+    if a.extended {
+        o.extension = Some(diarc::extended::ExtendedConfig::paper_like());
+        o.extension_params = pneu::tune::ExtParam::ALL.to_vec();
+    }
     if !a.params.is_empty() {
-        o.params = a
-            .params
-            .iter()
-            .map(|n| {
-                Param::parse(n.trim()).ok_or_else(|| {
-                    format!(
-                        "unknown parameter `{n}` (known: {})",
-                        Param::ALL.map(|p| p.name()).join(", ")
-                    )
-                })
-            })
-            .collect::<Result<_, _>>()?;
+        let (params, extension_params) = pneu::tune::parse_params(&a.params)?;
+        o.params = params;
+        o.extension_params = extension_params;
     }
     o.spread = a.spread;
     o.start = match a.start {
@@ -616,7 +618,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
         pneu::files::save_controller(
             path,
             &name.replace('_', "-"),
-            &pneu::controllers::ControllerConfig::Diarc(report.config.with_ts(a.ts)),
+            &report.controller().with_ts(a.ts),
         )?;
         eprintln!("tuned configuration written to {}", path.display());
     }

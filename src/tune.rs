@@ -35,6 +35,11 @@
 //! gain outside its [`Param::bounds`] adds a penalty growing with the
 //! distance (the simulation uses the clamped gain).
 //!
+//! With [`TuneOptions::extension`] the tuner tunes the extended controller
+//! (`diarc::extended`): every run is of that extension around the
+//! candidate gains, and [`TuneOptions::extension_params`] ([`ExtParam`])
+//! are searched with the gains.
+//!
 //! The initial simplex is drawn from [`TuneOptions::seed`]
 //! (xoshiro256++): vertex 0 is the start configuration, vertex j a random
 //! log-space step of about [`TuneOptions::spread`] along parameter j plus a
@@ -47,6 +52,7 @@ use crate::scenario::Scenario;
 use argmin::core::observers::{Observe, ObserverMode};
 use argmin::core::{CostFunction, Executor, IterState, State, KV};
 use argmin::solver::neldermead::NelderMead;
+use diarc::extended::ExtendedConfig;
 use diarc::DiarcConfig;
 use nalgebra::SVector;
 use pneu_model::RigConfig;
@@ -258,6 +264,114 @@ impl Param {
     pub fn default_set() -> Vec<Param> {
         Param::ALL.to_vec()
     }
+}
+
+/// A parameter of the extension layer (`diarc::extended`) the tuner can
+/// move when it tunes the extended controller
+/// ([`TuneOptions::extension`]); every axis together, log-space.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExtParam {
+    /// k_i: integral gain of the reference shift while the reference
+    /// moves, 1/s.
+    IntegralGain,
+    /// k_i_rest: the integral gain while the reference rests, 1/s.
+    IntegralGainRest,
+    /// shift_max: bound of the reference shift, m.
+    ShiftMax,
+    /// hold_band: the in-position band while the reference rests, m.
+    HoldBand,
+    /// hold_release: rate at which an in-position axis' shift relaxes, 1/s.
+    HoldRelease,
+    /// The speed below which the theta1 estimator holds, m/s.
+    EstimationMinSpeed,
+}
+
+impl ExtParam {
+    /// Every parameter.
+    pub const ALL: [ExtParam; 6] = [
+        ExtParam::IntegralGain,
+        ExtParam::IntegralGainRest,
+        ExtParam::ShiftMax,
+        ExtParam::HoldBand,
+        ExtParam::HoldRelease,
+        ExtParam::EstimationMinSpeed,
+    ];
+
+    /// Command-line name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ExtParam::IntegralGain => "k_i",
+            ExtParam::IntegralGainRest => "k_i_rest",
+            ExtParam::ShiftMax => "shift_max",
+            ExtParam::HoldBand => "hold_band",
+            ExtParam::HoldRelease => "hold_release",
+            ExtParam::EstimationMinSpeed => "estimation_min_speed",
+        }
+    }
+
+    /// Parse a command-line name.
+    pub fn parse(s: &str) -> Option<ExtParam> {
+        ExtParam::ALL.into_iter().find(|p| p.name() == s)
+    }
+
+    /// The range searched (values outside are clamped and penalised).
+    pub fn bounds(&self) -> (f64, f64) {
+        match self {
+            ExtParam::IntegralGain => (0.01, 500.0),
+            ExtParam::IntegralGainRest => (0.01, 1000.0),
+            ExtParam::ShiftMax => (1e-4, 0.05),
+            ExtParam::HoldBand => (1e-6, 1e-3),
+            ExtParam::HoldRelease => (0.1, 1000.0),
+            ExtParam::EstimationMinSpeed => (1e-4, 0.1),
+        }
+    }
+
+    /// The value in an extension (axis 1).
+    pub fn get(&self, e: &ExtendedConfig<f64, 2>) -> f64 {
+        match self {
+            ExtParam::IntegralGain => e.k_i[0],
+            ExtParam::IntegralGainRest => e.k_i_rest[0],
+            ExtParam::ShiftMax => e.shift_max[0],
+            ExtParam::HoldBand => e.hold_band,
+            ExtParam::HoldRelease => e.hold_release,
+            ExtParam::EstimationMinSpeed => e.law.estimation_min_speed,
+        }
+    }
+
+    /// Set the value in an extension (every axis).
+    pub fn set(&self, e: &mut ExtendedConfig<f64, 2>, v: f64) {
+        let all = SVector::<f64, 2>::repeat(v);
+        match self {
+            ExtParam::IntegralGain => e.k_i = all,
+            ExtParam::IntegralGainRest => e.k_i_rest = all,
+            ExtParam::ShiftMax => e.shift_max = all,
+            ExtParam::HoldBand => e.hold_band = v,
+            ExtParam::HoldRelease => e.hold_release = v,
+            ExtParam::EstimationMinSpeed => e.law.estimation_min_speed = v,
+        }
+    }
+}
+
+/// Split parameter names into the gains' ([`Param`]) and the extension's
+/// ([`ExtParam`]); the error names an unknown one and lists the known.
+pub fn parse_params<S: AsRef<str>>(names: &[S]) -> Result<(Vec<Param>, Vec<ExtParam>), String> {
+    let (mut params, mut ext) = (Vec::new(), Vec::new());
+    for n in names {
+        let n = n.as_ref().trim();
+        if let Some(p) = Param::parse(n) {
+            params.push(p);
+        } else if let Some(p) = ExtParam::parse(n) {
+            ext.push(p);
+        } else {
+            return Err(format!(
+                "unknown parameter `{n}` (known: {}; with the extended controller: {})",
+                Param::ALL.map(|p| p.name()).join(", "),
+                ExtParam::ALL.map(|p| p.name()).join(", ")
+            ));
+        }
+    }
+    Ok((params, ext))
 }
 
 /// Weights of the objective (see the module documentation for the units).
@@ -473,6 +587,12 @@ pub struct TuneOptions {
     /// The configuration the search starts from; every gain not in
     /// `params` keeps its value.
     pub start: DiarcConfig<f64, 2>,
+    /// Tune the extended controller (`diarc::extended`) instead of the
+    /// plain law: this extension layer around the candidate gains (its
+    /// `inner` is replaced by them); None: the DIARC law.
+    pub extension: Option<ExtendedConfig<f64, 2>>,
+    /// The extension's parameters searched (with `extension` only).
+    pub extension_params: Vec<ExtParam>,
     /// Size of the initial simplex, log-space (natural log).
     pub spread: f64,
     /// Controller sample period, s.
@@ -509,6 +629,8 @@ impl TuneOptions {
             iterations: 80,
             params: Param::default_set(),
             start: start_for_valve(slowest_valve_hz(&rig_cfg)),
+            extension: None,
+            extension_params: Vec::new(),
             spread: 0.5,
             ts: 1e-3,
             settle: crate::metrics::SETTLE,
@@ -617,8 +739,12 @@ pub struct TuneRun {
     pub rig: RigConfig<f64, 2>,
     /// The scenario, the rig's measurement delay included.
     pub scenario: Scenario,
-    /// The candidate configuration.
+    /// The candidate configuration (the gains).
     pub controller: DiarcConfig<f64, 2>,
+    /// The candidate's extension layer (its `inner` is `controller`);
+    /// None: the DIARC law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub extension: Option<ExtendedConfig<f64, 2>>,
     /// Controller sample period, s.
     pub ts: f64,
     /// Sensor-noise seed.
@@ -641,10 +767,19 @@ impl TuneRun {
     pub fn options(&self) -> RunOptions {
         RunOptions {
             scenario: self.scenario.clone(),
-            controller: ControllerSpec::Two(
-                Box::new(ControllerConfig::Diarc(self.controller)),
-                "diarc (candidate)".into(),
-            ),
+            controller: match self.extension {
+                Some(e) => ControllerSpec::Two(
+                    Box::new(ControllerConfig::Extended(Box::new(ExtendedConfig {
+                        inner: self.controller,
+                        ..e
+                    }))),
+                    "extended (candidate)".into(),
+                ),
+                None => ControllerSpec::Two(
+                    Box::new(ControllerConfig::Diarc(self.controller)),
+                    "diarc (candidate)".into(),
+                ),
+            },
             rig: RigSpec::Two(Box::new(self.rig), self.rig_label.clone()),
             axes: 2,
             guard: Default::default(),
@@ -686,8 +821,13 @@ pub struct RunScore {
 pub struct TuneReport {
     /// The best configuration (validated).
     pub config: DiarcConfig<f64, 2>,
+    /// With [`TuneOptions::extension`]: the best extension (its `inner`
+    /// is `config`; validated).
+    pub extension: Option<ExtendedConfig<f64, 2>>,
     /// The tuned gains (axis 1 for K_p).
     pub gains: Vec<(Param, f64)>,
+    /// The tuned extension parameters (axis 1).
+    pub extension_gains: Vec<(ExtParam, f64)>,
     /// Its objective (the aggregate over the rigs of the mean score).
     pub objective: f64,
     /// The mean score on each rig (0: the options' rig, then the family).
@@ -712,28 +852,82 @@ pub struct TuneReport {
     pub options: TuneOptions,
 }
 
-/// The search space: log-values of the parameters around a base config.
+/// A point of the search: the gains and, for the extended controller,
+/// the extension (its `inner` is `gains`).
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Candidate {
+    gains: DiarcConfig<f64, 2>,
+    extension: Option<ExtendedConfig<f64, 2>>,
+}
+
+/// The search space: log-values of the parameters around a base
+/// candidate (the gains' parameters, then the extension's).
 struct Space {
     params: Vec<Param>,
-    base: DiarcConfig<f64, 2>,
+    extension_params: Vec<ExtParam>,
+    base: Candidate,
+}
+
+/// A log-space coordinate clamped into `bounds` and its penalty.
+fn clamp_log(xi: f64, (lo, hi): (f64, f64)) -> (f64, f64) {
+    let (llo, lhi) = (lo.ln(), hi.ln());
+    let xi = if xi.is_finite() { xi } else { llo };
+    let clamped = xi.clamp(llo, lhi);
+    (clamped.exp(), BOUND_PENALTY * (xi - clamped).abs())
+}
+
+impl Candidate {
+    /// The gains' and the extension's checks; the error names the field.
+    fn validate(&self) -> Result<(), String> {
+        self.gains.validate().map_err(|e| e.to_string())?;
+        match &self.extension {
+            Some(e) => e.validate().map_err(|e| format!("extension: {e}")),
+            None => Ok(()),
+        }
+    }
+
+    fn with_ts(&self, ts: f64) -> Candidate {
+        let gains = self.gains.with_ts(ts);
+        Candidate {
+            gains,
+            extension: self.extension.map(|e| ExtendedConfig { inner: gains, ..e }),
+        }
+    }
 }
 
 impl Space {
     fn x0(&self) -> Vec<f64> {
-        self.params.iter().map(|p| p.get(&self.base).ln()).collect()
+        let mut x: Vec<f64> = self
+            .params
+            .iter()
+            .map(|p| p.get(&self.base.gains).ln())
+            .collect();
+        if let Some(e) = &self.base.extension {
+            x.extend(self.extension_params.iter().map(|p| p.get(e).ln()));
+        }
+        x
     }
 
-    /// The configuration of a point and the out-of-bounds penalty.
-    fn config(&self, x: &[f64]) -> (DiarcConfig<f64, 2>, f64) {
+    /// The candidate of a point and the out-of-bounds penalty.
+    fn config(&self, x: &[f64]) -> (Candidate, f64) {
         let mut c = self.base;
         let mut penalty = 0.0;
         for (p, &xi) in self.params.iter().zip(x) {
-            let (lo, hi) = p.bounds();
-            let (llo, lhi) = (lo.ln(), hi.ln());
-            let xi = if xi.is_finite() { xi } else { llo };
-            let clamped = xi.clamp(llo, lhi);
-            penalty += BOUND_PENALTY * (xi - clamped).abs();
-            p.set(&mut c, clamped.exp());
+            let (v, pen) = clamp_log(xi, p.bounds());
+            penalty += pen;
+            p.set(&mut c.gains, v);
+        }
+        if let Some(e) = c.extension.as_mut() {
+            for (p, &xi) in self
+                .extension_params
+                .iter()
+                .zip(x.iter().skip(self.params.len()))
+            {
+                let (v, pen) = clamp_log(xi, p.bounds());
+                penalty += pen;
+                p.set(e, v);
+            }
+            e.inner = c.gains;
         }
         (c, penalty)
     }
@@ -751,7 +945,7 @@ struct Objective<'a> {
 
 impl Objective<'_> {
     /// The runs of one evaluation of `cfg`, rig by rig.
-    fn jobs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<TuneRun> {
+    fn jobs(&self, cfg: &Candidate) -> Vec<TuneRun> {
         let mut jobs = Vec::new();
         for (i, rig) in self.rigs.iter().enumerate() {
             let label = if i == 0 {
@@ -776,7 +970,8 @@ impl Objective<'_> {
                         rig_label: label.clone(),
                         rig: rig.config,
                         scenario: scenario.clone(),
-                        controller: *cfg,
+                        controller: cfg.gains,
+                        extension: cfg.extension,
                         ts: self.opts.ts,
                         seed,
                         settle: self.opts.settle,
@@ -792,7 +987,7 @@ impl Objective<'_> {
         self.hooks.cancelled() || self.failure.lock().map_or(true, |f| f.is_some())
     }
 
-    fn runs(&self, cfg: &DiarcConfig<f64, 2>) -> Vec<RunScore> {
+    fn runs(&self, cfg: &Candidate) -> Vec<RunScore> {
         let jobs = self.jobs(cfg);
         let w = self.opts.weights;
         let score = |j: &TuneRun, r: TuneRunResult| RunScore {
@@ -956,16 +1151,22 @@ fn simplex(x0: &[f64], spread: f64, seed: u64) -> Vec<Vec<f64>> {
 /// seeds, weights, rig, Ts, settling window; the search options are not
 /// used): the mean score and every run. This is the number [`tune`]
 /// minimises, e.g. to compare a shipped configuration with a rerun.
+/// With [`TuneOptions::extension`] the gains run inside that extension.
 pub fn evaluate(
     opts: &TuneOptions,
     cfg: &DiarcConfig<f64, 2>,
 ) -> Result<(f64, Vec<RunScore>), String> {
-    let cfg = cfg.with_ts(opts.ts);
+    let cfg = Candidate {
+        gains: *cfg,
+        extension: opts.extension,
+    }
+    .with_ts(opts.ts);
     cfg.validate()
         .map_err(|e| format!("invalid configuration: {e}"))?;
     let rigs = opts.rigs()?;
     let space = Space {
         params: Vec::new(),
+        extension_params: Vec::new(),
         base: cfg,
     };
     let objective = Objective {
@@ -995,7 +1196,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     if opts.noise_seeds.is_empty() {
         return Err("no noise seeds".into());
     }
-    if opts.params.is_empty() {
+    if opts.params.is_empty() && (opts.extension.is_none() || opts.extension_params.is_empty()) {
         return Err("no parameters to tune".into());
     }
     if !(opts.spread.is_finite() && opts.spread > 0.0) {
@@ -1004,7 +1205,21 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     if !(opts.ts > 0.0 && opts.ts <= 0.01) {
         return Err(format!("ts must be in (0, 0.01] s, got {}", opts.ts));
     }
-    let start = opts.start.with_ts(opts.ts);
+    if opts.extension.is_none() && !opts.extension_params.is_empty() {
+        return Err(format!(
+            "extension parameters ({}) need the extended controller (an extension to tune)",
+            opts.extension_params
+                .iter()
+                .map(|p| p.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let start = Candidate {
+        gains: opts.start,
+        extension: opts.extension,
+    }
+    .with_ts(opts.ts);
     start
         .validate()
         .map_err(|e| format!("invalid start configuration: {e}"))?;
@@ -1012,6 +1227,11 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     let started = std::time::Instant::now();
     let space = Space {
         params: opts.params.clone(),
+        extension_params: if opts.extension.is_some() {
+            opts.extension_params.clone()
+        } else {
+            Vec::new()
+        },
         base: start,
     };
     let evals = Arc::new(AtomicUsize::new(0));
@@ -1109,11 +1329,25 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
     config
         .validate()
         .map_err(|e| format!("tuned configuration invalid: {e}"))?;
-    let gains = opts.params.iter().map(|p| (*p, p.get(&config))).collect();
+    let gains = opts
+        .params
+        .iter()
+        .map(|p| (*p, p.get(&config.gains)))
+        .collect();
+    let extension_gains = match &config.extension {
+        Some(e) => space
+            .extension_params
+            .iter()
+            .map(|p| (*p, p.get(e)))
+            .collect(),
+        None => Vec::new(),
+    };
     let history = history.lock().map(|h| h.clone()).unwrap_or_default();
     Ok(TuneReport {
-        config,
+        config: config.gains,
+        extension: config.extension,
         gains,
+        extension_gains,
         objective: best,
         start_objective,
         per_rig,
@@ -1129,6 +1363,18 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
 }
 
 impl TuneReport {
+    /// The tuned controller: the DIARC gains, or the extended controller
+    /// around them.
+    pub fn controller(&self) -> ControllerConfig<2> {
+        match self.extension {
+            Some(e) => ControllerConfig::Extended(Box::new(ExtendedConfig {
+                inner: self.config,
+                ..e
+            })),
+            None => ControllerConfig::Diarc(self.config),
+        }
+    }
+
     /// The tuned configuration as Rust code: the body of a
     /// `DiarcConfig<T, N>` constructor built from `paper()` (every value
     /// printed to round-trip exactly in f64).
@@ -1211,10 +1457,14 @@ impl TuneReport {
             o.params
                 .iter()
                 .map(|p| p.name())
+                .chain(o.extension_params.iter().map(|p| p.name()))
                 .collect::<Vec<_>>()
                 .join(","),
             o.spread
         );
+        if o.extension.is_some() {
+            s.push_str(" --extended");
+        }
         if o.ts != 1e-3 {
             let _ = write!(s, " --ts {}", o.ts);
         }
@@ -1285,6 +1535,12 @@ impl TuneReport {
         for (p, v) in &self.gains {
             let _ = writeln!(out, "  {:<9} {:.6}", p.name(), v);
         }
+        if self.extension.is_some() {
+            let _ = writeln!(out, "extension (the extended controller, diarc::extended):");
+            for (p, v) in &self.extension_gains {
+                let _ = writeln!(out, "  {:<20} {:.6}", p.name(), v);
+            }
+        }
         let _ = writeln!(
             out,
             "{:>3} {:<12} {:>4} {:>11} {:>11} {:>8} {:>8} {:>7} {:>7} {:>7} {:>6} {:>8}",
@@ -1343,6 +1599,13 @@ impl TuneReport {
             .iter()
             .map(|(p, v)| (p.name().to_string(), serde_json::json!(v)))
             .collect();
+        let extension: Option<serde_json::Map<String, serde_json::Value>> =
+            self.extension.map(|_| {
+                self.extension_gains
+                    .iter()
+                    .map(|(p, v)| (p.name().to_string(), serde_json::json!(v)))
+                    .collect()
+            });
         serde_json::json!({
             "schema": "pneu.tune/1",
             "rig": self.options.rig_label(),
@@ -1359,6 +1622,7 @@ impl TuneReport {
             "family_size": self.options.family.len(),
             "per_rig_objective": self.per_rig,
             "gains": gains,
+            "extension_gains": extension,
             "history": self.history,
             "runs": self.runs,
             "command": self.command(),

@@ -1,13 +1,16 @@
 //! The gain tuner, the shipped tuned configurations and the robustness
 //! maps, on the simulated rigs.
 
+use diarc::extended::ExtendedConfig;
 use diarc::DiarcConfig;
 use pneu::controllers::{ControllerConfig, ControllerKind};
 use pneu::maps::{robustness_map, MapConfig, MapOptions};
 use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigPreset, RunOptions};
 use pneu::scenario::Scenario;
-use pneu::tune::{evaluate, tune, Aggregate, FamilyRig, Param, TuneOptions, Weights};
+use pneu::tune::{
+    evaluate, parse_params, tune, Aggregate, ExtParam, FamilyRig, Param, TuneOptions, Weights,
+};
 use pneu_model::RigConfig;
 use std::process::Command;
 
@@ -214,6 +217,65 @@ fn the_family_objective_combines_rigs_and_the_tuner_lowers_the_worst() {
     assert_eq!(r.json()["family_size"], 1);
 }
 
+/// The tuner moves the extended controller's parameters (issue 16): with
+/// an extension, every run is of `diarc::extended` around the candidate
+/// gains, the extension's parameters are searched with the gains, and the
+/// report hands back the extended controller.
+#[test]
+fn the_tuner_moves_the_extended_controllers_parameters() {
+    let mut o = TuneOptions::new(RigPreset::PaperLike);
+    o.scenarios.truncate(1);
+    o.scenarios[0].duration = 4.0;
+    o.scenarios[0].settle = 1.0;
+    o.settle = 1.0;
+    o.start = DiarcConfig::tuned();
+    o.extension = Some(ExtendedConfig::paper_like());
+    o.params = vec![Param::KSigma];
+    o.extension_params = vec![ExtParam::IntegralGain, ExtParam::IntegralGainRest];
+    o.iterations = 3;
+    let r = tune(&o).unwrap();
+    assert!(r.objective <= r.start_objective);
+    let e = r.extension.expect("an extended controller");
+    assert_eq!(e.inner, r.config);
+    let names: Vec<&str> = r.extension_gains.iter().map(|(p, _)| p.name()).collect();
+    assert_eq!(names, ["k_i", "k_i_rest"]);
+    for (p, v) in &r.extension_gains {
+        assert_eq!(p.get(&e), *v);
+    }
+    assert!(r.render().contains("extension"));
+    assert!(
+        r.command().contains("--params k_sigma,k_i,k_i_rest") && r.command().contains("--extended")
+    );
+    assert!(r.json()["extension_gains"]["k_i"].is_number());
+    match r.controller() {
+        ControllerConfig::Extended(c) => assert_eq!(c.inner, r.config),
+        other => panic!("expected the extended controller, got {other:?}"),
+    }
+    // The objective is the extended controller's: evaluate() with the
+    // tuned extension reproduces it bit for bit; the plain law on the same
+    // gains scores otherwise.
+    let mut again = o.clone();
+    again.extension = r.extension;
+    let (same, _) = evaluate(&again, &r.config).unwrap();
+    assert_eq!(same.to_bits(), r.objective.to_bits());
+    let mut plain = o.clone();
+    plain.extension = None;
+    plain.extension_params.clear();
+    let (other, _) = evaluate(&plain, &r.config).unwrap();
+    assert_ne!(other.to_bits(), r.objective.to_bits());
+    // Extension parameters without an extension are refused by name.
+    let mut bad = o.clone();
+    bad.extension = None;
+    assert!(tune(&bad).unwrap_err().contains("k_i"));
+    // Names: the gains' and the extension's, an unknown one listed.
+    let (g, x) = parse_params(&["k_r", "shift_max", " lambda"]).unwrap();
+    assert_eq!(g, [Param::KR, Param::Lambda]);
+    assert_eq!(x, [ExtParam::ShiftMax]);
+    assert!(parse_params(&["nonsense"])
+        .unwrap_err()
+        .contains("hold_band"));
+}
+
 #[test]
 fn the_tuner_validates_its_options_and_penalises_divergence() {
     let mut o = TuneOptions::new(RigPreset::PaperLike);
@@ -351,6 +413,46 @@ fn tune_and_map_subcommands() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("iteration"));
     let out = pneu(&["tune", "--params", "nonsense"]);
     assert!(!out.status.success());
+    // The extended controller: tuned, written, run from the file.
+    let dir = std::env::temp_dir().join(format!("pneu-tune-ext-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("extended.json");
+    let out = pneu(&[
+        "tune",
+        "--extended",
+        "--scenario",
+        "sine-0.25",
+        "--iterations",
+        "1",
+        "--params",
+        "k_sigma,k_i",
+        "--output",
+        file.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("extension (the extended controller"),
+        "{text}"
+    );
+    let out = pneu(&[
+        "--config",
+        file.to_str().unwrap(),
+        "--scenario",
+        "sine-0.25",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     let out = pneu(&[
         "map",
         "--valve-hz",

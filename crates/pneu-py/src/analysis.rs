@@ -20,7 +20,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pneu::maps::{MapConfig, MapOptions, MapResult};
 use pneu::metrics::Metrics;
 use pneu::tune::Hooks;
-use pneu::tune::{Evaluator, Param, TuneOptions, TuneRun, TuneRunResult, Weights};
+use pneu::tune::{Evaluator, TuneOptions, TuneRun, TuneRunResult, Weights};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList};
@@ -431,7 +431,7 @@ pub(crate) fn extract_weights(obj: Option<&Bound<'_, PyAny>>, base: Weights) -> 
 /// configuration's runs with their metrics, scores and rig index: 0 the
 /// rig, i the family's rig i - 1), rig, aggregate, per_rig_objective.
 #[pyfunction]
-#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None, family = None, aggregate = "mean", evaluate = None))]
+#[pyo3(signature = (rig = None, scenarios = None, seed = 1, iterations = 80, weights = None, *, noise_seeds = None, params = None, progress = None, family = None, aggregate = "mean", evaluate = None, extended = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn tune<'py>(
     py: Python<'py>,
@@ -446,6 +446,7 @@ pub fn tune<'py>(
     family: Option<Vec<Bound<'py, PyAny>>>,
     aggregate: &str,
     evaluate: Option<&Bound<'py, PyAny>>,
+    extended: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut reporter = Reporter::new(py, progress, "tune")?;
     let mut opts = match rig {
@@ -464,18 +465,14 @@ pub fn tune<'py>(
     if let Some(s) = noise_seeds {
         opts.noise_seeds = s;
     }
+    if extended {
+        opts.extension = Some(diarc::extended::ExtendedConfig::paper_like());
+        opts.extension_params = pneu::tune::ExtParam::ALL.to_vec();
+    }
     if let Some(p) = params {
-        opts.params = p
-            .iter()
-            .map(|n| {
-                Param::parse(n).ok_or_else(|| {
-                    value_error(format!(
-                        "unknown parameter `{n}` (one of: {})",
-                        Param::ALL.map(|p| p.name()).join(", ")
-                    ))
-                })
-            })
-            .collect::<PyResult<_>>()?;
+        let (gains, extension) = pneu::tune::parse_params(&p).map_err(value_error)?;
+        opts.params = gains;
+        opts.extension_params = extension;
     }
     opts.weights = extract_weights(weights, Weights::default())?;
     opts.aggregate = pneu::tune::Aggregate::parse(aggregate).map_err(value_error)?;
@@ -510,6 +507,20 @@ pub fn tune<'py>(
     }
     d.set_item("gains", gains)?;
     d.set_item("config", PyDiarcConfig::new(report.config))?;
+    match report.extension {
+        Some(e) => {
+            let ext = PyDict::new(py);
+            for (p, v) in &report.extension_gains {
+                ext.set_item(p.name(), *v)?;
+            }
+            d.set_item("extension_gains", ext)?;
+            d.set_item("extension", crate::config::PyExtendedConfig::new(e))?;
+        }
+        None => {
+            d.set_item("extension_gains", py.None())?;
+            d.set_item("extension", py.None())?;
+        }
+    }
     d.set_item(
         "rust_code",
         report.rust_code(

@@ -36,3 +36,21 @@ def test_tune_over_a_family_of_rigs() -> None:
         pneu.tune(family=[slow], aggregate="cvar:2", **kw)
     with pytest.raises(TypeError, match=r"family\[0\]"):
         pneu.tune(family=["not a rig"], **kw)  # type: ignore[list-item]
+
+
+def test_tune_moves_the_extended_controllers_parameters() -> None:
+    kw = dict(scenarios=["sine-0.25"], iterations=1, params=["k_sigma", "k_i"])
+    ext = pneu.tune(extended=True, **kw)
+    # The extended controller around the tuned gains, its k_i tuned.
+    assert isinstance(ext["extension"], pneu.ExtendedConfig)
+    assert set(ext["extension_gains"]) == {"k_i"}
+    assert ext["extension"].k_i[0] == ext["extension_gains"]["k_i"]
+    assert "--extended" in ext["command"]
+    # The plain law has neither; an extension parameter alone is refused.
+    plain = pneu.tune(scenarios=["sine-0.25"], iterations=1, params=["k_sigma"])
+    assert plain["extension"] is None and plain["extension_gains"] is None
+    assert plain["start_objective"] != ext["start_objective"]
+    with pytest.raises(ValueError, match="k_i"):
+        pneu.tune(**kw)
+    with pytest.raises(ValueError, match="hold_band"):
+        pneu.tune(scenarios=["sine-0.25"], iterations=1, params=["nonsense"])

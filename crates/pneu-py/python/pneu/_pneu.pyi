@@ -716,6 +716,7 @@ def tune(
     family: Optional[Sequence[Union[RigConfig, Tuple[RigConfig, int]]]] = None,
     aggregate: str = "mean",
     evaluate: Optional[Callable[[List[Dict[str, Any]]], Sequence[Dict[str, Any]]]] = None,
+    extended: bool = False,
 ) -> Dict[str, Any]:
     """Tune the DIARC gains (pneu::tune::tune, GIL released) on a rig preset
     or any two-axis RigConfig (None: paper-like; the search starts at the
@@ -728,7 +729,12 @@ def tune(
     without tqdm) or a callable (done, total) over the iterations, called
     on the calling thread. Ctrl-C raises KeyboardInterrupt within about
     one closed-loop run. evaluate: a callable that runs each evaluation's
-    runs elsewhere (pneu.cluster.tune); same numbers."""
+    runs elsewhere (pneu.cluster.tune); same numbers. extended: tune the
+    extended controller (ExtendedConfig.paper_like() around the gains):
+    params may then name the extension's parameters too (k_i, k_i_rest,
+    shift_max, hold_band, hold_release, estimation_min_speed; default all);
+    the keys extension (ExtendedConfig) and extension_gains are then set
+    (None otherwise)."""
 
 def _tune_run(run: Mapping[str, Any]) -> Dict[str, Any]: ...
 def robustness_map(
