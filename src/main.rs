@@ -136,6 +136,8 @@ enum Start {
     Tuned,
     /// `DiarcConfig::tuned_harsh()`.
     TunedHarsh,
+    /// `DiarcConfig::robust()`.
+    Robust,
 }
 
 #[derive(Args, Debug)]
@@ -592,6 +594,7 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
         Start::Paper => diarc::DiarcConfig::paper(),
         Start::Tuned => diarc::DiarcConfig::tuned(),
         Start::TunedHarsh => diarc::DiarcConfig::tuned_harsh(),
+        Start::Robust => diarc::DiarcConfig::robust(),
     };
     o.ts = a.ts;
     o.settle = a.settle;

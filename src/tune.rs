@@ -1262,7 +1262,7 @@ pub fn tune_with(opts: &TuneOptions, hooks: &Hooks) -> Result<TuneReport, String
             opts.aggregate.to_arg(),
             opts.scenarios.len(),
             opts.noise_seeds.len(),
-            opts.params.len(),
+            space.params.len() + space.extension_params.len(),
             opts.seed,
             start_objective
         );
