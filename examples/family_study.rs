@@ -12,8 +12,11 @@
 //! same noise seed as the others.
 //!
 //! ```text
-//! cargo run --release --example family_study -- [--iterations 30] [--draws 2] [--no-commission]
+//! cargo run --release --example family_study -- [--iterations 30] [--draws 2] [--no-commission] [--config FILE ...]
 //! ```
+//!
+//! Every `--config FILE` (a controller file, e.g. of `pneu tune --output`)
+//! adds a column.
 //!
 //! Prints markdown tables (every one with the valve's activity).
 
@@ -254,7 +257,28 @@ fn main() {
         draws: value("--draws", 2),
         ..CommissionOptions::default()
     };
+    let mut extra = Vec::new();
+    for (i, a) in args.iter().enumerate() {
+        if a == "--config" {
+            if let Some(path) = args.get(i + 1) {
+                match pneu::files::load_controller(std::path::Path::new(path)) {
+                    Ok(spec) => extra.push(Entry {
+                        label: format!("`{path}`"),
+                        spec,
+                    }),
+                    Err(e) => {
+                        eprintln!("{e}");
+                        std::process::exit(2);
+                    }
+                }
+            }
+        }
+    }
     let mut entries = shipped();
+    entries.extend(extra.iter().map(|e| Entry {
+        label: e.label.clone(),
+        spec: e.spec.clone(),
+    }));
     if with_commission {
         eprintln!("commissioning the nominal rig ...");
         let nominal = RigConfig::<f64, 2>::paper_like();
@@ -272,7 +296,7 @@ fn main() {
     println!("| controller | meets | limit-cycling draws | draws >= 15 % at a limit | diverged runs | L2[sigma] mm | at limit % |");
     println!("|---|---|---|---|---|---|---|");
     let mut per: Vec<(String, Vec<DrawRow>)> = Vec::new();
-    for e in shipped() {
+    for e in shipped().into_iter().chain(extra) {
         let spec = e.spec.clone();
         let rows = family_runs(&|_| spec.clone());
         family_summary(&e.label, &rows);
