@@ -385,9 +385,21 @@ fn pneu(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// `pneu` with `args`, which must succeed (else its stderr is the panic).
+fn pneu_ok(args: &[&str]) -> std::process::Output {
+    let out = pneu(args);
+    assert!(
+        out.status.success(),
+        "pneu {}: {}",
+        args.join(" "),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 #[test]
 fn tune_and_map_subcommands() {
-    let out = pneu(&[
+    let out = pneu_ok(&[
         "tune",
         "--scenario",
         "sine-0.25",
@@ -396,11 +408,6 @@ fn tune_and_map_subcommands() {
         "--params",
         "k_pl,lambda",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = String::from_utf8_lossy(&out.stdout);
     for s in [
         "pub fn tuned() -> Self",
@@ -417,7 +424,7 @@ fn tune_and_map_subcommands() {
     let dir = std::env::temp_dir().join(format!("pneu-tune-ext-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("extended.json");
-    let out = pneu(&[
+    let out = pneu_ok(&[
         "tune",
         "--extended",
         "--scenario",
@@ -429,17 +436,12 @@ fn tune_and_map_subcommands() {
         "--output",
         file.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("extension (the extended controller"),
         "{text}"
     );
-    let out = pneu(&[
+    let run = pneu_ok(&[
         "--config",
         file.to_str().unwrap(),
         "--scenario",
@@ -447,13 +449,11 @@ fn tune_and_map_subcommands() {
         "--format",
         "json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    assert!(doc["runs"][0]["metrics"]["l2_sigma"].is_number(), "{doc}");
+    assert_eq!(doc["runs"][0]["controller_config"]["kind"], "extended");
     let _ = std::fs::remove_dir_all(&dir);
-    let out = pneu(&[
+    let out = pneu_ok(&[
         "map",
         "--valve-hz",
         "100,150",
@@ -464,11 +464,6 @@ fn tune_and_map_subcommands() {
         "--format",
         "json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(doc["schema"], "pneu.map/1");
     assert_eq!(doc["valve_hz"][1], 150.0);
