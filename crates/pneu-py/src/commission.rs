@@ -2,7 +2,7 @@
 //! runs as in `pneu.identify` (the simulated rig without the GIL, or a rig
 //! driven by `measure()` / `apply(u)` callbacks on the calling thread); the
 //! family and the tuning then run like `pneu.tune`, on a worker thread
-//! without the GIL, interruptible by Ctrl-C ([`crate::analysis::interruptible`]).
+//! without the GIL, interruptible by Ctrl-C (as `pneu.tune`).
 
 use crate::analysis::{extract_weights, interruptible_with, Reporter};
 use crate::config::{diarc_preset, PyDiarcConfig, PyRigConfig};
