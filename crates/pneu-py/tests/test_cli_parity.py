@@ -3,30 +3,10 @@
 
 from __future__ import annotations
 
-import math
-
 import pytest
+from _same import assert_same
 
 import pneu
-
-
-def assert_same(a, b, path="metrics"):
-    """Equal structures; floats equal exactly (or both NaN)."""
-    if isinstance(a, dict):
-        assert isinstance(b, dict), path
-        assert sorted(a) == sorted(b), f"{path}: keys {sorted(a)} != {sorted(b)}"
-        for k in a:
-            assert_same(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, (list, tuple)):
-        assert isinstance(b, (list, tuple)) and len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) or isinstance(b, float):
-        assert a is not None and b is not None, f"{path}: {a!r} != {b!r}"
-        fa, fb = float(a), float(b)
-        assert fa == fb or (math.isnan(fa) and math.isnan(fb)), f"{path}: {a!r} != {b!r}"
-    else:
-        assert a == b, f"{path}: {a!r} != {b!r}"
 
 
 def test_sine_025_metrics_equal_cli(cli_sine_diarc):

@@ -4,11 +4,10 @@ the in-process tuner, bit for bit."""
 
 from __future__ import annotations
 
-import math
 from typing import Any, Dict, List
 
-import numpy as np
 import pytest
+from _same import assert_same
 
 import pneu
 from pneu import _pneu
@@ -23,26 +22,6 @@ TINY: Dict[str, Any] = {
     "family": [(pneu.RigConfig("paper-like", valve_frequency=[110.0, 130.0]), 1)],
     "aggregate": "worst",
 }
-
-
-def assert_same(a: Any, b: Any, path: str = "result") -> None:
-    """Equal structures; floats equal exactly (or both NaN)."""
-    if isinstance(a, dict):
-        assert isinstance(b, dict) and sorted(a) == sorted(b), path
-        for k in a:
-            assert_same(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, (list, tuple)):
-        assert isinstance(b, (list, tuple)) and len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{path}[{i}]")
-    elif isinstance(a, np.ndarray):
-        np.testing.assert_array_equal(a, b, err_msg=path)
-    elif isinstance(a, pneu.DiarcConfig):
-        assert a.to_dict() == b.to_dict(), path
-    elif isinstance(a, float) and isinstance(b, float):
-        assert a == b or (math.isnan(a) and math.isnan(b)), f"{path}: {a!r} != {b!r}"
-    else:
-        assert a == b, f"{path}: {a!r} != {b!r}"
 
 
 def same_tune(a: Dict[str, Any], b: Dict[str, Any]) -> None:

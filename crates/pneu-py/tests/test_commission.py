@@ -17,6 +17,7 @@ from typing import Any, Dict
 
 import numpy as np
 import pytest
+from _same import assert_same
 
 import pneu
 
@@ -46,23 +47,6 @@ def cli_small() -> Dict[str, Any]:
     )
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
-
-
-def assert_same(a: Any, b: Any, path: str = "doc") -> None:
-    """Equal structures; floats equal exactly (or both NaN / null)."""
-    if isinstance(a, dict):
-        assert isinstance(b, dict), path
-        assert sorted(a) == sorted(b), f"{path}: keys {sorted(a)} != {sorted(b)}"
-        for k in a:
-            assert_same(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, (list, tuple)):
-        assert isinstance(b, (list, tuple)) and len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) and isinstance(b, float):
-        assert a == b or (math.isnan(a) and math.isnan(b)), f"{path}: {a!r} != {b!r}"
-    else:
-        assert a == b, f"{path}: {a!r} != {b!r}"
 
 
 def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None:
