@@ -1,5 +1,7 @@
 //! The shipped configurations side by side (issue 16, docs/family.md):
-//! `paper()`, `tuned()`, the extended controller, `robust()` and the gains
+//! `paper()`, `tuned()`, the extended controller, the plain law's family
+//! gains `DiarcConfig::robust()`, `diarc-robust` (`ExtendedConfig::robust()`)
+//! and the gains
 //! `pneu commission` finds, on
 //!
 //! * the nominal rig (`paper_like()`), noise seeds 1-10, the five scenarios;
@@ -13,7 +15,14 @@
 //!
 //! ```text
 //! cargo run --release --example family_study -- [--iterations 30] [--draws 2] [--no-commission] [--config FILE ...]
+//!     [--family-seed 303] [--noise-seed 8] [--only-configs] [--no-nominal] [--show-e]
 //! ```
+//!
+//! `--family-seed` / `--noise-seed` run another set of draws (a development
+//! set for choosing between candidates; the defaults are the held-out
+//! draws), `--only-configs` leaves the shipped columns out and
+//! `--no-nominal` the nominal table; `--show-e` adds the larger L2[e] of the
+//! two axes to each per-draw cell (`e0.31 s0.22/4`, `c` = a limit cycle).
 //!
 //! Every `--config FILE` (a controller file, e.g. of `pneu tune --output`)
 //! adds a column.
@@ -30,9 +39,19 @@ use pneu::scenario::{Delay, Scenario, NAMES};
 use pneu_model::RigConfig;
 
 const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
+/// The held-out draws (`tests/robust.rs`); `--family-seed` and
+/// `--noise-seed` choose a development set instead, so that a candidate is
+/// chosen on draws other than the ones it is judged on.
 const FAMILY_SEED: u64 = 303;
 const NOISE_SEED: u64 = 8;
 const DRAWS: u64 = 20;
+
+/// The family draws to run: family seed and noise seed.
+#[derive(Copy, Clone)]
+struct Draws {
+    family_seed: u64,
+    noise_seed: u64,
+}
 
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
@@ -56,14 +75,14 @@ fn commissioned(
     truth: &RigConfig<f64, 2>,
     delay: usize,
     opts: &CommissionOptions,
-) -> DiarcConfig<f64, 2> {
+) -> ControllerSpec {
     let run =
         SimulatedRig::new(*truth, 3, delay).and_then(|mut io| commission(&mut io, truth, opts));
     match run {
-        Ok(r) => r.tune.config,
+        Ok(r) => ControllerSpec::Two(Box::new(r.tune.controller()), "commissioned".into()),
         Err(e) => {
-            eprintln!("commissioning failed ({e}); robust() stands in");
-            DiarcConfig::robust()
+            eprintln!("commissioning failed ({e}); diarc-robust stands in");
+            ControllerKind::DiarcRobust.into()
         }
     }
 }
@@ -88,7 +107,11 @@ fn shipped() -> Vec<Entry> {
             spec: ControllerKind::DiarcExtended.into(),
         },
         Entry {
-            label: "robust()".into(),
+            label: "robust() (plain law)".into(),
+            spec: ControllerSpec::diarc(DiarcConfig::robust()),
+        },
+        Entry {
+            label: "diarc-robust".into(),
             spec: ControllerKind::DiarcRobust.into(),
         },
     ]
@@ -168,12 +191,12 @@ fn nominal_table(entries: &[Entry]) {
 /// Per draw and sine: (L2[e] max over axes, L2[sigma], at-limit, limit cycle s, meets).
 type DrawRow = Vec<Option<(f64, f64, f64, f64, bool)>>;
 
-fn family_runs(spec_for: &dyn Fn(u64) -> ControllerSpec) -> Vec<DrawRow> {
+fn family_runs(draws: Draws, spec_for: &dyn Fn(u64) -> ControllerSpec) -> Vec<DrawRow> {
     let nominal = RigConfig::<f64, 2>::paper_like();
     let fam = RigFamily::paper();
     let mut jobs = Vec::new();
     for k in 0..DRAWS {
-        let Ok(d) = fam.sample(&nominal, FAMILY_SEED, k) else {
+        let Ok(d) = fam.sample(&nominal, draws.family_seed, k) else {
             continue;
         };
         for n in SINES {
@@ -183,7 +206,7 @@ fn family_runs(spec_for: &dyn Fn(u64) -> ControllerSpec) -> Vec<DrawRow> {
             sc.delay = Delay::all(d.delay);
             let mut o = RunOptions::new(sc, spec_for(k));
             o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
-            o.seed = NOISE_SEED;
+            o.seed = draws.noise_seed;
             jobs.push(o);
         }
     }
@@ -251,7 +274,20 @@ fn main() {
             .and_then(|v| v.parse().ok())
             .unwrap_or(default)
     };
-    let with_commission = !args.iter().any(|a| a == "--no-commission");
+    let flag = |f: &str| args.iter().any(|a| a == f);
+    let show_e = flag("--show-e");
+    let with_commission = !flag("--no-commission");
+    let draws = Draws {
+        family_seed: value("--family-seed", FAMILY_SEED as usize) as u64,
+        noise_seed: value("--noise-seed", NOISE_SEED as usize) as u64,
+    };
+    let shipped_columns = || {
+        if flag("--only-configs") {
+            Vec::new()
+        } else {
+            shipped()
+        }
+    };
     let opts = CommissionOptions {
         iterations: value("--iterations", 30) as u64,
         draws: value("--draws", 2),
@@ -274,7 +310,7 @@ fn main() {
             }
         }
     }
-    let mut entries = shipped();
+    let mut entries = shipped_columns();
     entries.extend(extra.iter().map(|e| Entry {
         label: e.label.clone(),
         spec: e.spec.clone(),
@@ -284,21 +320,24 @@ fn main() {
         let nominal = RigConfig::<f64, 2>::paper_like();
         entries.push(Entry {
             label: "commissioned".into(),
-            spec: ControllerSpec::diarc(commissioned(&nominal, 0, &opts)),
+            spec: commissioned(&nominal, 0, &opts),
         });
     }
-    nominal_table(&entries);
+    if !flag("--no-nominal") {
+        nominal_table(&entries);
+    }
 
     println!(
-        "\n### {DRAWS} rigs of `RigFamily::paper()` (family seed {FAMILY_SEED}, noise seed {NOISE_SEED}), sine-0.25, sine-0.5, multisine\n"
+        "\n### {DRAWS} rigs of `RigFamily::paper()` (family seed {}, noise seed {}), sine-0.25, sine-0.5, multisine\n",
+        draws.family_seed, draws.noise_seed
     );
     println!("Meets: the paper's L2[e] and L2[sigma] figures on all three sines without a limit cycle. Median (worst) over the 60 runs.\n");
     println!("| controller | meets | limit-cycling draws | draws >= 15 % at a limit | diverged runs | L2[sigma] mm | at limit % |");
     println!("|---|---|---|---|---|---|---|");
     let mut per: Vec<(String, Vec<DrawRow>)> = Vec::new();
-    for e in shipped().into_iter().chain(extra) {
+    for e in shipped_columns().into_iter().chain(extra) {
         let spec = e.spec.clone();
-        let rows = family_runs(&|_| spec.clone());
+        let rows = family_runs(draws, &|_| spec.clone());
         family_summary(&e.label, &rows);
         per.push((e.label, rows));
     }
@@ -308,13 +347,13 @@ fn main() {
         let mut gains = Vec::new();
         for k in 0..DRAWS {
             eprintln!("commissioning draw {k} ...");
-            let cfg = match fam.sample(&nominal, FAMILY_SEED, k) {
+            let cfg = match fam.sample(&nominal, draws.family_seed, k) {
                 Ok(d) => commissioned(&d.config, d.delay, &opts),
-                Err(_) => DiarcConfig::robust(),
+                Err(_) => ControllerKind::DiarcRobust.into(),
             };
             gains.push(cfg);
         }
-        let rows = family_runs(&|k| ControllerSpec::diarc(gains[k as usize]));
+        let rows = family_runs(draws, &|k| gains[k as usize].clone());
         family_summary(
             &format!(
                 "commissioned ({} iterations, {} draws)",
@@ -338,7 +377,7 @@ fn main() {
     let nominal = RigConfig::<f64, 2>::paper_like();
     let fam = RigFamily::paper();
     for k in 0..DRAWS {
-        let Ok(d) = fam.sample(&nominal, FAMILY_SEED, k) else {
+        let Ok(d) = fam.sample(&nominal, draws.family_seed, k) else {
             continue;
         };
         let ax = &d.config.axes;
@@ -358,6 +397,14 @@ fn main() {
             let cells: Vec<String> = rows[k as usize]
                 .iter()
                 .map(|c| match c {
+                    Some(c) if show_e => format!(
+                        "e{:.2} s{:.2}/{:.0}{}{}",
+                        c.0,
+                        c.1,
+                        100.0 * c.2,
+                        if c.3 > 0.0 { "c" } else { "" },
+                        if c.4 { "*" } else { "" }
+                    ),
                     Some(c) => format!(
                         "{:.2}/{:.0}{}",
                         c.1,

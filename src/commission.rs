@@ -15,7 +15,10 @@
 //! 3. [`crate::tune::tune`] on the identified rig plus `draws` rigs of that
 //!    family, combined by [`CommissionOptions::aggregate`] (default CVaR
 //!    0.3: the mean of the worst 30 % of the rigs), with the valve activity
-//!    and the limit-cycle term in the objective.
+//!    and the limit-cycle term in the objective. By default it tunes the
+//!    gains of `diarc-robust` (`ExtendedConfig::robust()`: the law with
+//!    desired compensation) from its gains; [`CommissionOptions::extension`]
+//!    None tunes the paper's plain law instead.
 //!
 //! The report has the identified values with their uncertainties, the
 //! family, the tuned gains and the predicted metrics on every rig of the
@@ -24,6 +27,7 @@
 use crate::axis_io::AxisIo;
 use crate::identify::{identify, IdentifiedRig, IdentifyOptions};
 use crate::tune::{tune_with, Aggregate, FamilyRig, Hooks, TuneOptions, TuneReport, Weights};
+use diarc::extended::ExtendedConfig;
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
@@ -152,6 +156,10 @@ pub struct CommissionOptions {
     /// Where the search starts (None: [`crate::tune::start_for_valve`] at
     /// the identified rig's slowest valve).
     pub start: Option<DiarcConfig<f64, 2>>,
+    /// The law tuned: this extended controller around the candidate gains
+    /// (its `inner` is replaced by them; its own parameters stay), or None:
+    /// the paper's plain DIARC law.
+    pub extension: Option<ExtendedConfig<f64, 2>>,
     /// Seed of the tuner's initial simplex.
     pub seed: u64,
 }
@@ -159,9 +167,9 @@ pub struct CommissionOptions {
 impl Default for CommissionOptions {
     /// Identification defaults; 3 standard errors, at least 10 %; 4 draws
     /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
-    /// 1, 0, 1 (limit cycle); from `DiarcConfig::robust()` (on 80 Hz valves
-    /// with one period of delay, 30 iterations ended at objective 9.05 from
-    /// it, 40 at 10.3 from `tuned()` and at 12.1 from the valve's start).
+    /// 1, 0, 1 (limit cycle); the gains of `diarc-robust`
+    /// (`ExtendedConfig::robust()`, the law with desired compensation) from
+    /// its own gains (docs/family.md has what it gives over the family).
     fn default() -> Self {
         Self {
             identify: IdentifyOptions::default(),
@@ -175,7 +183,8 @@ impl Default for CommissionOptions {
                 air: 0.05,
                 ..Weights::default()
             },
-            start: Some(DiarcConfig::robust()),
+            start: Some(ExtendedConfig::robust().inner),
+            extension: Some(ExtendedConfig::robust()),
             seed: 1,
         }
     }
@@ -255,6 +264,7 @@ pub fn commission_identified(
     if let Some(s) = opts.start {
         t.start = s;
     }
+    t.extension = opts.extension;
     t.seed = opts.seed;
     // The identified rig's own delay: the scenarios carry it for rig 0.
     for s in t.scenarios.iter_mut() {

@@ -4,7 +4,8 @@
 //! A name means one thing everywhere (CLI, Python, JSON): `diarc-tuned` is
 //! always `DiarcConfig::tuned()` (the 150 Hz valve's gains), whatever rig it
 //! runs on; `diarc-tuned-harsh` is `DiarcConfig::tuned_harsh()` (100 Hz);
-//! `diarc-robust` is `DiarcConfig::robust()` (a family around paper-like).
+//! `diarc-robust` is `ExtendedConfig::robust()` (the law with desired
+//! compensation, gains for a family around paper-like).
 
 use crate::record::Diagnosed;
 use clap::ValueEnum;
@@ -27,9 +28,9 @@ pub enum ControllerKind {
     /// DIARC with the gains `pneu tune` found for the 100 Hz valve of the
     /// harsh rig (`DiarcConfig::tuned_harsh()`).
     DiarcTunedHarsh,
-    /// DIARC with the gains tuned for a family of rigs around the
-    /// paper-like rig (`DiarcConfig::robust()`): a smooth default for a rig
-    /// that is not the nominal one.
+    /// DIARC with desired compensation and the gains tuned for a family of
+    /// rigs around the paper-like rig (`ExtendedConfig::robust()`): a smooth
+    /// default for a rig that is not the nominal one.
     DiarcRobust,
     /// DIARC with the paper's gains without cross-coupling (beta = 0,
     /// K_sigma = 0).
@@ -86,7 +87,7 @@ impl ControllerKind {
     pub fn family(&self) -> Family {
         match self {
             ControllerKind::Pid => Family::Pid,
-            ControllerKind::DiarcExtended => Family::Extended,
+            ControllerKind::DiarcExtended | ControllerKind::DiarcRobust => Family::Extended,
             _ => Family::Diarc,
         }
     }
@@ -100,7 +101,9 @@ impl ControllerKind {
                 ControllerConfig::Diarc(DiarcConfig::tuned_harsh().with_ts(ts))
             }
             ControllerKind::DiarcRobust => {
-                ControllerConfig::Diarc(DiarcConfig::robust().with_ts(ts))
+                let mut c = ExtendedConfig::robust();
+                c.inner = c.inner.with_ts(ts);
+                ControllerConfig::Extended(Box::new(c))
             }
             ControllerKind::DiarcUncoupled => {
                 ControllerConfig::Diarc(DiarcConfig::paper().uncoupled().with_ts(ts))

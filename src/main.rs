@@ -10,7 +10,7 @@
 //! ([`pneu::maps`]).
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use pneu::controllers::{ControllerKind, GuardSetting};
+use pneu::controllers::{ControllerConfig, ControllerKind, GuardSetting};
 use pneu::runner::{self, ControllerSpec, RigPreset, RigSpec, RunOptions, RunResult};
 use pneu::scenario::{Scenario, NAMES};
 use pneu::table;
@@ -136,7 +136,9 @@ enum Start {
     Tuned,
     /// `DiarcConfig::tuned_harsh()`.
     TunedHarsh,
-    /// `DiarcConfig::robust()`.
+    /// `DiarcConfig::robust()` (the plain law's family gains; for
+    /// `diarc-robust` itself: `--extended --start-file` with the file of
+    /// `pneu config diarc-robust`).
     Robust,
 }
 
@@ -205,6 +207,12 @@ struct TuneArgs {
     /// Start configuration.
     #[arg(long, value_enum, default_value_t = Start::Valve)]
     start: Start,
+    /// Start from a two-axis DIARC controller file instead (`pneu config`,
+    /// `pneu tune --output` or `pneu commission --output`, edited); with
+    /// `--extended`, an extended controller's file starts the extension's
+    /// parameters as well.
+    #[arg(long, value_name = "FILE", conflicts_with = "start")]
+    start_file: Option<PathBuf>,
     /// Controller sample period, s.
     #[arg(long, default_value_t = 1e-3)]
     ts: f64,
@@ -453,11 +461,7 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
     );
     let r = commission(&mut io, &cfg, &opts)?;
     if let Some(path) = &a.output {
-        pneu::files::save_controller(
-            path,
-            "commissioned",
-            &pneu::controllers::ControllerConfig::<2>::Diarc(r.tune.config),
-        )?;
+        pneu::files::save_controller(path, "commissioned", &r.tune.controller())?;
     }
     if a.json {
         let mut doc = r.json();
@@ -596,6 +600,28 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
         Start::TunedHarsh => diarc::DiarcConfig::tuned_harsh(),
         Start::Robust => diarc::DiarcConfig::robust(),
     };
+    if let Some(path) = &a.start_file {
+        let what = |kind: &str| {
+            format!(
+                "--start-file {}: {kind}; the tuner starts from a two-axis DIARC or extended controller",
+                path.display()
+            )
+        };
+        match pneu::files::load_controller(path)? {
+            ControllerSpec::Two(cfg, _) => match *cfg {
+                ControllerConfig::Diarc(c) => o.start = c,
+                ControllerConfig::Extended(x) => {
+                    o.start = x.inner;
+                    if let Some(ext) = o.extension.as_mut() {
+                        *ext = *x;
+                    }
+                }
+                ControllerConfig::Pid(_) => return Err(what("a PID configuration")),
+            },
+            ControllerSpec::Kind(_) => return Err(what("a named controller")),
+            _ => return Err(what("not two axes")),
+        }
+    }
     o.ts = a.ts;
     o.settle = a.settle;
     o.progress = true;
@@ -608,7 +634,9 @@ fn tune(a: TuneArgs) -> Result<ExitCode, String> {
         }
     });
     let mut command = report.command();
-    if a.start != Start::Valve {
+    if let Some(path) = &a.start_file {
+        command += &format!(" --start-file {}", path.display());
+    } else if a.start != Start::Valve {
         command += &format!(
             " --start {}",
             a.start

@@ -11,6 +11,7 @@
 use diarc::DiarcConfig;
 use pneu::axis_io::SimulatedRig;
 use pneu::commission::{commission, CommissionOptions};
+use pneu::controllers::ControllerKind;
 use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
 use pneu::scenario::{Delay, Scenario};
@@ -27,13 +28,13 @@ fn slow_valve() -> RigConfig<f64, 2> {
 
 /// Median over noise seeds 11-15 of each scenario's (L2[sigma], at-limit
 /// fraction, limit-cycle s) on the true rig with one period of delay.
-fn judge(cfg: DiarcConfig<f64, 2>) -> Vec<(String, f64, f64, f64)> {
+fn judge(spec: ControllerSpec) -> Vec<(String, f64, f64, f64)> {
     let mut jobs = Vec::new();
     for n in ["sine-0.25", "sine-0.5", "multisine"] {
         for seed in 11..=15u64 {
             let mut sc = Scenario::preset(n).unwrap();
             sc.delay = Delay::all(1);
-            let mut o = RunOptions::new(sc, ControllerSpec::diarc(cfg));
+            let mut o = RunOptions::new(sc, spec.clone());
             o.rig = RigSpec::Two(Box::new(slow_valve()), "80 Hz + delay".into());
             o.seed = seed;
             jobs.push(o);
@@ -87,24 +88,36 @@ fn commissioning_a_slow_valve_with_delay() {
     assert!(r.tune.objective < r.tune.start_objective);
     // Judged on the true rig, held-out seeds: better than the shipped
     // tuned() (which limit-cycles there) in L2[sigma] and valve activity.
-    let commissioned = judge(r.tune.config);
-    let shipped = judge(DiarcConfig::tuned());
-    let robust = judge(DiarcConfig::robust());
+    let commissioned = judge(ControllerSpec::Two(
+        Box::new(r.tune.controller()),
+        "commissioned".into(),
+    ));
+    let shipped = judge(ControllerSpec::diarc(DiarcConfig::tuned()));
+    let robust = judge(ControllerKind::DiarcRobust.into());
     for (name, s, lim, cyc) in &robust {
         println!(
-            "{name}: robust() L2[sigma] {s:.3} mm, at limit {:.1} %, limit cycle {cyc:.2} s",
+            "{name}: diarc-robust L2[sigma] {s:.3} mm, at limit {:.1} %, limit cycle {cyc:.2} s",
             lim * 100.0
         );
     }
-    // Against robust() (tuned for a family that reaches down to 80 Hz, but
-    // not on both axes with a delay): it limit-cycles here (measured 68-77
-    // % at a limit, 16-20 s of limit cycle); the commissioned gains keep the
-    // valve calm, with L2[sigma] 0.96 / 1.04 / 0.99 mm against 0.81 / 1.84
-    // / 1.16 mm.
-    for ((name, s_c, lim_c, cyc_c), (_, s_r, lim_r, cyc_r)) in commissioned.iter().zip(&robust) {
-        assert!(*lim_c < 0.5 * lim_r, "{name}: at-limit vs robust()");
-        assert!(*cyc_c < 0.5 * cyc_r, "{name}: limit cycle vs robust()");
-        assert!(*s_c <= 1.25 * s_r, "{name}: L2[sigma] vs robust()");
+    // Against diarc-robust (tuned for a family that reaches down to 80 Hz,
+    // but not on both axes with a delay): it limit-cycles here (measured
+    // 68-81 % at a limit, 14-18 s of limit cycle); commissioned from it,
+    // the gains keep the valve calm (0.6-1.4 % at a limit) with L2[sigma]
+    // 0.36 / 0.49 / 0.50 mm, within the paper's figures 0.48 / 0.49 / 0.52
+    // (with the plain law's robust() as the start: 0.96 / 1.04 / 0.99 mm).
+    let figures = [0.48, 0.49, 0.52];
+    for (((name, s_c, lim_c, cyc_c), (_, s_r, lim_r, cyc_r)), fig) in
+        commissioned.iter().zip(&robust).zip(figures)
+    {
+        assert!(*lim_c < 0.5 * lim_r, "{name}: at-limit vs diarc-robust");
+        assert!(*cyc_c < 0.5 * cyc_r, "{name}: limit cycle vs diarc-robust");
+        assert!(*s_c <= 1.25 * s_r, "{name}: L2[sigma] vs diarc-robust");
+        assert!(*lim_c < 0.05, "{name}: at limit {lim_c}");
+        assert!(
+            *s_c <= 1.1 * fig,
+            "{name}: L2[sigma] {s_c} vs the paper's {fig}"
+        );
     }
     for ((name, s_c, lim_c, cyc_c), (_, s_t, lim_t, cyc_t)) in commissioned.iter().zip(&shipped) {
         println!(

@@ -1,14 +1,18 @@
-//! `diarc-robust` (`DiarcConfig::robust()`), the gains tuned for a family of
-//! rigs around `paper_like()`, judged on what its tuning never saw: the
-//! nominal rig on noise seeds 1-10, and 20 rigs drawn from the family with
-//! seed 303 and noise seed 8 (the tuning used draws of seed 101 and noise
-//! seed 1; the choice between two tuning runs used draws of seed 202).
+//! `diarc-robust` (`ExtendedConfig::robust()`: the law with desired
+//! compensation and gains tuned for a family of rigs around
+//! `paper_like()`), judged on what its tuning never saw: the nominal rig on
+//! noise seeds 1-10, and 20 rigs drawn from the family with seed 303 and
+//! noise seed 8 (the tuning used draws of seed 101 and noise seed 1; the
+//! choice between tuning runs used 20 draws each of seeds 202 and 404,
+//! noise seed 5). The plain law's family gains (`DiarcConfig::robust()`,
+//! the previous `diarc-robust`) are counted beside it.
 //! Every table row has the valve's activity beside the errors.
 //!
 //! Release only (170 closed-loop runs): `scripts/test.sh` runs
 //! `cargo test --release --test robust`.
 
 use diarc::DiarcConfig;
+use pneu::controllers::ControllerKind;
 use pneu::family::RigFamily;
 use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
@@ -20,7 +24,7 @@ const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
 /// (draws meeting the paper's L2[e] and L2[sigma] figures on all three
 /// sines without a limit cycle, draws with a limit cycle, draws with the
 /// valve at a limit in >= 15 % of the periods on some sine, diverged runs).
-fn family_counts(cfg: DiarcConfig<f64, 2>, label: &str) -> (usize, usize, usize, usize) {
+fn family_counts(spec: ControllerSpec, label: &str) -> (usize, usize, usize, usize) {
     let nominal = RigConfig::<f64, 2>::paper_like();
     let fam = RigFamily::paper();
     let mut jobs = Vec::new();
@@ -29,7 +33,7 @@ fn family_counts(cfg: DiarcConfig<f64, 2>, label: &str) -> (usize, usize, usize,
         for n in SINES {
             let mut sc = Scenario::preset(n).unwrap();
             sc.delay = Delay::all(d.delay);
-            let mut o = RunOptions::new(sc, ControllerSpec::diarc(cfg));
+            let mut o = RunOptions::new(sc, spec.clone());
             o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
             o.seed = 8;
             jobs.push(o);
@@ -81,18 +85,30 @@ fn family_counts(cfg: DiarcConfig<f64, 2>, label: &str) -> (usize, usize, usize,
     ignore = "release only: scripts/test.sh runs it with --release"
 )]
 fn robust_gains_over_held_out_family_draws() {
-    let (meets, cycles, busy, diverged) = family_counts(DiarcConfig::robust(), "robust");
-    let (tuned_meets, tuned_cycles, _, _) = family_counts(DiarcConfig::tuned(), "tuned");
-    // Measured: robust 10/20, one draw with a 0.5 s limit cycle (draw 16,
-    // sine-0.5: 80 Hz valve, one period of delay), 3 draws with the valve
-    // at a limit in 17-27 % of the periods; tuned() 2/20 and 16 draws that
-    // limit-cycle. The issue asks for 15/20 and no limit cycle: a miss; the
-    // draws that miss have one axis with high Coulomb friction (90-111 N)
-    // or a slow valve with delay.
+    let (meets, cycles, busy, diverged) =
+        family_counts(ControllerKind::DiarcRobust.into(), "diarc-robust");
+    let (plain_meets, plain_cycles, plain_busy, plain_diverged) = family_counts(
+        ControllerSpec::diarc(DiarcConfig::robust()),
+        "plain robust()",
+    );
+    let (tuned_meets, tuned_cycles, _, _) =
+        family_counts(ControllerSpec::diarc(DiarcConfig::tuned()), "tuned");
+    // Measured: diarc-robust (desired compensation, K_sigma 1.6e4) meets
+    // the L2 figures on 16/20; it limit-cycles on 2 draws (12: 157/210 Hz,
+    // 2.7-2.8 kg, 43-45 N, one period of delay; 16: an 80 Hz valve with
+    // delay, 54-64 % at a limit) and has the valve at a limit >= 15 % on 2
+    // (16, and 17: 94/106 Hz with delay, 15-17 %). The issue asks for
+    // 15/20 (met) with no limit cycle and < 15 % at a limit on every draw
+    // (missed on those three). The plain law's family gains
+    // (DiarcConfig::robust(), the previous diarc-robust): 10/20, 1 limit
+    // cycle, 3 busy; tuned() 2/20 and 12 draws that limit-cycle.
     assert_eq!(diverged, 0);
-    assert!(meets >= 10, "robust meets on {meets}/20");
-    assert!(cycles <= 1, "robust limit-cycles on {cycles} draws");
-    assert!(busy <= 3, "robust busy valve on {busy} draws");
+    assert!(meets >= 15, "diarc-robust meets on {meets}/20");
+    assert!(cycles <= 2, "diarc-robust limit-cycles on {cycles} draws");
+    assert!(busy <= 2, "diarc-robust busy valve on {busy} draws");
+    assert_eq!(plain_diverged, 0);
+    assert!(plain_meets >= 10 && plain_cycles <= 1 && plain_busy <= 3);
+    assert!(meets >= plain_meets + 5);
     assert!(tuned_meets <= 3 && tuned_cycles >= 10);
 }
 
@@ -114,7 +130,7 @@ fn robust_gains_on_the_nominal_rig() {
         for seed in 1..=10u64 {
             let mut o = RunOptions::new(
                 Scenario::preset(n).unwrap(),
-                ControllerSpec::diarc(DiarcConfig::robust()),
+                ControllerSpec::from(ControllerKind::DiarcRobust),
             );
             o.seed = seed;
             jobs.push(o);
@@ -143,12 +159,11 @@ fn robust_gains_on_the_nominal_rig() {
             l2e[0].0, l2e[0].1, l2e[1].0, l2e[1].1, l2s.0, l2s.1, maxs.0, maxs.1,
             100.0 * lim.0, 100.0 * lim.1, air.0, air.1, p.l2_e, p.l2_sigma, p.max_sigma
         );
-        // The smooth valve: air <= 8 g/s on every run (the paper's gains:
-        // 24 g/s), at a limit < 10 % of the periods on every run but the
-        // smooth step's (measured 12.0-13.5 %).
+        // The smooth valve (issue 16): air <= 8 g/s and at a limit < 10 %
+        // of the periods on every run of every scenario (measured 2.0-3.7
+        // g/s and 0.6-1.8 %; the paper's gains: 24 g/s and 96 %).
         assert!(air.1 <= 8.0, "{name}: air {}", air.1);
-        let lim_max = if name == "smooth-step" { 0.15 } else { 0.10 };
-        assert!(lim.1 < lim_max, "{name}: at limit {}", lim.1);
+        assert!(lim.1 < 0.10, "{name}: at limit {}", lim.1);
         // The paper's L2 figures on the sines (median over seeds).
         if let (Some(e), Some(s)) = (p.l2_e, p.l2_sigma) {
             assert!(l2e[0].0 <= e[0] && l2e[1].0 <= e[1], "{name}: L2[e]");

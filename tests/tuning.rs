@@ -452,6 +452,38 @@ fn tune_and_map_subcommands() {
     let doc: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     assert!(doc["runs"][0]["metrics"]["l2_sigma"].is_number(), "{doc}");
     assert_eq!(doc["runs"][0]["controller_config"]["kind"], "extended");
+    // --start-file: from diarc-robust's file, its law (desired
+    // compensation, no integral action) stays and the gains move.
+    let start = dir.join("robust.json");
+    let cfg = pneu_ok(&["config", "diarc-robust"]);
+    std::fs::write(&start, &cfg.stdout).unwrap();
+    let from = dir.join("from-robust.json");
+    let out = pneu_ok(&[
+        "tune",
+        "--extended",
+        "--scenario",
+        "sine-0.25",
+        "--iterations",
+        "1",
+        "--params",
+        "k_sigma",
+        "--start-file",
+        start.to_str().unwrap(),
+        "--output",
+        from.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("--start-file"));
+    let tuned: serde_json::Value = serde_json::from_slice(&std::fs::read(&from).unwrap()).unwrap();
+    assert_eq!(tuned["kind"], "extended");
+    assert_eq!(tuned["config"]["law"]["compensation_velocity"], "desired");
+    assert_eq!(tuned["config"]["k_i"][0], 0.0);
+    assert!(tuned["config"]["breakaway"].is_null());
+    // A PID file cannot start the tuner: the error names the option.
+    let pid = dir.join("pid.json");
+    std::fs::write(&pid, &pneu_ok(&["config", "pid"]).stdout).unwrap();
+    let out = pneu(&["tune", "--start-file", pid.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--start-file"));
     let _ = std::fs::remove_dir_all(&dir);
     let out = pneu_ok(&[
         "map",

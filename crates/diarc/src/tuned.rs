@@ -28,8 +28,14 @@
 //! A_f leaves). On the paper-like rig the valve is then at a limit in 3-4 %
 //! of the periods instead of 96 %, air use drops from ~24 to ~4 g/s, and the
 //! errors drop too (README of the root package).
+//!
+//! [`ExtendedConfig::robust`] (`diarc-robust`) is tuned for a family of rigs
+//! and is the law with desired compensation: there the Coulomb estimate is
+//! learned again and K_sigma is 1.6e4 N/m (see its documentation).
 
 use crate::config::DiarcConfig;
+use crate::extended::ExtendedConfig;
+use crate::options::{CompensationVelocity, LawOptions};
 use nalgebra::{RealField, SVector};
 use pneu_model::convert as c;
 
@@ -128,8 +134,9 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
         cfg
     }
 
-    /// Gains tuned for a family of rigs around the paper-like rig (issue
-    /// 16's documented family: valve 80-250 Hz, damping 0.5-0.9,
+    /// The plain law's gains tuned for a family of rigs around the
+    /// paper-like rig (the previous `diarc-robust`, which is now
+    /// [`ExtendedConfig::robust`]; issue 16's documented family: valve 80-250 Hz, damping 0.5-0.9,
     /// measurement delay 0-1 period, supply 5-7 bar absolute, payload 0-4
     /// kg per axis, Coulomb and static friction 0.5-1.5x, valve gain
     /// +-10 %): `pneu::tune` from `tuned()`, 200 iterations over every
@@ -174,5 +181,61 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
         cfg.theta1.theta_max[2] = c(2.1675293855066697);
         cfg.theta1.theta0[1] = c(2.0471825904740357);
         cfg
+    }
+}
+
+impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
+    /// `diarc-robust`: the DIARC law with desired compensation (section 1
+    /// of [`crate::extended`]; no other layer of the extension: no integral
+    /// action, no preloads, one law instance) and gains tuned for the
+    /// family of rigs around the paper-like rig (issue 16's family: valve
+    /// 80-250 Hz, damping 0.5-0.9, measurement delay 0-1 period, supply
+    /// 5-7 bar absolute, payload 0-4 kg per axis, Coulomb and static
+    /// friction 0.5-1.5x, valve gain +-10 %).
+    ///
+    /// What makes it work over the family where [`DiarcConfig::robust`]
+    /// (the plain law) does not: the Coulomb friction estimate A_f is
+    /// learned again and its feed-forward `A_f S_f(xd_d)` follows the
+    /// reference (smooth, no relay at a reversal; A_f bounded by 197 N,
+    /// starting at 80 N), and K_sigma is about 1.6e4 N/m: the
+    /// synchronization term `K_sigma T^T sigma` only acts against the
+    /// feedback `K_r r` (a few hundred N s/m times r ~ Lambda e) from
+    /// about 1e4 N/m up, so the paper's 45 N/m (and `robust()`'s 60) leave
+    /// the axes uncoupled in effect when their friction differs.
+    ///
+    /// Found by `pneu tune --extended` (10 gains of `pneu::tune::Param`,
+    /// 150 iterations, on `paper_like()` plus 8 draws of
+    /// `RigFamily::paper()` seed 101, sine-0.25, sine-0.5 and multisine,
+    /// noise seed 1, CVaR 0.3, weights 1, 1, 5, 0.05, 1, 0, 1) from the
+    /// start file `docs/data/robust_start.json` (how that start was made:
+    /// docs/family.md); chosen between tunings on 20 draws each of seeds
+    /// 202 and 404 (noise seed 5); judged on 20 draws of seed 303 (noise
+    /// seed 8) that no tuning or choice saw (`tests/robust.rs`, README).
+    /// Axes 3, 5, ... take axis 1's K_p and eta1, axes 4, 6, ... axis 2's.
+    pub fn robust() -> Self {
+        let v = |x: f64| SVector::<T, N>::repeat(c(x));
+        let alt =
+            |a: f64, b: f64| SVector::<T, N>::from_fn(|i, _| c(if i % 2 == 0 { a } else { b }));
+        let mut inner = DiarcConfig::paper();
+        inner.beta = v(0.24744456737698087);
+        inner.lambda = v(43.60161052448974);
+        inner.k_sigma = v(16303.257849416348);
+        inner.k_p = alt(22.47894507400976, 13.205974931631598);
+        inner.k_q = v(14.52375534831179);
+        inner.eta1 = alt(5.338328805240263, 12.115727981336702);
+        inner.eta2 = v(275.4108633801073);
+        inner.gamma_c1 = v(39578.50871237165);
+        inner.dc1_max = v(104.87406953000337);
+        inner.theta1.theta_max[1] = c(197.28268966601823);
+        inner.theta1.theta_min[2] = c(-1.2364642032574238);
+        inner.theta1.theta_max[2] = c(1.2364642032574238);
+        Self {
+            inner,
+            law: LawOptions {
+                compensation_velocity: CompensationVelocity::Desired,
+                estimation_min_speed: T::zero(),
+            },
+            ..Self::paper()
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! without the GIL, interruptible by Ctrl-C (as `pneu.tune`).
 
 use crate::analysis::{extract_weights, interruptible_with, Reporter};
-use crate::config::{diarc_preset, PyDiarcConfig, PyRigConfig};
+use crate::config::{diarc_preset, PyDiarcConfig, PyExtendedConfig, PyRigConfig};
 use crate::convert::{to_py, type_error, type_name, value_error};
 use crate::identify::{
     identify_callbacks, rig_source, to_py_err, PyIdentifyResult, RigArgs, RigSource,
@@ -46,10 +46,22 @@ impl PyCommissionResult {
         d.set_item("description", self.report.tune.family_description())?;
         Ok(d)
     }
-    /// The commissioned controller configuration (the tuned gains).
+    /// The commissioned controller configuration: an `ExtendedConfig` (the
+    /// default: `diarc-robust`'s law with the tuned gains inside) or, when
+    /// the tuning started from a `DiarcConfig`, a `DiarcConfig`.
     #[getter]
-    fn config(&self) -> PyDiarcConfig {
-        PyDiarcConfig::new(self.report.tune.config)
+    fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        Ok(match self.report.tune.extension {
+            Some(e) => Py::new(
+                py,
+                PyExtendedConfig::new(diarc::extended::ExtendedConfig {
+                    inner: self.report.tune.config,
+                    ..e
+                }),
+            )?
+            .into_any(),
+            None => Py::new(py, PyDiarcConfig::new(self.report.tune.config))?.into_any(),
+        })
     }
     /// The tuned gains (name -> value).
     #[getter]
@@ -121,25 +133,39 @@ impl PyCommissionResult {
     }
 }
 
-/// Where the tuner starts: None (the default of `CommissionOptions`), a
-/// `DiarcConfig`, a preset name or "valve".
-fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<diarc::DiarcConfig<f64, 2>>> {
+/// Where the tuner starts, and the law it tunes: None, "robust" or
+/// "diarc-robust" (the default of `CommissionOptions`: `diarc-robust`'s
+/// law and gains), an `ExtendedConfig` (its law, from its gains), a
+/// `DiarcConfig` or another preset name (the plain law from those gains) or
+/// "valve" (the plain law from the start for the identified valve).
+type Start = (
+    Option<diarc::DiarcConfig<f64, 2>>,
+    Option<diarc::extended::ExtendedConfig<f64, 2>>,
+);
+
+fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
+    let d = CommissionOptions::default();
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
-        return Ok(CommissionOptions::default().start);
+        return Ok((d.start, d.extension));
     };
     if let Ok(c) = obj.cast::<PyDiarcConfig>() {
-        return Ok(Some(c.borrow().inner));
+        return Ok((Some(c.borrow().inner), None));
+    }
+    if let Ok(c) = obj.cast::<PyExtendedConfig>() {
+        let e = c.borrow().inner;
+        return Ok((Some(e.inner), Some(e)));
     }
     if let Ok(s) = obj.extract::<String>() {
-        if s == "valve" {
-            return Ok(None);
-        }
-        return diarc_preset(&s)
-            .map(Some)
-            .map_err(|e| value_error(format!("start: {e}")));
+        return match s.as_str() {
+            "valve" => Ok((None, None)),
+            "robust" | "diarc-robust" => Ok((d.start, d.extension)),
+            _ => diarc_preset(&s)
+                .map(|c| (Some(c), None))
+                .map_err(|e| value_error(format!("start: {e}"))),
+        };
     }
     Err(type_error(format!(
-        "start: expected None, a DiarcConfig, a preset name or \"valve\", got {}",
+        "start: expected None, a DiarcConfig, an ExtendedConfig, a preset name or \"valve\", got {}",
         type_name(obj)
     )))
 }
@@ -159,8 +185,11 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<diarc::Diarc
 /// * The family: `widen`, `floor` (0..=0.5), `draws`, `family_seed`.
 /// * The tuning: `aggregate` ("mean", "worst" or "cvar:ALPHA"), `weights`
 ///   (as `pneu.tune`; missing keys keep the commissioning defaults: air
-///   0.05), `iterations`, `start` (None: `DiarcConfig.robust()`, a
-///   `DiarcConfig`, a preset name, or "valve": the start for the identified
+///   0.05), `iterations`, `start` (None or "robust": the gains of
+///   `diarc-robust`, `ExtendedConfig.robust()`, tuned inside its law with
+///   desired compensation; an `ExtendedConfig`: its law from its gains; a
+///   `DiarcConfig` or another preset name: the paper's plain law from
+///   those gains; "valve": the plain law from the start for the identified
 ///   rig's slowest valve), `tune_seed` (the initial simplex).
 /// * `progress`: as `pneu.tune` (Nelder-Mead iterations); `evaluate`: as
 ///   `pneu.tune` (where the tuner's runs go; `pneu.cluster.commission`).
@@ -201,6 +230,7 @@ pub fn commission<'py>(
         u64::try_from(v).map_err(|_| value_error(format!("{name}: must be in [0, 2**64), got {v}")))
     };
     let draws = int(draws, "draws")?;
+    let start = extract_start(start)?;
     let opts = CommissionOptions {
         identify: IdentifyOptions {
             window,
@@ -215,7 +245,8 @@ pub fn commission<'py>(
         aggregate: Aggregate::parse(aggregate).map_err(value_error)?,
         iterations: int(iterations, "iterations")?,
         weights: extract_weights(weights, d.weights)?,
-        start: extract_start(start)?,
+        start: start.0,
+        extension: start.1,
         seed: int(tune_seed, "tune_seed")?,
     };
     // Bad options before the rig moves.

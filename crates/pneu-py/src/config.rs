@@ -1190,6 +1190,14 @@ config_class!(PyExtendedConfig, "ExtendedConfig", ExtCfg, {
         Self::new(ExtCfg::paper())
     }
 
+    /// `diarc-robust`: the law with desired compensation and the gains
+    /// tuned for issue 16's family of rigs around the paper-like rig (no
+    /// integral action, no preloads, one law instance).
+    #[staticmethod]
+    fn robust() -> Self {
+        Self::new(ExtCfg::robust())
+    }
+
     /// The inner law's configuration (a read-only copy; change it with
     /// `with_inner`).
     #[getter]

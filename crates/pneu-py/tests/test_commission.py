@@ -50,7 +50,10 @@ def cli_small() -> Dict[str, Any]:
 
 
 def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None:
-    assert isinstance(small.config, pneu.DiarcConfig)
+    # By default the gains of diarc-robust's law (desired compensation).
+    assert isinstance(small.config, pneu.ExtendedConfig)
+    assert small.config.compensation_velocity == "desired"
+    assert small.config.k_i.tolist() == [0.0, 0.0]
     res = pneu.simulate("sine-0.25", controller=small.config, seed=5)
     assert res.completed
     assert math.isfinite(res.metrics()["l2_sigma"])
@@ -60,6 +63,16 @@ def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None
     assert u.shape == (2,)
     assert small.objective <= small.start_objective
     assert set(small.gains) >= {"k_r", "lambda", "k_sigma"}
+
+
+def test_a_diarc_config_start_commissions_the_plain_law() -> None:
+    r = pneu.commission("paper-like", seed=3, draws=0, iterations=1,
+                        start=pneu.DiarcConfig("robust"))
+    assert isinstance(r.config, pneu.DiarcConfig)
+    r = pneu.commission("paper-like", seed=3, draws=0, iterations=1,
+                        start=pneu.ExtendedConfig.robust())
+    assert isinstance(r.config, pneu.ExtendedConfig)
+    assert r.config.inner.k_sigma.tolist() != pneu.DiarcConfig("robust").k_sigma.tolist()
 
 
 def test_the_result_has_the_identification_and_the_family(
