@@ -16,13 +16,16 @@
 //! ```text
 //! cargo run --release --example family_study -- [--iterations 30] [--draws 2] [--no-commission] [--config FILE ...]
 //!     [--family-seed 303] [--noise-seed 8] [--only-configs] [--no-nominal] [--show-e]
+//!     [--commission-draws 10,12]
 //! ```
 //!
 //! `--family-seed` / `--noise-seed` run another set of draws (a development
 //! set for choosing between candidates; the defaults are the held-out
 //! draws), `--only-configs` leaves the shipped columns out and
 //! `--no-nominal` the nominal table; `--show-e` adds the larger L2[e] of the
-//! two axes to each per-draw cell (`e0.31 s0.22/4`, `c` = a limit cycle).
+//! two axes to each per-draw cell (`e0.31 s0.22/4`, `c` = a limit cycle);
+//! `--commission-draws` commissions only the listed draws (`diarc-robust`
+//! stands in on the others) and not the nominal rig.
 //!
 //! Every `--config FILE` (a controller file, e.g. of `pneu tune --output`)
 //! adds a column.
@@ -276,6 +279,13 @@ fn main() {
     };
     let flag = |f: &str| args.iter().any(|a| a == f);
     let show_e = flag("--show-e");
+    // `--commission-draws 10,12`: commission only these draws
+    // (diarc-robust stands in on the others, and for the nominal rig).
+    let only: Option<Vec<u64>> = args
+        .iter()
+        .position(|a| a == "--commission-draws")
+        .and_then(|i| args.get(i + 1))
+        .map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect());
     let with_commission = !flag("--no-commission");
     let draws = Draws {
         family_seed: value("--family-seed", FAMILY_SEED as usize) as u64,
@@ -315,7 +325,7 @@ fn main() {
         label: e.label.clone(),
         spec: e.spec.clone(),
     }));
-    if with_commission {
+    if with_commission && only.is_none() {
         eprintln!("commissioning the nominal rig ...");
         let nominal = RigConfig::<f64, 2>::paper_like();
         entries.push(Entry {
@@ -346,6 +356,10 @@ fn main() {
         let fam = RigFamily::paper();
         let mut gains = Vec::new();
         for k in 0..DRAWS {
+            if !only.as_ref().is_none_or(|l| l.contains(&k)) {
+                gains.push(ControllerKind::DiarcRobust.into());
+                continue;
+            }
             eprintln!("commissioning draw {k} ...");
             let cfg = match fam.sample(&nominal, draws.family_seed, k) {
                 Ok(d) => commissioned(&d.config, d.delay, &opts),
