@@ -169,7 +169,10 @@ impl Default for CommissionOptions {
     /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
     /// 1, 0, 1 (limit cycle); the gains of `diarc-robust`
     /// (`ExtendedConfig::robust()`, the law with desired compensation) from
-    /// its own gains (docs/family.md has what it gives over the family).
+    /// its own gains, without its valve governor (the commissioning was
+    /// measured without it; with it, the 30-iteration commissioning of
+    /// `tests/commission.rs` limit-cycles on the 80 Hz + delay rig;
+    /// docs/family.md has what it gives over the family).
     fn default() -> Self {
         Self {
             identify: IdentifyOptions::default(),
@@ -184,7 +187,10 @@ impl Default for CommissionOptions {
                 ..Weights::default()
             },
             start: Some(ExtendedConfig::robust().inner),
-            extension: Some(ExtendedConfig::robust()),
+            extension: Some(ExtendedConfig {
+                governor: None,
+                ..ExtendedConfig::robust()
+            }),
             seed: 1,
         }
     }

@@ -797,6 +797,20 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> {
         &self.diarc
     }
 
+    /// Scale axis `i`'s pressure-loop robust gain `h2^2 / (4 eta2)` to
+    /// `scale` times its configured value (the valve governor of
+    /// [`crate::extended`], section 6). A scale of exactly 1 restores the
+    /// configured gain bit for bit.
+    pub(crate) fn scale_pressure_robust_gain(&mut self, i: usize, scale: T) {
+        if let (Some(g), Some(h2), Some(eta2)) = (
+            self.diarc.robust2.get_mut(i),
+            self.diarc.cfg.h2.get(i),
+            self.diarc.cfg.eta2.get(i),
+        ) {
+            *g = *h2 * *h2 / (c::<T>(4.0) * *eta2) * scale;
+        }
+    }
+
     /// The state.
     pub fn state(&self) -> &DiarcState<T, N> {
         &self.state

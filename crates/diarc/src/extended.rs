@@ -4,8 +4,8 @@
 //!
 //! [`Extended`] wraps a [`Controller`] built with two options of the inner
 //! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds integral action around it
-//! (3), breakaway preloads (4) and a second instance of the law for moves
-//! from rest (5). Nothing changes the rig, the scenarios or the gains of
+//! (3), breakaway preloads (4), a second instance of the law for moves
+//! from rest (5) and a valve governor (6). Nothing changes the rig, the scenarios or the gains of
 //! docs/model.md §7.
 //!
 //! ## Cause found
@@ -121,6 +121,28 @@
 //! its own DIARC argument, the held state of the other bounded by its
 //! projections.
 //!
+//! ## 6. A valve governor (`governor`)
+//!
+//! A slow valve (80-100 Hz) with a measurement dead time leaves the
+//! pressure loop too little phase margin for the gains that suit the rest
+//! of the family: the valve then chatters between its limits (13-34 Hz,
+//! 15-70 % of the periods at a limit). Per axis, the governor averages the
+//! indicator "the command is at a limit of the valve's range" over
+//! `window` (first order); while the average is above `engage` it lowers
+//! the axis's pressure-loop robust gain `h2^2 / (4 eta2)` (the largest
+//! term of the pressure feedback) at `down_rate`, down to `min_scale`
+//! times its configured value; below `release` it restores it at
+//! `up_rate`; in between it holds. Fault periods are not counted. A scale
+//! of 1 is the configured gain bit for bit, so a loop whose valve stays
+//! off its limits runs exactly as without the governor.
+//!
+//! *Stability.* The scaled gain stays positive (`min_scale > 0`), so each
+//! frozen scale is the DIARC law with a smaller robust gain: the Step-2
+//! term still dominates `h2 |e_p|` with `eta2 / scale` in place of `eta2`,
+//! a larger ultimate bound. The scale moves slowly (at most `down_rate`
+//! per second) against the pressure loop's time constant of a few
+//! milliseconds.
+//!
 //! ## Measured on `Rig::paper_like()` (tests; `examples/extended_study.rs`)
 //!
 //! On the current rig (W-method at 1/3 ms sub-steps; tests/extended.rs):
@@ -226,6 +248,71 @@ impl<T: RealField + Copy> Breakaway<T> {
     }
 }
 
+/// The valve governor of [`Extended`] (module docs, section 6): per axis,
+/// the fraction of periods the command sits at a limit of the valve's
+/// range, averaged over `window`; above `engage` the axis's pressure-loop
+/// robust gain `h2^2 / (4 eta2)` is lowered at `down_rate` (down to
+/// `min_scale` times its configured value), below `release` it recovers at
+/// `up_rate`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct ValveGovernor<T> {
+    /// Time constant of the at-limit average, s (`> 0`; at least the
+    /// sample period).
+    pub window: T,
+    /// Average above which the gain is lowered (in (0, 1]).
+    pub engage: T,
+    /// Average below which the gain recovers (in [0, `engage`]).
+    pub release: T,
+    /// Smallest scale of the gain (in (0, 1]).
+    pub min_scale: T,
+    /// Rate at which the scale falls while engaged, 1/s (`>= 0`).
+    pub down_rate: T,
+    /// Rate at which the scale recovers, 1/s (`>= 0`).
+    pub up_rate: T,
+}
+
+impl<T: RealField + Copy> ValveGovernor<T> {
+    /// The values of `ExtendedConfig::robust()` (docs/family.md): a 0.5 s
+    /// average, engaged above 10 % of the periods at a limit, released
+    /// below 4 %, the gain lowered at 0.5 /s to at most half its value and
+    /// recovering at 0.2 /s.
+    pub fn robust() -> Self {
+        Self {
+            window: c(0.5),
+            engage: c(0.1),
+            release: c(0.04),
+            min_scale: c(0.5),
+            down_rate: c(0.5),
+            up_rate: c(0.2),
+        }
+    }
+
+    /// Check every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::finite(self.window, "window")?;
+        check::positive(self.window, "window")?;
+        check::finite(self.engage, "engage")?;
+        if !(self.engage > T::zero() && self.engage <= T::one()) {
+            return Err(Error::OutOfRange("engage"));
+        }
+        check::finite(self.release, "release")?;
+        if !(self.release >= T::zero() && self.release <= self.engage) {
+            return Err(Error::OutOfRange("release"));
+        }
+        check::finite(self.min_scale, "min_scale")?;
+        if !(self.min_scale > T::zero() && self.min_scale <= T::one()) {
+            return Err(Error::OutOfRange("min_scale"));
+        }
+        for (v, name) in [(self.down_rate, "down_rate"), (self.up_rate, "up_rate")] {
+            check::finite(v, name)?;
+            check::non_negative(v, name)?;
+        }
+        Ok(())
+    }
+}
+
 /// Configuration of [`Extended`] (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -258,6 +345,10 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     /// first instance: it is held (not integrated, not fed) during such a
     /// move; the start preload is fed to whichever instance runs.
     pub move_state: bool,
+    /// The valve governor (section 6; `None`: off, the default of files
+    /// written before it existed).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub governor: Option<ValveGovernor<T>>,
 }
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
@@ -275,6 +366,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             release_on_start: false,
             breakaway: None,
             move_state: false,
+            governor: None,
         }
     }
 
@@ -319,6 +411,9 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
         }
         if let Some(b) = &self.breakaway {
             b.validate()?;
+        }
+        if let Some(g) = &self.governor {
+            g.validate()?;
         }
         Ok(())
     }
@@ -398,6 +493,10 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     stuck: [u32; N],
     /// A rest preload may be applied (re-armed when the axis moves).
     armed: [bool; N],
+    /// The governor's average of the at-limit indicator per axis.
+    activity: SVector<T, N>,
+    /// The governor's scale of the pressure-loop robust gain per axis.
+    gain_scale: SVector<T, N>,
 }
 
 impl<T: RealField + Copy, const N: usize> Extended<T, N> {
@@ -420,6 +519,8 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             breaking: [false; N],
             stuck: [0; N],
             armed: [true; N],
+            activity: SVector::zeros(),
+            gain_scale: SVector::repeat(T::one()),
         })
     }
 
@@ -463,6 +564,49 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
     /// The breakaway preload shift, m (0 outside a breakaway).
     pub fn preload(&self) -> &SVector<T, N> {
         &self.preload
+    }
+
+    /// The governor's scale of each axis's pressure-loop robust gain
+    /// (section 6; 1 without a governor).
+    pub fn gain_scale(&self) -> &SVector<T, N> {
+        &self.gain_scale
+    }
+
+    /// The governor's average of the at-limit indicator per axis (section
+    /// 6; 0 without a governor).
+    pub fn activity(&self) -> &SVector<T, N> {
+        &self.activity
+    }
+
+    /// Section 6: average the at-limit indicator of the applied command
+    /// and move the gain scale; a changed scale is given to both instances.
+    fn govern(&mut self, g: &ValveGovernor<T>, u: &SVector<T, N>) {
+        let valve = &self.cfg.inner.model.valve;
+        let ts = self.cfg.inner.ts;
+        let a = clamp(ts / g.window, T::zero(), T::one());
+        for i in 0..N {
+            let at = if u[i] <= valve.command_min || u[i] >= valve.command_max {
+                T::one()
+            } else {
+                T::zero()
+            };
+            let avg = self.activity[i];
+            self.activity[i] = avg + (at - avg) * a;
+            let old = self.gain_scale[i];
+            let next = if self.activity[i] > g.engage {
+                old - g.down_rate * ts
+            } else if self.activity[i] < g.release {
+                old + g.up_rate * ts
+            } else {
+                old
+            };
+            let next = clamp(next, g.min_scale, T::one());
+            if next != old {
+                self.gain_scale[i] = next;
+                self.inner.scale_pressure_robust_gain(i, next);
+                self.mover.scale_pressure_robust_gain(i, next);
+            }
+        }
     }
 
     /// Clear a latched measurement fault of both instances
@@ -614,6 +758,9 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         };
         let normal = out.diagnostics.fault.is_none();
         self.mover_ran = use_mover;
+        if let (Some(g), true) = (self.cfg.governor, normal) {
+            self.govern(&g, &out.u);
+        }
 
         if let (Some(b), true, true) = (&breakaway, rest, normal) {
             self.breakaway_at_rest(b, m, &e);

@@ -34,7 +34,7 @@
 //! learned again and K_sigma is 1.6e4 N/m (see its documentation).
 
 use crate::config::DiarcConfig;
-use crate::extended::ExtendedConfig;
+use crate::extended::{ExtendedConfig, ValveGovernor};
 use crate::options::{CompensationVelocity, LawOptions};
 use nalgebra::{RealField, SVector};
 use pneu_model::convert as c;
@@ -212,6 +212,14 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// 202 and 404 (noise seed 5); judged on 20 draws of seed 303 (noise
     /// seed 8) that no tuning or choice saw (`tests/robust.rs`, README).
     /// Axes 3, 5, ... take axis 1's K_p and eta1, axes 4, 6, ... axis 2's.
+    ///
+    /// The valve governor ([`ValveGovernor::robust`], section 6) lowers an
+    /// axis's pressure-loop robust gain while its valve sits at a limit in
+    /// more than 10 % of the last half second: a slow valve with a dead
+    /// time otherwise keeps a pressure-loop limit cycle going. It was
+    /// chosen after the gains, on 120 development draws (seeds 202, 404,
+    /// 505, 606, 707, 808, noise seed 5; docs/family.md); the tuning above
+    /// gives the gains without it.
     pub fn robust() -> Self {
         let v = |x: f64| SVector::<T, N>::repeat(c(x));
         let alt =
@@ -235,6 +243,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
                 compensation_velocity: CompensationVelocity::Desired,
                 estimation_min_speed: T::zero(),
             },
+            governor: Some(ValveGovernor::robust()),
             ..Self::paper()
         }
     }

@@ -431,3 +431,111 @@ fn a_fault_latched_in_a_move_holds_both_instances() {
     let out = ctrl.update(&rig.measure(), &traj.at(3.6));
     assert!(out.inner.diagnostics.fault.is_none());
 }
+
+#[test]
+fn governor_validate_names_the_field() {
+    use diarc::extended::ValveGovernor;
+    let ok = ExtendedConfig::<f64, 2>::robust();
+    assert!(ok.governor.is_some());
+    assert!(ok.validate().is_ok());
+    let cases: [(fn(&mut ValveGovernor<f64>), Error); 7] = [
+        (|g| g.window = 0.0, Error::NonPositive("window")),
+        (|g| g.engage = 1.5, Error::OutOfRange("engage")),
+        (|g| g.release = 0.2, Error::OutOfRange("release")),
+        (|g| g.min_scale = 0.0, Error::OutOfRange("min_scale")),
+        (|g| g.down_rate = -1.0, Error::Negative("down_rate")),
+        (|g| g.up_rate = f64::NAN, Error::NonFinite("up_rate")),
+        (|g| g.engage = f64::INFINITY, Error::NonFinite("engage")),
+    ];
+    for (edit, err) in cases {
+        let mut c = ok;
+        if let Some(g) = c.governor.as_mut() {
+            edit(g);
+        }
+        assert_eq!(c.validate(), Err(err));
+        assert_eq!(Extended::new(c).err(), Some(err));
+    }
+}
+
+/// While the valve stays off its limits the governor never acts: the
+/// commands are those of the same configuration without it, bit for bit
+/// (diarc-robust on the paper-like rig, 0.25 Hz sine, 5 s).
+#[test]
+fn governor_is_inert_while_the_valve_is_off_its_limits() {
+    let sine = Sine::new(0.125, 0.25);
+    let with = ExtendedConfig::<f64, 2>::robust();
+    let without = ExtendedConfig {
+        governor: None,
+        ..with
+    };
+    let mut rig_a = Rig::<f64, 2>::paper_like();
+    let mut rig_b = Rig::<f64, 2>::paper_like();
+    let mut a = Extended::new(with).unwrap();
+    let mut b = Extended::new(without).unwrap();
+    for k in 0..5000 {
+        let r = sine.at(k as f64 * 1e-3);
+        let ua = a.step(&rig_a.measure(), &r);
+        let ub = b.step(&rig_b.measure(), &r);
+        assert_eq!(ua, ub, "period {k}");
+        rig_a.step(&ua);
+        rig_b.step(&ub);
+    }
+    assert_eq!(*a.gain_scale(), Vector2::new(1.0, 1.0));
+    assert!(a.activity().iter().all(|v| *v < 0.1), "{:?}", a.activity());
+}
+
+/// A chattering axis: a measurement that drives axis 1's command to a
+/// limit every period. Its at-limit average passes `engage` after
+/// -window ln(1 - engage) = 53 ms (the first period is at the centre); from then on its gain scale falls at
+/// `down_rate` to `min_scale`; axis 0, held at its reference, keeps
+/// scale 1. In closed loop on the rig the scale recovers at `up_rate`.
+#[test]
+fn governor_lowers_the_gain_of_an_axis_at_its_limit_and_restores_it() {
+    // Uncoupled, so that axis 1's error does not drive axis 0.
+    let mut cfg = ExtendedConfig::<f64, 2>::robust();
+    cfg.inner = cfg.inner.uncoupled();
+    let g = cfg.governor.unwrap();
+    let mut ctrl = Extended::new(cfg).unwrap();
+    let r = diarc::Reference::hold(0.0);
+    let far = Measurement {
+        x: Vector2::new(0.0, 0.05), // axis 1 50 mm off: its command saturates
+        xdot: Vector2::zeros(),
+        pa: Vector2::new(4e5, 4e5),
+        pb: Vector2::new(4e5, 4e5),
+        p_supply: 7e5,
+    };
+    let mut engaged_at = None;
+    for k in 0..2000 {
+        let out = ctrl.update(&far, &r);
+        if k > 0 {
+            // (the first period starts the law from the centre command)
+            assert!(
+                out.u[1] <= 0.0 || out.u[1] >= 10.0,
+                "period {k}: {} {:?}",
+                out.u[1],
+                out.inner.diagnostics.fault
+            );
+        }
+        if engaged_at.is_none() && ctrl.gain_scale()[1] < 1.0 {
+            engaged_at = Some(k);
+        }
+    }
+    let k0 = engaged_at.expect("the governor engages");
+    assert!((50..=56).contains(&k0), "engaged at period {k0}");
+    assert_eq!(ctrl.gain_scale()[1], g.min_scale);
+    assert_eq!(ctrl.gain_scale()[0], 1.0);
+    // Recovery, in closed loop on the paper-like rig holding the
+    // reference: once the valve has left its limit the average decays
+    // below `release`, and the scale climbs back at `up_rate`, never
+    // faster.
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let mut fastest = 0.0_f64;
+    for _ in 0..15_000 {
+        let before = ctrl.gain_scale()[1];
+        let u = ctrl.step(&rig.measure(), &r);
+        rig.step(&u);
+        fastest = fastest.max(ctrl.gain_scale()[1] - before);
+    }
+    assert!((fastest - g.up_rate * 1e-3).abs() < 1e-12, "{fastest}");
+    assert_eq!(ctrl.gain_scale()[1], 1.0);
+}

@@ -168,6 +168,28 @@ fn breakaway_mut(c: &mut ExtCfg) -> &mut diarc::extended::Breakaway<f64> {
         .get_or_insert_with(diarc::extended::Breakaway::paper_like)
 }
 
+/// The valve governor of an `ExtendedConfig` (its defaults when off).
+fn governor(c: &ExtCfg) -> diarc::extended::ValveGovernor<f64> {
+    c.governor
+        .unwrap_or_else(diarc::extended::ValveGovernor::robust)
+}
+
+/// The valve governor to write (switched on by the write).
+fn governor_mut(c: &mut ExtCfg) -> &mut diarc::extended::ValveGovernor<f64> {
+    c.governor
+        .get_or_insert_with(diarc::extended::ValveGovernor::robust)
+}
+
+macro_rules! governor_scalar {
+    ($name:literal, $doc:literal, $f:ident) => {
+        Field {
+            name: $name,
+            doc: $doc,
+            kind: Kind::Scalar(|c| governor(c).$f, |c, v| governor_mut(c).$f = v),
+        }
+    };
+}
+
 macro_rules! breakaway_scalar {
     ($name:literal, $doc:literal, $f:ident) => {
         Field {
@@ -249,6 +271,26 @@ impl Config for ExtCfg {
                 ),
             },
             breakaway_scalar!("breakaway.force_time", "time constant of the resting net force average, s (> 0)", force_time),
+            Field {
+                name: "governor.enabled",
+                doc: "valve governor on: lowers an axis's pressure-loop robust gain while its valve sits at a limit too often (setting any other governor field switches it on)",
+                kind: Kind::Flag(
+                    |c| c.governor.is_some(),
+                    |c, v| {
+                        if v {
+                            governor_mut(c);
+                        } else {
+                            c.governor = None;
+                        }
+                    },
+                ),
+            },
+            governor_scalar!("governor.window", "time constant of the at-limit average, s (> 0)", window),
+            governor_scalar!("governor.engage", "at-limit average above which the gain is lowered (in (0, 1])", engage),
+            governor_scalar!("governor.release", "at-limit average below which the gain recovers (in [0, engage])", release),
+            governor_scalar!("governor.min_scale", "smallest scale of the pressure-loop robust gain (in (0, 1])", min_scale),
+            governor_scalar!("governor.down_rate", "rate at which the scale falls while engaged, 1/s (>= 0)", down_rate),
+            governor_scalar!("governor.up_rate", "rate at which the scale recovers, 1/s (>= 0)", up_rate),
         ]
     }
 

@@ -293,6 +293,15 @@ class _BreakawaySection(ConfigSection):
     stuck_periods: float
     force_time: float
 
+class _GovernorSection(ConfigSection):
+    enabled: bool
+    window: float
+    engage: float
+    release: float
+    min_scale: float
+    down_rate: float
+    up_rate: float
+
 @final
 class ExtendedConfig(_Config):
     """The extended controller (diarc::extended): the inner law plus
@@ -321,6 +330,7 @@ class ExtendedConfig(_Config):
     release_on_start: bool
     move_state: bool
     breakaway: _BreakawaySection
+    governor: _GovernorSection
     def __new__(cls, inner: Optional[DiarcConfig] = None, **fields: Any) -> Self: ...
     @staticmethod
     def paper() -> ExtendedConfig: ...
