@@ -102,8 +102,9 @@ fn commissioning_a_slow_valve_with_delay() {
     }
     // Against diarc-robust (tuned for a family that reaches down to 80 Hz,
     // but not on both axes with a delay): it limit-cycles here (measured
-    // 60-69 % at a limit, 14-17 s of limit cycle; its valve governor at
-    // its floor); commissioned from it,
+    // 51-53 % at a limit, 13-16 s of limit cycle, with its valve governor;
+    // both valves at 80 Hz with a delay is the corner of the family where
+    // the governor does not stop the cycle); commissioned from it,
     // the gains keep the valve calm (0.6-1.4 % at a limit) with L2[sigma]
     // 0.36 / 0.49 / 0.50 mm, within the paper's figures 0.48 / 0.49 / 0.52
     // (with the plain law's robust() as the start: 0.96 / 1.04 / 0.99 mm).

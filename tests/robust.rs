@@ -94,19 +94,17 @@ fn robust_gains_over_held_out_family_draws() {
     let (tuned_meets, tuned_cycles, _, _) =
         family_counts(ControllerSpec::diarc(DiarcConfig::tuned()), "tuned");
     // Measured: diarc-robust (desired compensation, K_sigma 1.6e4, the
-    // valve governor) meets the L2 figures on 15/20; it limit-cycles on 1
-    // draw (16: an 80 Hz valve with delay, 18-19 % at a limit, the
-    // governor at its floor), the only one with the valve at a limit
-    // >= 15 %. Without the governor: 16/20, 2 limit-cycling draws (12 and
-    // 16, 54-64 %) and 2 busy (16, 17). The issue asks for 15/20 (met)
-    // with no limit cycle and < 15 % at a limit on every draw (missed on
-    // draw 16). The plain law's family gains
+    // valve governor) meets the L2 figures on 16/20, with no limit cycle
+    // and the valve at a limit < 15 % on every draw (worst run 7.7 %): the
+    // issue's bar (15/20, no limit cycle, < 15 %) is met. Without the
+    // governor: 16/20, 2 limit-cycling draws (12 and 16: an 80 Hz valve
+    // with delay, 54-64 % at a limit) and 2 busy (16, 17). The plain law's family gains
     // (DiarcConfig::robust(), the previous diarc-robust): 10/20, 1 limit
     // cycle, 3 busy; tuned() 2/20 and 12 draws that limit-cycle.
     assert_eq!(diverged, 0);
     assert!(meets >= 15, "diarc-robust meets on {meets}/20");
-    assert!(cycles <= 1, "diarc-robust limit-cycles on {cycles} draws");
-    assert!(busy <= 1, "diarc-robust busy valve on {busy} draws");
+    assert_eq!(cycles, 0, "diarc-robust limit-cycles on {cycles} draws");
+    assert_eq!(busy, 0, "diarc-robust busy valve on {busy} draws");
     assert_eq!(plain_diverged, 0);
     assert!(plain_meets >= 10 && plain_cycles <= 1 && plain_busy <= 3);
     assert!(meets >= plain_meets + 5);

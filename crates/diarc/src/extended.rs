@@ -126,15 +126,20 @@
 //! A slow valve (80-100 Hz) with a measurement dead time leaves the
 //! pressure loop too little phase margin for the gains that suit the rest
 //! of the family: the valve then chatters between its limits (13-34 Hz,
-//! 15-70 % of the periods at a limit). Per axis, the governor averages the
-//! indicator "the command is at a limit of the valve's range" over
-//! `window` (first order); while the average is above `engage` it lowers
-//! the axis's pressure-loop robust gain `h2^2 / (4 eta2)` (the largest
-//! term of the pressure feedback) at `down_rate`, down to `min_scale`
-//! times its configured value; below `release` it restores it at
-//! `up_rate`; in between it holds. Fault periods are not counted. A scale
-//! of 1 is the configured gain bit for bit, so a loop whose valve stays
-//! off its limits runs exactly as without the governor.
+//! 15-70 % of the periods at a limit). Per axis, the governor averages two
+//! indicators over `window` (first order): "the command is at a limit of
+//! the valve's range" and "the command has reached the limit opposite to
+//! the last one it was at" (a reversal). While the first average is
+//! above `engage` and the second shows at least `min_reversal_rate`
+//! reversals per second, it lowers the axis's pressure-loop robust gain
+//! `h2^2 / (4 eta2)` (the largest term of the pressure feedback) at
+//! `down_rate`, down to `min_scale` times its configured value; below
+//! `release` it restores it at `up_rate`; otherwise it holds. The
+//! reversals tell a chattering valve from one that a fast move holds
+//! open at one limit: lowering the gain helps the first and only makes the
+//! second track worse. Fault periods are not counted. A scale of 1 is the
+//! configured gain bit for bit, so a loop whose valve stays off its limits
+//! runs exactly as without the governor.
 //!
 //! *Stability.* The scaled gain stays positive (`min_scale > 0`), so each
 //! frozen scale is the DIARC law with a smaller robust gain: the Step-2
@@ -250,10 +255,12 @@ impl<T: RealField + Copy> Breakaway<T> {
 
 /// The valve governor of [`Extended`] (module docs, section 6): per axis,
 /// the fraction of periods the command sits at a limit of the valve's
-/// range, averaged over `window`; above `engage` the axis's pressure-loop
-/// robust gain `h2^2 / (4 eta2)` is lowered at `down_rate` (down to
-/// `min_scale` times its configured value), below `release` it recovers at
-/// `up_rate`.
+/// range and the rate of reversals (the command at the limit opposite to
+/// the last one), both averaged over `window`; while the first is above
+/// `engage` and the second at least `min_reversal_rate` the axis's
+/// pressure-loop robust gain `h2^2 / (4 eta2)` is lowered at `down_rate`
+/// (down to `min_scale` times its configured value), below `release` it
+/// recovers at `up_rate`.
 #[derive(Copy, Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
@@ -271,21 +278,26 @@ pub struct ValveGovernor<T> {
     pub down_rate: T,
     /// Rate at which the scale recovers, 1/s (`>= 0`).
     pub up_rate: T,
+    /// Reversals per second (the command at the limit opposite to the
+    /// last one) the average must also show to engage, 1/s (`>= 0`; 0: the
+    /// time at a limit alone engages).
+    pub min_reversal_rate: T,
 }
 
 impl<T: RealField + Copy> ValveGovernor<T> {
     /// The values of `ExtendedConfig::robust()` (docs/family.md): a 0.5 s
-    /// average, engaged above 10 % of the periods at a limit, released
-    /// below 4 %, the gain lowered at 0.5 /s to at most half its value and
-    /// recovering at 0.2 /s.
+    /// average, engaged while above 10 % of the periods at a limit with at
+    /// least 3 reversals per second, released below 4 %, the gain lowered
+    /// at 0.5 /s to at most 0.3 of its value and recovering at 0.2 /s.
     pub fn robust() -> Self {
         Self {
             window: c(0.5),
             engage: c(0.1),
             release: c(0.04),
-            min_scale: c(0.5),
+            min_scale: c(0.3),
             down_rate: c(0.5),
             up_rate: c(0.2),
+            min_reversal_rate: c(3.0),
         }
     }
 
@@ -305,7 +317,11 @@ impl<T: RealField + Copy> ValveGovernor<T> {
         if !(self.min_scale > T::zero() && self.min_scale <= T::one()) {
             return Err(Error::OutOfRange("min_scale"));
         }
-        for (v, name) in [(self.down_rate, "down_rate"), (self.up_rate, "up_rate")] {
+        for (v, name) in [
+            (self.down_rate, "down_rate"),
+            (self.up_rate, "up_rate"),
+            (self.min_reversal_rate, "min_reversal_rate"),
+        ] {
             check::finite(v, name)?;
             check::non_negative(v, name)?;
         }
@@ -444,6 +460,9 @@ pub struct ExtendedOutput<T: RealField + Copy, const N: usize> {
     pub rest: bool,
     /// The move instance ran this period (section 5).
     pub moving: bool,
+    /// The valve governor's scale of each axis's pressure-loop robust gain
+    /// after this period (section 6; 1 without a governor).
+    pub gain_scale: SVector<T, N>,
 }
 
 /// Where the reference is in a move-dwell cycle this period.
@@ -495,6 +514,12 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     armed: [bool; N],
     /// The governor's average of the at-limit indicator per axis.
     activity: SVector<T, N>,
+    /// The governor's average of the reversal indicator per axis (the
+    /// command at the limit opposite to the last one it was at).
+    reversals: SVector<T, N>,
+    /// The last limit each axis's command was at (-1 low, +1 high, 0 none
+    /// yet).
+    last_limit: [i8; N],
     /// The governor's scale of the pressure-loop robust gain per axis.
     gain_scale: SVector<T, N>,
 }
@@ -520,6 +545,8 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             stuck: [0; N],
             armed: [true; N],
             activity: SVector::zeros(),
+            reversals: SVector::zeros(),
+            last_limit: [0; N],
             gain_scale: SVector::repeat(T::one()),
         })
     }
@@ -585,15 +612,31 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         let ts = self.cfg.inner.ts;
         let a = clamp(ts / g.window, T::zero(), T::one());
         for i in 0..N {
-            let at = if u[i] <= valve.command_min || u[i] >= valve.command_max {
+            let side: i8 = if u[i] <= valve.command_min {
+                -1
+            } else if u[i] >= valve.command_max {
+                1
+            } else {
+                0
+            };
+            let at = if side != 0 { T::one() } else { T::zero() };
+            // A reversal: the command reaches the limit opposite to the
+            // last one it was at.
+            let rev = if side != 0 && side == -self.last_limit[i] {
                 T::one()
             } else {
                 T::zero()
             };
+            if side != 0 {
+                self.last_limit[i] = side;
+            }
             let avg = self.activity[i];
             self.activity[i] = avg + (at - avg) * a;
+            let ravg = self.reversals[i];
+            self.reversals[i] = ravg + (rev - ravg) * a;
+            let chatter = self.reversals[i] >= g.min_reversal_rate * ts;
             let old = self.gain_scale[i];
-            let next = if self.activity[i] > g.engage {
+            let next = if self.activity[i] > g.engage && chatter {
                 old - g.down_rate * ts
             } else if self.activity[i] < g.release {
                 old + g.up_rate * ts
@@ -792,6 +835,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             shift_rate: rate,
             rest,
             moving: use_mover,
+            gain_scale: self.gain_scale,
         }
     }
 }

@@ -214,9 +214,10 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// Axes 3, 5, ... take axis 1's K_p and eta1, axes 4, 6, ... axis 2's.
     ///
     /// The valve governor ([`ValveGovernor::robust`], section 6) lowers an
-    /// axis's pressure-loop robust gain while its valve sits at a limit in
-    /// more than 10 % of the last half second: a slow valve with a dead
-    /// time otherwise keeps a pressure-loop limit cycle going. It was
+    /// axis's pressure-loop robust gain while its valve chatters between
+    /// its limits (more than 10 % of the last half second at a limit, at
+    /// least 3 reversals per second): a slow valve with a dead time
+    /// otherwise keeps a pressure-loop limit cycle going. It was
     /// chosen after the gains, on 120 development draws (seeds 202, 404,
     /// 505, 606, 707, 808, noise seed 5; docs/family.md); the tuning above
     /// gives the gains without it.

@@ -438,7 +438,7 @@ fn governor_validate_names_the_field() {
     let ok = ExtendedConfig::<f64, 2>::robust();
     assert!(ok.governor.is_some());
     assert!(ok.validate().is_ok());
-    let cases: [(fn(&mut ValveGovernor<f64>), Error); 7] = [
+    let cases: [(fn(&mut ValveGovernor<f64>), Error); 8] = [
         (|g| g.window = 0.0, Error::NonPositive("window")),
         (|g| g.engage = 1.5, Error::OutOfRange("engage")),
         (|g| g.release = 0.2, Error::OutOfRange("release")),
@@ -446,6 +446,10 @@ fn governor_validate_names_the_field() {
         (|g| g.down_rate = -1.0, Error::Negative("down_rate")),
         (|g| g.up_rate = f64::NAN, Error::NonFinite("up_rate")),
         (|g| g.engage = f64::INFINITY, Error::NonFinite("engage")),
+        (
+            |g| g.min_reversal_rate = -3.0,
+            Error::Negative("min_reversal_rate"),
+        ),
     ];
     for (edit, err) in cases {
         let mut c = ok;
@@ -484,11 +488,12 @@ fn governor_is_inert_while_the_valve_is_off_its_limits() {
     assert!(a.activity().iter().all(|v| *v < 0.1), "{:?}", a.activity());
 }
 
-/// A chattering axis: a measurement that drives axis 1's command to a
-/// limit every period. Its at-limit average passes `engage` after
-/// -window ln(1 - engage) = 53 ms (the first period is at the centre); from then on its gain scale falls at
-/// `down_rate` to `min_scale`; axis 0, held at its reference, keeps
-/// scale 1. In closed loop on the rig the scale recovers at `up_rate`.
+/// A chattering axis: a measurement that throws axis 1 50 mm to one side
+/// and then the other every 20 periods drives its command from one limit
+/// to the other (25 reversals per second). The governor engages and the
+/// gain scale falls at `down_rate` to `min_scale`; axis 0, held at its
+/// reference, keeps scale 1. In closed loop on the rig the scale recovers
+/// at `up_rate`.
 #[test]
 fn governor_lowers_the_gain_of_an_axis_at_its_limit_and_restores_it() {
     // Uncoupled, so that axis 1's error does not drive axis 0.
@@ -497,31 +502,26 @@ fn governor_lowers_the_gain_of_an_axis_at_its_limit_and_restores_it() {
     let g = cfg.governor.unwrap();
     let mut ctrl = Extended::new(cfg).unwrap();
     let r = diarc::Reference::hold(0.0);
-    let far = Measurement {
-        x: Vector2::new(0.0, 0.05), // axis 1 50 mm off: its command saturates
+    let at = |x1: f64| Measurement {
+        x: Vector2::new(0.0, x1),
         xdot: Vector2::zeros(),
         pa: Vector2::new(4e5, 4e5),
         pb: Vector2::new(4e5, 4e5),
         p_supply: 7e5,
     };
     let mut engaged_at = None;
+    let mut at_limit = 0;
     for k in 0..2000 {
-        let out = ctrl.update(&far, &r);
-        if k > 0 {
-            // (the first period starts the law from the centre command)
-            assert!(
-                out.u[1] <= 0.0 || out.u[1] >= 10.0,
-                "period {k}: {} {:?}",
-                out.u[1],
-                out.inner.diagnostics.fault
-            );
-        }
+        let side = if (k / 20) % 2 == 0 { 0.05 } else { -0.05 };
+        let out = ctrl.update(&at(side), &r);
+        at_limit += usize::from(out.u[1] <= 0.0 || out.u[1] >= 10.0);
         if engaged_at.is_none() && ctrl.gain_scale()[1] < 1.0 {
             engaged_at = Some(k);
         }
     }
+    assert!(at_limit > 1500, "{at_limit} of 2000 periods at a limit");
     let k0 = engaged_at.expect("the governor engages");
-    assert!((50..=56).contains(&k0), "engaged at period {k0}");
+    assert!(k0 < 100, "engaged at period {k0}");
     assert_eq!(ctrl.gain_scale()[1], g.min_scale);
     assert_eq!(ctrl.gain_scale()[0], 1.0);
     // Recovery, in closed loop on the paper-like rig holding the
@@ -538,4 +538,28 @@ fn governor_lowers_the_gain_of_an_axis_at_its_limit_and_restores_it() {
     }
     assert!((fastest - g.up_rate * 1e-3).abs() < 1e-12, "{fastest}");
     assert_eq!(ctrl.gain_scale()[1], 1.0);
+}
+
+/// A command held at one limit (a move that needs the full opening) is
+/// not chatter: without reversals the governor does not engage.
+#[test]
+fn governor_leaves_a_valve_held_open_at_one_limit() {
+    let mut cfg = ExtendedConfig::<f64, 2>::robust();
+    cfg.inner = cfg.inner.uncoupled();
+    let mut ctrl = Extended::new(cfg).unwrap();
+    let r = diarc::Reference::hold(0.0);
+    let far = Measurement {
+        x: Vector2::new(0.0, 0.05),
+        xdot: Vector2::zeros(),
+        pa: Vector2::new(4e5, 4e5),
+        pb: Vector2::new(4e5, 4e5),
+        p_supply: 7e5,
+    };
+    let mut at_limit = 0;
+    for _ in 0..2000 {
+        let out = ctrl.update(&far, &r);
+        at_limit += usize::from(out.u[1] <= 0.0 || out.u[1] >= 10.0);
+    }
+    assert!(at_limit > 1900, "{at_limit} of 2000 periods at a limit");
+    assert_eq!(*ctrl.gain_scale(), Vector2::new(1.0, 1.0));
 }

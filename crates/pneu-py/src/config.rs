@@ -273,7 +273,7 @@ impl Config for ExtCfg {
             breakaway_scalar!("breakaway.force_time", "time constant of the resting net force average, s (> 0)", force_time),
             Field {
                 name: "governor.enabled",
-                doc: "valve governor on: lowers an axis's pressure-loop robust gain while its valve sits at a limit too often (setting any other governor field switches it on)",
+                doc: "valve governor on: lowers an axis's pressure-loop robust gain while its valve chatters between its limits (setting any other governor field switches it on)",
                 kind: Kind::Flag(
                     |c| c.governor.is_some(),
                     |c, v| {
@@ -291,6 +291,7 @@ impl Config for ExtCfg {
             governor_scalar!("governor.min_scale", "smallest scale of the pressure-loop robust gain (in (0, 1])", min_scale),
             governor_scalar!("governor.down_rate", "rate at which the scale falls while engaged, 1/s (>= 0)", down_rate),
             governor_scalar!("governor.up_rate", "rate at which the scale recovers, 1/s (>= 0)", up_rate),
+            governor_scalar!("governor.min_reversal_rate", "reversals per second (the command at the limit opposite to the last one) needed as well to engage, 1/s (>= 0; 0: the time at a limit alone)", min_reversal_rate),
         ]
     }
 
@@ -757,7 +758,10 @@ fn push_pair<'py, C: Config>(
 }
 
 /// `c` with every pair applied, validated once at the end. `unknown` makes
-/// the error for a name that is no field.
+/// the error for a name that is no field. A section's `enabled` is applied
+/// after its other fields (writing one of those switches an optional
+/// section on), so `to_dict()` of a configuration with a section off
+/// builds the same configuration again.
 pub fn apply<C: Config>(
     c: &C,
     pairs: &[(String, Bound<'_, PyAny>)],
@@ -765,7 +769,9 @@ pub fn apply<C: Config>(
 ) -> PyResult<C> {
     let fields = C::fields();
     let mut n = *c;
-    for (name, v) in pairs {
+    let mut ordered: Vec<&(String, Bound<'_, PyAny>)> = pairs.iter().collect();
+    ordered.sort_by_key(|(name, _)| name.ends_with(".enabled"));
+    for (name, v) in ordered {
         let f = fields.iter().find(|f| f.name == name).ok_or_else(|| {
             let names: Vec<&str> = fields
                 .iter()

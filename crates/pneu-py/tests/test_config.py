@@ -244,3 +244,22 @@ def test_extended_config_fields_validation_and_runs():
     p = pneu.simulate("sine-0.25", controller="diarc", duration=2.0, settle=0.5)
     q = pneu.simulate("sine-0.25", controller=off, duration=2.0, settle=0.5)
     assert np.array_equal(p.u, q.u)
+
+
+def test_extended_config_governor_section() -> None:
+    robust = pneu.ExtendedConfig.robust()
+    assert robust.governor.enabled
+    assert robust.governor.min_scale == 0.3 and robust.governor.min_reversal_rate == 3.0
+    # to_dict() has the extension's fields; the inner law is passed apart.
+    # Sections that are off (breakaway here) stay off.
+    assert pneu.ExtendedConfig(robust.inner, **robust.to_dict()) == robust
+    off = robust.replace(governor={"enabled": False})
+    assert not off.governor.enabled
+    assert pneu.ExtendedConfig(off.inner, **off.to_dict()) == off
+    # Writing a field switches it on; a bad value names the field.
+    on = off.replace(**{"governor.window": 1.0})
+    assert on.governor.enabled and on.governor.window == 1.0
+    with pytest.raises(ValueError, match="min_scale"):
+        robust.replace(**{"governor.min_scale": 0.0})
+    with pytest.raises(ValueError, match="release"):
+        robust.replace(**{"governor.release": 0.5})

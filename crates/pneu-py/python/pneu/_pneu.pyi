@@ -301,6 +301,7 @@ class _GovernorSection(ConfigSection):
     min_scale: float
     down_rate: float
     up_rate: float
+    min_reversal_rate: float
 
 @final
 class ExtendedConfig(_Config):
