@@ -3,10 +3,10 @@
 //! and [`crate::Controller`]).
 //!
 //! [`Extended`] wraps a [`Controller`] built with two options of the inner
-//! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds integral action around it
-//! (3), breakaway preloads (4), a second instance of the law for moves
-//! from rest (5) and a valve governor (6). Nothing changes the rig, the scenarios or the gains of
-//! docs/model.md §7.
+//! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds
+//! integral action around it (3), breakaway preloads (4), a second instance
+//! of the law for moves from rest (5) and a valve governor (6). Nothing
+//! changes the rig, the scenarios or the gains of docs/model.md §7.
 //!
 //! ## Cause found
 //!
@@ -265,8 +265,9 @@ impl<T: RealField + Copy> Breakaway<T> {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct ValveGovernor<T> {
-    /// Time constant of the at-limit average, s (`> 0`; at least the
-    /// sample period).
+    /// Time constant of the two averages (at a limit, reversals), s
+    /// (`> 0`; a window shorter than the sample period averages over one
+    /// period).
     pub window: T,
     /// Average above which the gain is lowered (in (0, 1]).
     pub engage: T,
@@ -605,8 +606,9 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         &self.activity
     }
 
-    /// Section 6: average the at-limit indicator of the applied command
-    /// and move the gain scale; a changed scale is given to both instances.
+    /// Section 6: average the at-limit and reversal indicators of the
+    /// applied command and move the gain scale; a changed scale is given to
+    /// both instances.
     fn govern(&mut self, g: &ValveGovernor<T>, u: &SVector<T, N>) {
         let valve = &self.cfg.inner.model.valve;
         let ts = self.cfg.inner.ts;

@@ -438,7 +438,8 @@ fn governor_validate_names_the_field() {
     let ok = ExtendedConfig::<f64, 2>::robust();
     assert!(ok.governor.is_some());
     assert!(ok.validate().is_ok());
-    let cases: [(fn(&mut ValveGovernor<f64>), Error); 8] = [
+    type Edit = fn(&mut ValveGovernor<f64>);
+    let cases: [(Edit, Error); 8] = [
         (|g| g.window = 0.0, Error::NonPositive("window")),
         (|g| g.engage = 1.5, Error::OutOfRange("engage")),
         (|g| g.release = 0.2, Error::OutOfRange("release")),
