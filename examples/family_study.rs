@@ -82,7 +82,7 @@ fn commissioned(
     let run =
         SimulatedRig::new(*truth, 3, delay).and_then(|mut io| commission(&mut io, truth, opts));
     match run {
-        Ok(r) => ControllerSpec::Two(Box::new(r.tune.controller()), "commissioned".into()),
+        Ok(r) => ControllerSpec::Two(Box::new(r.controller()), "commissioned".into()),
         Err(e) => {
             eprintln!("commissioning failed ({e}); diarc-robust stands in");
             ControllerKind::DiarcRobust.into()

@@ -25,9 +25,10 @@
 //! family (the tuner's runs), beside the paper's figures.
 
 use crate::axis_io::AxisIo;
+use crate::controllers::ControllerConfig;
 use crate::identify::{identify, IdentifiedRig, IdentifyOptions};
 use crate::tune::{tune_with, Aggregate, FamilyRig, Hooks, TuneOptions, TuneReport, Weights};
-use diarc::extended::ExtendedConfig;
+use diarc::extended::{ExtendedConfig, ValveGovernor};
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
 use rand_xoshiro::rand_core::{Rng, SeedableRng};
@@ -160,6 +161,12 @@ pub struct CommissionOptions {
     /// (its `inner` is replaced by them; its own parameters stay), or None:
     /// the paper's plain DIARC law.
     pub extension: Option<ExtendedConfig<f64, 2>>,
+    /// The valve governor (`diarc::extended` section 6) attached to the
+    /// commissioned extended controller after the tuning, which runs
+    /// without it (None: none attached). It does not act while the valve
+    /// stays off its limits, so the predicted metrics of such runs are
+    /// those of the configuration written.
+    pub governor: Option<ValveGovernor<f64>>,
     /// Seed of the tuner's initial simplex.
     pub seed: u64,
 }
@@ -191,6 +198,7 @@ impl Default for CommissionOptions {
                 governor: None,
                 ..ExtendedConfig::robust()
             }),
+            governor: ExtendedConfig::<f64, 2>::robust().governor,
             seed: 1,
         }
     }
@@ -207,6 +215,9 @@ pub struct CommissionReport {
     pub rigs: Vec<FamilyRig>,
     /// The tuning (its runs are the predicted metrics on every rig).
     pub tune: TuneReport,
+    /// The valve governor attached after the tuning
+    /// ([`CommissionOptions::governor`]).
+    pub governor: Option<ValveGovernor<f64>>,
 }
 
 impl CommissionOptions {
@@ -287,6 +298,7 @@ pub fn commission_identified(
         family,
         rigs,
         tune: report,
+        governor: opts.governor,
     })
 }
 
@@ -322,6 +334,18 @@ pub struct PredictedRig {
 }
 
 impl CommissionReport {
+    /// The commissioned configuration: the tuned gains in the tuned law,
+    /// with the valve governor attached to an extended controller.
+    pub fn controller(&self) -> ControllerConfig<2> {
+        match self.tune.controller() {
+            ControllerConfig::Extended(e) => ControllerConfig::Extended(Box::new(ExtendedConfig {
+                governor: self.governor,
+                ..*e
+            })),
+            other => other,
+        }
+    }
+
     /// A text report: identified values, the family, the gains, the
     /// predicted metrics on every rig beside the paper's figures.
     pub fn render(&self) -> String {
@@ -354,6 +378,18 @@ impl CommissionReport {
             "== tuning (predicted metrics on every rig of the family)"
         );
         out.push_str(&self.tune.render());
+        if let (Some(g), Some(_)) = (&self.governor, &self.tune.extension) {
+            let _ = writeln!(
+                out,
+                "valve governor attached after the tuning (diarc::extended section 6): engage above {:.0} % at a limit with >= {} reversals/s, release below {:.0} %, floor {}, down {} /s, up {} /s",
+                100.0 * g.engage,
+                g.min_reversal_rate,
+                100.0 * g.release,
+                g.min_scale,
+                g.down_rate,
+                g.up_rate
+            );
+        }
         let _ = writeln!(out, "paper's figures (mm):");
         for sc in &self.tune.options.scenarios {
             let p = &sc.paper;
@@ -419,6 +455,7 @@ impl CommissionReport {
             "rig_delays": self.rigs.iter().map(|r| r.delay).collect::<Vec<_>>(),
             "predicted": self.predicted(),
             "tune": self.tune.json(),
+            "governor": self.governor.filter(|_| self.tune.extension.is_some()),
         })
     }
 }

@@ -461,7 +461,7 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
     );
     let r = commission(&mut io, &cfg, &opts)?;
     if let Some(path) = &a.output {
-        pneu::files::save_controller(path, "commissioned", &r.tune.controller())?;
+        pneu::files::save_controller(path, "commissioned", &r.controller())?;
     }
     if a.json {
         let mut doc = r.json();

@@ -11,7 +11,7 @@
 use diarc::DiarcConfig;
 use pneu::axis_io::SimulatedRig;
 use pneu::commission::{commission, CommissionOptions};
-use pneu::controllers::ControllerKind;
+use pneu::controllers::{ControllerConfig, ControllerKind};
 use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
 use pneu::scenario::{Delay, Scenario};
@@ -77,6 +77,19 @@ fn commissioning_a_slow_valve_with_delay() {
     };
     let r = commission(&mut io, &truth, &opts).unwrap();
     println!("{}", r.render());
+    // The tuning ran without the valve governor; the result carries
+    // diarc-robust's, attached afterwards.
+    assert!(r.tune.extension.is_some_and(|e| e.governor.is_none()));
+    match r.controller() {
+        ControllerConfig::Extended(e) => {
+            assert_eq!(
+                e.governor,
+                diarc::extended::ExtendedConfig::<f64, 2>::robust().governor
+            );
+            assert_eq!(e.inner, r.tune.config);
+        }
+        _ => panic!("an extended controller"),
+    }
     // Identified: the dead time exactly, the valve within 15 %.
     assert_eq!(r.identified.dead_time(), 1);
     for a in &r.identified.axes {
@@ -89,7 +102,7 @@ fn commissioning_a_slow_valve_with_delay() {
     // Judged on the true rig, held-out seeds: better than the shipped
     // tuned() (which limit-cycles there) in L2[sigma] and valve activity.
     let commissioned = judge(ControllerSpec::Two(
-        Box::new(r.tune.controller()),
+        Box::new(r.controller()),
         "commissioned".into(),
     ));
     let shipped = judge(ControllerSpec::diarc(DiarcConfig::tuned()));

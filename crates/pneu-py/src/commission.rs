@@ -47,20 +47,16 @@ impl PyCommissionResult {
         Ok(d)
     }
     /// The commissioned controller configuration: an `ExtendedConfig` (the
-    /// default: `diarc-robust`'s law with the tuned gains inside) or, when
-    /// the tuning started from a `DiarcConfig`, a `DiarcConfig`.
+    /// default: `diarc-robust`'s law with the tuned gains inside and its
+    /// valve governor, attached after the tuning) or, when the tuning
+    /// started from a `DiarcConfig`, a `DiarcConfig`.
     #[getter]
     fn config(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        Ok(match self.report.tune.extension {
-            Some(e) => Py::new(
-                py,
-                PyExtendedConfig::new(diarc::extended::ExtendedConfig {
-                    inner: self.report.tune.config,
-                    ..e
-                }),
-            )?
-            .into_any(),
-            None => Py::new(py, PyDiarcConfig::new(self.report.tune.config))?.into_any(),
+        Ok(match self.report.controller() {
+            pneu::controllers::ControllerConfig::Extended(e) => {
+                Py::new(py, PyExtendedConfig::new(*e))?.into_any()
+            }
+            _ => Py::new(py, PyDiarcConfig::new(self.report.tune.config))?.into_any(),
         })
     }
     /// The tuned gains (name -> value).
@@ -138,29 +134,36 @@ impl PyCommissionResult {
 /// law and gains), an `ExtendedConfig` (its law, from its gains), a
 /// `DiarcConfig` or another preset name (the plain law from those gains) or
 /// "valve" (the plain law from the start for the identified valve).
+/// An `ExtendedConfig`'s valve governor is attached to the result after
+/// the tuning, which runs without it (as the default's).
 type Start = (
     Option<diarc::DiarcConfig<f64, 2>>,
     Option<diarc::extended::ExtendedConfig<f64, 2>>,
+    Option<diarc::extended::ValveGovernor<f64>>,
 );
 
 fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
     let d = CommissionOptions::default();
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
-        return Ok((d.start, d.extension));
+        return Ok((d.start, d.extension, d.governor));
     };
     if let Ok(c) = obj.cast::<PyDiarcConfig>() {
-        return Ok((Some(c.borrow().inner), None));
+        return Ok((Some(c.borrow().inner), None, None));
     }
     if let Ok(c) = obj.cast::<PyExtendedConfig>() {
         let e = c.borrow().inner;
-        return Ok((Some(e.inner), Some(e)));
+        let tuned = diarc::extended::ExtendedConfig {
+            governor: None,
+            ..e
+        };
+        return Ok((Some(e.inner), Some(tuned), e.governor));
     }
     if let Ok(s) = obj.extract::<String>() {
         return match s.as_str() {
-            "valve" => Ok((None, None)),
-            "robust" | "diarc-robust" => Ok((d.start, d.extension)),
+            "valve" => Ok((None, None, None)),
+            "robust" | "diarc-robust" => Ok((d.start, d.extension, d.governor)),
             _ => diarc_preset(&s)
-                .map(|c| (Some(c), None))
+                .map(|c| (Some(c), None, None))
                 .map_err(|e| value_error(format!("start: {e}"))),
         };
     }
@@ -247,6 +250,7 @@ pub fn commission<'py>(
         weights: extract_weights(weights, d.weights)?,
         start: start.0,
         extension: start.1,
+        governor: start.2,
         seed: int(tune_seed, "tune_seed")?,
     };
     // Bad options before the rig moves.

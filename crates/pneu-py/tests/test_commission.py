@@ -54,6 +54,10 @@ def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None
     assert isinstance(small.config, pneu.ExtendedConfig)
     assert small.config.compensation_velocity == "desired"
     assert small.config.k_i.tolist() == [0.0, 0.0]
+    # diarc-robust's valve governor, attached after the tuning.
+    assert small.config.governor.enabled
+    assert small.config.governor.min_reversal_rate == 3.0
+    assert "valve governor attached" in small.report
     res = pneu.simulate("sine-0.25", controller=small.config, seed=5)
     assert res.completed
     assert math.isfinite(res.metrics()["l2_sigma"])
@@ -69,9 +73,11 @@ def test_a_diarc_config_start_commissions_the_plain_law() -> None:
     r = pneu.commission("paper-like", seed=3, draws=0, iterations=1,
                         start=pneu.DiarcConfig("robust"))
     assert isinstance(r.config, pneu.DiarcConfig)
+    no_governor = pneu.ExtendedConfig.robust().replace(governor={"enabled": False})
     r = pneu.commission("paper-like", seed=3, draws=0, iterations=1,
-                        start=pneu.ExtendedConfig.robust())
+                        start=no_governor)
     assert isinstance(r.config, pneu.ExtendedConfig)
+    assert not r.config.governor.enabled  # the start's governor (off)
     assert r.config.inner.k_sigma.tolist() != pneu.DiarcConfig("robust").k_sigma.tolist()
 
 

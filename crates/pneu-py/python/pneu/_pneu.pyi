@@ -911,5 +911,7 @@ def commission(
     rigs around the identification (widen standard errors, at least floor,
     draws rigs of seed family_seed) and tune the DIARC gains on it
     (aggregate, weights, iterations, start, tune_seed; GIL released, Ctrl-C
-    raises KeyboardInterrupt). Defaults: those of `pneu commission`.
+    raises KeyboardInterrupt). Defaults: those of `pneu commission`. An
+    ExtendedConfig start (or the default, diarc-robust) is tuned without its
+    valve governor, which is attached to the result's config afterwards.
     Raises PlumbingError on a miswired rig, ValueError naming a bad option."""
