@@ -27,7 +27,10 @@
 use crate::axis_io::AxisIo;
 use crate::controllers::ControllerConfig;
 use crate::identify::{identify, IdentifiedRig, IdentifyOptions};
-use crate::tune::{tune_with, Aggregate, FamilyRig, Hooks, TuneOptions, TuneReport, Weights};
+use crate::tune::{
+    evaluate, per_rig_means, tune_with, Aggregate, FamilyRig, Hooks, RunScore, TuneOptions,
+    TuneReport, Weights,
+};
 use diarc::extended::{ExtendedConfig, ValveGovernor};
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
@@ -218,6 +221,29 @@ pub struct CommissionReport {
     /// The valve governor attached after the tuning
     /// ([`CommissionOptions::governor`]).
     pub governor: Option<ValveGovernor<f64>>,
+    /// With a governor: the tuned gains and the start's (`diarc-robust`'s
+    /// by default), both with the governor, judged again on the tuning's
+    /// rigs; the better one is written ([`CommissionReport::controller`]).
+    pub governed: Option<Governed>,
+}
+
+/// The final choice of [`commission`] with a valve governor: the tuned
+/// gains or the start's, each with the governor, on the tuning's rigs,
+/// scenarios and noise seeds.
+#[derive(Clone, Debug)]
+pub struct Governed {
+    /// The objective of the tuned gains with the governor.
+    pub tuned_objective: f64,
+    /// The objective of the start's gains with the governor.
+    pub start_objective: f64,
+    /// The start's gains won (strictly lower objective): they are written.
+    pub start_kept: bool,
+    /// The gains written.
+    pub config: DiarcConfig<f64, 2>,
+    /// The runs of the gains written (the predicted metrics).
+    pub runs: Vec<RunScore>,
+    /// Their mean score per rig.
+    pub per_rig: Vec<f64>,
 }
 
 impl CommissionOptions {
@@ -293,12 +319,40 @@ pub fn commission_identified(
         r.delay = r.delay.saturating_sub(identified.dead_time());
     }
     let report = tune_with(&t, hooks)?;
+    let governed = match (opts.governor, report.extension) {
+        (Some(g), Some(e)) => {
+            let mut tg = t.clone();
+            tg.extension = Some(ExtendedConfig {
+                governor: Some(g),
+                ..e
+            });
+            let (tuned_objective, tuned_runs) = evaluate(&tg, &report.config)?;
+            let (start_objective, start_runs) = evaluate(&tg, &t.start)?;
+            let start_kept = start_objective < tuned_objective;
+            let (config, runs) = if start_kept {
+                (t.start, start_runs)
+            } else {
+                (report.config, tuned_runs)
+            };
+            let per_rig = per_rig_means(&runs, rigs.len());
+            Some(Governed {
+                tuned_objective,
+                start_objective,
+                start_kept,
+                config,
+                runs,
+                per_rig,
+            })
+        }
+        _ => None,
+    };
     Ok(CommissionReport {
         identified,
         family,
         rigs,
         tune: report,
         governor: opts.governor,
+        governed,
     })
 }
 
@@ -334,15 +388,28 @@ pub struct PredictedRig {
 }
 
 impl CommissionReport {
-    /// The commissioned configuration: the tuned gains in the tuned law,
-    /// with the valve governor attached to an extended controller.
+    /// The commissioned configuration: the tuned gains in the tuned law;
+    /// for an extended controller with a governor, the gains
+    /// [`Governed`] chose with the governor attached.
     pub fn controller(&self) -> ControllerConfig<2> {
-        match self.tune.controller() {
-            ControllerConfig::Extended(e) => ControllerConfig::Extended(Box::new(ExtendedConfig {
-                governor: self.governor,
-                ..*e
-            })),
-            other => other,
+        match (self.tune.controller(), &self.governed) {
+            (ControllerConfig::Extended(e), Some(g)) => {
+                ControllerConfig::Extended(Box::new(ExtendedConfig {
+                    inner: g.config,
+                    governor: self.governor,
+                    ..*e
+                }))
+            }
+            (other, _) => other,
+        }
+    }
+
+    /// The runs of the configuration written: [`Governed::runs`] with a
+    /// governor, else the tuner's runs of its best gains.
+    pub fn runs(&self) -> &[RunScore] {
+        match &self.governed {
+            Some(g) => &g.runs,
+            None => &self.tune.runs,
         }
     }
 
@@ -390,6 +457,15 @@ impl CommissionReport {
                 g.up_rate
             );
         }
+        if let Some(g) = &self.governed {
+            let _ = writeln!(
+                out,
+                "with the governor, on the same rigs: objective {:.5} for the tuned gains, {:.5} for the start's: the {} gains are written",
+                g.tuned_objective,
+                g.start_objective,
+                if g.start_kept { "start's" } else { "tuned" }
+            );
+        }
         let _ = writeln!(out, "paper's figures (mm):");
         for sc in &self.tune.options.scenarios {
             let p = &sc.paper;
@@ -405,7 +481,11 @@ impl CommissionReport {
     /// The predicted metrics on every rig of the family (0: the identified
     /// rig, then the draws), from the tuner's runs of the chosen gains.
     pub fn predicted(&self) -> Vec<PredictedRig> {
-        let runs = &self.tune.runs;
+        let runs = self.runs();
+        let per_rig = match &self.governed {
+            Some(g) => &g.per_rig,
+            None => &self.tune.per_rig,
+        };
         self.rigs
             .iter()
             .enumerate()
@@ -422,7 +502,7 @@ impl CommissionReport {
                 PredictedRig {
                     rig: i,
                     delay: r.delay,
-                    objective: self.tune.per_rig.get(i).copied().unwrap_or(f64::NAN),
+                    objective: per_rig.get(i).copied().unwrap_or(f64::NAN),
                     runs: mine.len(),
                     completed: done.len(),
                     l2_e: mean(&|m| m.l2_e.iter().sum::<f64>() / m.l2_e.len().max(1) as f64),
@@ -456,6 +536,12 @@ impl CommissionReport {
             "predicted": self.predicted(),
             "tune": self.tune.json(),
             "governor": self.governor.filter(|_| self.tune.extension.is_some()),
+            "governed": self.governed.as_ref().map(|g| serde_json::json!({
+                "tuned_objective": g.tuned_objective,
+                "start_objective": g.start_objective,
+                "start_kept": g.start_kept,
+                "runs": g.runs,
+            })),
         })
     }
 }

@@ -1038,20 +1038,7 @@ impl Objective<'_> {
 
     /// The mean score of each rig's runs (runs come rig by rig).
     fn per_rig(&self, runs: &[RunScore]) -> Vec<f64> {
-        (0..self.rigs.len())
-            .filter_map(|i| {
-                let mine: Vec<f64> = runs
-                    .iter()
-                    .filter(|r| r.rig == i)
-                    .map(|r| r.score)
-                    .collect();
-                if mine.is_empty() {
-                    None
-                } else {
-                    Some(mine.iter().sum::<f64>() / mine.len() as f64)
-                }
-            })
-            .collect()
+        per_rig_means(runs, self.rigs.len())
     }
 
     /// The objective of a set of runs: the aggregate of the per-rig means.
@@ -1179,6 +1166,25 @@ pub fn evaluate(
     };
     let runs = objective.runs(&cfg);
     Ok((objective.combine(&runs), runs))
+}
+
+/// The mean score on each of `rigs` rigs (0: the options' rig, then the
+/// family; rigs without a run are left out).
+pub fn per_rig_means(runs: &[RunScore], rigs: usize) -> Vec<f64> {
+    (0..rigs)
+        .filter_map(|i| {
+            let mine: Vec<f64> = runs
+                .iter()
+                .filter(|r| r.rig == i)
+                .map(|r| r.score)
+                .collect();
+            if mine.is_empty() {
+                None
+            } else {
+                Some(mine.iter().sum::<f64>() / mine.len() as f64)
+            }
+        })
+        .collect()
 }
 
 /// Tune the gains (see the module documentation). Errors name a bad option.

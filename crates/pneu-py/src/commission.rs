@@ -78,6 +78,13 @@ impl PyCommissionResult {
     fn start_objective(&self) -> f64 {
         self.report.tune.start_objective
     }
+    /// `config` has the start's gains, not the tuned ones: with the valve
+    /// governor attached they scored better on the tuning's rigs (False
+    /// without a governor).
+    #[getter]
+    fn start_kept(&self) -> bool {
+        self.report.governed.as_ref().is_some_and(|g| g.start_kept)
+    }
     /// The measurement delay of every rig tuned on (0: the identified
     /// rig, then the draws), periods.
     #[getter]
@@ -93,11 +100,13 @@ impl PyCommissionResult {
     fn predicted<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         to_py(py, &self.report.predicted())
     }
-    /// Every run of `config` the tuner made (rig, scenario, noise_seed,
-    /// outcome, metrics, score), as the `runs` of `pneu.tune`.
+    /// Every run of `config` on the tuning's rigs (rig, scenario,
+    /// noise_seed, outcome, metrics, score), as the `runs` of `pneu.tune`:
+    /// with the valve governor attached when there is one (the runs the
+    /// `predicted` rows average).
     #[getter]
     fn runs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        to_py(py, &self.report.tune.runs)
+        to_py(py, &self.report.runs())
     }
     /// The text report of `pneu commission`.
     #[getter]

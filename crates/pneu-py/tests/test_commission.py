@@ -58,6 +58,8 @@ def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None
     assert small.config.governor.enabled
     assert small.config.governor.min_reversal_rate == 3.0
     assert "valve governor attached" in small.report
+    assert isinstance(small.start_kept, bool)
+    assert "with the governor, on the same rigs" in small.report
     res = pneu.simulate("sine-0.25", controller=small.config, seed=5)
     assert res.completed
     assert math.isfinite(res.metrics()["l2_sigma"])
