@@ -28,9 +28,10 @@ pub enum ControllerKind {
     /// DIARC with the gains `pneu tune` found for the 100 Hz valve of the
     /// harsh rig (`DiarcConfig::tuned_harsh()`).
     DiarcTunedHarsh,
-    /// DIARC with desired compensation and the gains tuned for a family of
-    /// rigs around the paper-like rig (`ExtendedConfig::robust()`): a smooth
-    /// default for a rig that is not the nominal one.
+    /// DIARC with desired compensation, the gains tuned for a family of
+    /// rigs around the paper-like rig and a valve governor
+    /// (`ExtendedConfig::robust()`): a smooth default for a rig that is not
+    /// the nominal one.
     DiarcRobust,
     /// DIARC with the paper's gains without cross-coupling (beta = 0,
     /// K_sigma = 0).
