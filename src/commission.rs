@@ -17,12 +17,17 @@
 //!    0.3: the mean of the worst 30 % of the rigs), with the valve activity
 //!    and the limit-cycle term in the objective. By default it tunes the
 //!    gains of `diarc-robust` (`ExtendedConfig::robust()`: the law with
-//!    desired compensation) from its gains; [`CommissionOptions::extension`]
-//!    None tunes the paper's plain law instead.
+//!    desired compensation) from its gains, without its valve governor;
+//!    [`CommissionOptions::extension`] None tunes the paper's plain law
+//!    instead;
+//! 4. with an extended law, [`CommissionOptions::governor`] attached: the
+//!    tuned gains and the start's, both with it, judged on the same rigs;
+//!    the better is written ([`Governed`]).
 //!
 //! The report has the identified values with their uncertainties, the
-//! family, the tuned gains and the predicted metrics on every rig of the
-//! family (the tuner's runs), beside the paper's figures.
+//! family, the tuned gains, which gains were written and the predicted
+//! metrics of those on every rig of the family, beside the paper's
+//! figures.
 
 use crate::axis_io::AxisIo;
 use crate::controllers::ControllerConfig;
@@ -166,9 +171,9 @@ pub struct CommissionOptions {
     pub extension: Option<ExtendedConfig<f64, 2>>,
     /// The valve governor (`diarc::extended` section 6) attached to the
     /// commissioned extended controller after the tuning, which runs
-    /// without it (None: none attached). It does not act while the valve
-    /// stays off its limits, so the predicted metrics of such runs are
-    /// those of the configuration written.
+    /// without it (None: none attached). The tuned gains and the start's
+    /// are then judged with it on the tuning's rigs and the better is
+    /// written ([`CommissionReport::governed`]).
     pub governor: Option<ValveGovernor<f64>>,
     /// Seed of the tuner's initial simplex.
     pub seed: u64,
@@ -216,7 +221,8 @@ pub struct CommissionReport {
     pub family: UncertainFamily,
     /// The rigs tuned on (0: the identified rig, then the draws).
     pub rigs: Vec<FamilyRig>,
-    /// The tuning (its runs are the predicted metrics on every rig).
+    /// The tuning (without a governor its runs are the predicted metrics
+    /// on every rig; with one, [`Governed::runs`] are).
     pub tune: TuneReport,
     /// The valve governor attached after the tuning
     /// ([`CommissionOptions::governor`]).
