@@ -22,12 +22,18 @@
 //!    instead;
 //! 4. with an extended law, [`CommissionOptions::governor`] attached: the
 //!    tuned gains and the start's, both with it, judged on the same rigs;
-//!    the better is written ([`Governed`]).
+//!    the better is written ([`Governed`]);
+//! 5. when the tuned gains won step 4, [`CommissionOptions::verify`]: both
+//!    run the machine's motions on the rig itself, through the same
+//!    interface ([`crate::verify`]: the measured positions, a stroke window
+//!    and an error bound), and the start's gains are written instead if
+//!    they did better there ([`Verification`]). The family is a model of
+//!    the rig; this step asks the rig.
 //!
 //! The report has the identified values with their uncertainties, the
-//! family, the tuned gains, which gains were written and the predicted
-//! metrics of those on every rig of the family, beside the paper's
-//! figures.
+//! family, the tuned gains, which gains were written (and why) and the
+//! predicted metrics of those on every rig of the family, beside the
+//! paper's figures.
 
 use crate::axis_io::AxisIo;
 use crate::controllers::ControllerConfig;
@@ -36,6 +42,7 @@ use crate::tune::{
     evaluate, per_rig_means, tune_with, Aggregate, FamilyRig, Hooks, RunScore, TuneOptions,
     TuneReport, Weights,
 };
+use crate::verify::{verify, Verified, VerifyOptions};
 use diarc::extended::{ExtendedConfig, ValveGovernor};
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
@@ -175,6 +182,10 @@ pub struct CommissionOptions {
     /// are then judged with it on the tuning's rigs and the better is
     /// written ([`CommissionReport::governed`]).
     pub governor: Option<ValveGovernor<f64>>,
+    /// Step 5: when the tuned gains won step 4, run them and the start's on
+    /// the rig itself and write the better ([`Verification`]); None: no
+    /// run on the rig after the identification.
+    pub verify: Option<VerifyOptions>,
     /// Seed of the tuner's initial simplex.
     pub seed: u64,
 }
@@ -182,7 +193,8 @@ pub struct CommissionOptions {
 impl Default for CommissionOptions {
     /// Identification defaults; 3 standard errors, at least 10 %; 4 draws
     /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
-    /// 1, 0, 1 (limit cycle); the gains of `diarc-robust`
+    /// 1, 0, 1 (limit cycle); the verification on the rig of
+    /// [`VerifyOptions::default`]; the gains of `diarc-robust`
     /// (`ExtendedConfig::robust()`, the law with desired compensation) from
     /// its own gains, without its valve governor (the commissioning was
     /// measured without it; with it, the 30-iteration commissioning of
@@ -207,6 +219,7 @@ impl Default for CommissionOptions {
                 ..ExtendedConfig::robust()
             }),
             governor: ExtendedConfig::<f64, 2>::robust().governor,
+            verify: Some(VerifyOptions::default()),
             seed: 1,
         }
     }
@@ -231,6 +244,20 @@ pub struct CommissionReport {
     /// by default), both with the governor, judged again on the tuning's
     /// rigs; the better one is written ([`CommissionReport::controller`]).
     pub governed: Option<Governed>,
+    /// Step 5: the tuned gains and the start's on the rig itself (None:
+    /// not run: no verification asked for, or step 4 kept the start's).
+    pub verification: Option<Verification>,
+}
+
+/// Step 5 of [`commission`]: the configuration step 4 chose (the tuned
+/// gains with the governor) and the start's gains with the governor, run
+/// on the rig itself ([`crate::verify::verify`]).
+#[derive(Clone, Debug)]
+pub struct Verification {
+    /// The tuned gains' runs (label "tuned"), then the start's ("start").
+    pub candidates: Vec<Verified>,
+    /// The start's gains did strictly better on the rig: they are written.
+    pub start_kept: bool,
 }
 
 /// The final choice of [`commission`] with a valve governor: the tuned
@@ -250,6 +277,11 @@ pub struct Governed {
     pub runs: Vec<RunScore>,
     /// Their mean score per rig.
     pub per_rig: Vec<f64>,
+    /// The runs of the other gains (written instead if the verification
+    /// on the rig keeps the start's).
+    pub other_runs: Vec<RunScore>,
+    /// Their mean score per rig.
+    pub other_per_rig: Vec<f64>,
 }
 
 impl CommissionOptions {
@@ -266,9 +298,9 @@ impl CommissionOptions {
     }
 }
 
-/// Commission a rig (see the module docs) through `io`, with `datasheet`
-/// for what the identification does not estimate (geometry, gas, valve
-/// table shape, sensors).
+/// Commission a rig (see the module docs: steps 1 to 5) through `io`,
+/// with `datasheet` for what the identification does not estimate
+/// (geometry, gas, valve table shape, sensors).
 pub fn commission<IO: AxisIo<2> + ?Sized>(
     io: &mut IO,
     datasheet: &RigConfig<f64, 2>,
@@ -276,13 +308,18 @@ pub fn commission<IO: AxisIo<2> + ?Sized>(
 ) -> Result<CommissionReport, String> {
     opts.validate()?;
     let identified = identify(io, datasheet, &opts.identify).map_err(|e| e.to_string())?;
-    commission_identified(identified, datasheet, opts, &Hooks::default())
+    let mut report = commission_identified(identified, datasheet, opts, &Hooks::default())?;
+    if let Some(v) = &opts.verify {
+        verify_commissioned(io, datasheet, &mut report, v, &opts.weights)?;
+    }
+    Ok(report)
 }
 
-/// Steps 2 and 3 of [`commission`] on a rig already identified (e.g. by a
-/// caller that drives the rig itself): the family around `identified` and
+/// Steps 2 to 4 of [`commission`] on a rig already identified (e.g. by a
+/// caller that drives the rig itself): the family around `identified`,
 /// the tuning, with [`Hooks`] (progress, cancellation, and where the
-/// tuner's runs are evaluated) passed to [`crate::tune::tune_with`].
+/// tuner's runs are evaluated) passed to [`crate::tune::tune_with`], and
+/// the governor. Step 5 needs the rig: [`verify_commissioned`].
 pub fn commission_identified(
     identified: IdentifiedRig,
     datasheet: &RigConfig<f64, 2>,
@@ -335,12 +372,13 @@ pub fn commission_identified(
             let (tuned_objective, tuned_runs) = evaluate(&tg, &report.config)?;
             let (start_objective, start_runs) = evaluate(&tg, &t.start)?;
             let start_kept = start_objective < tuned_objective;
-            let (config, runs) = if start_kept {
-                (t.start, start_runs)
+            let (config, runs, other_runs) = if start_kept {
+                (t.start, start_runs, tuned_runs)
             } else {
-                (report.config, tuned_runs)
+                (report.config, tuned_runs, start_runs)
             };
             let per_rig = per_rig_means(&runs, rigs.len());
+            let other_per_rig = per_rig_means(&other_runs, rigs.len());
             Some(Governed {
                 tuned_objective,
                 start_objective,
@@ -348,6 +386,8 @@ pub fn commission_identified(
                 config,
                 runs,
                 per_rig,
+                other_runs,
+                other_per_rig,
             })
         }
         _ => None,
@@ -359,7 +399,65 @@ pub fn commission_identified(
         tune: report,
         governor: opts.governor,
         governed,
+        verification: None,
     })
+}
+
+/// Step 5 of [`commission`] on `report` (for a caller that identified the
+/// rig and tuned itself, e.g. through callbacks): when step 4 wrote the
+/// tuned gains, run them and the start's (both with the governor) on the
+/// rig through `io` with `opts` and `weights`
+/// ([`crate::verify::verify`]), record the result in
+/// [`CommissionReport::verification`] and write the start's gains if they
+/// did strictly better. Without step 4 (no governor, or the plain law) or
+/// when it kept the start's gains, nothing runs.
+pub fn verify_commissioned<IO: AxisIo<2> + ?Sized>(
+    io: &mut IO,
+    datasheet: &RigConfig<f64, 2>,
+    report: &mut CommissionReport,
+    opts: &VerifyOptions,
+    weights: &Weights,
+) -> Result<(), String> {
+    let (Some(g), Some(e)) = (&report.governed, report.tune.extension) else {
+        return Ok(());
+    };
+    if g.start_kept {
+        return Ok(());
+    }
+    let with_gains = |inner: DiarcConfig<f64, 2>| {
+        ControllerConfig::Extended(Box::new(ExtendedConfig {
+            inner,
+            governor: report.governor,
+            ..e
+        }))
+    };
+    let candidates = [
+        ("tuned".to_string(), with_gains(g.config)),
+        ("start".to_string(), with_gains(report.tune.options.start)),
+    ];
+    let nulls: Vec<f64> = report
+        .identified
+        .axes
+        .iter()
+        .map(|a| a.valve_null.value)
+        .collect();
+    let centre = nalgebra::SVector::<f64, 2>::from_fn(|i, _| {
+        nulls
+            .get(i)
+            .copied()
+            .filter(|v| v.is_finite())
+            .unwrap_or(datasheet.model.valve.centre)
+    });
+    let candidates = verify(io, datasheet, &centre, &candidates, weights, opts)?;
+    let start_kept = match candidates.as_slice() {
+        [tuned, start] => start.objective < tuned.objective,
+        _ => false,
+    };
+    report.verification = Some(Verification {
+        candidates,
+        start_kept,
+    });
+    Ok(())
 }
 
 /// The predicted metrics of the tuned configuration on one rig of the
@@ -396,12 +494,17 @@ pub struct PredictedRig {
 impl CommissionReport {
     /// The commissioned configuration: the tuned gains in the tuned law;
     /// for an extended controller with a governor, the gains
-    /// [`Governed`] chose with the governor attached.
+    /// [`Governed`] chose with the governor attached, or the start's if
+    /// the [`Verification`] on the rig kept them.
     pub fn controller(&self) -> ControllerConfig<2> {
         match (self.tune.controller(), &self.governed) {
             (ControllerConfig::Extended(e), Some(g)) => {
                 ControllerConfig::Extended(Box::new(ExtendedConfig {
-                    inner: g.config,
+                    inner: if self.verified_start() {
+                        self.tune.options.start
+                    } else {
+                        g.config
+                    },
                     governor: self.governor,
                     ..*e
                 }))
@@ -410,12 +513,34 @@ impl CommissionReport {
         }
     }
 
-    /// The runs of the configuration written: [`Governed::runs`] with a
-    /// governor, else the tuner's runs of its best gains.
+    /// The verification on the rig kept the start's gains.
+    fn verified_start(&self) -> bool {
+        self.verification.as_ref().is_some_and(|v| v.start_kept)
+    }
+
+    /// The start's gains (`diarc-robust`'s by default) are written: step 4
+    /// or step 5 kept them.
+    pub fn start_kept(&self) -> bool {
+        self.governed.as_ref().is_some_and(|g| g.start_kept) || self.verified_start()
+    }
+
+    /// The runs of the configuration written (the predicted metrics):
+    /// with a governor those of [`Governed`] for the gains written, else
+    /// the tuner's runs of its best gains.
     pub fn runs(&self) -> &[RunScore] {
         match &self.governed {
+            Some(g) if self.verified_start() => &g.other_runs,
             Some(g) => &g.runs,
             None => &self.tune.runs,
+        }
+    }
+
+    /// The mean score per rig of [`CommissionReport::runs`].
+    fn per_rig(&self) -> &[f64] {
+        match &self.governed {
+            Some(g) if self.verified_start() => &g.other_per_rig,
+            Some(g) => &g.per_rig,
+            None => &self.tune.per_rig,
         }
     }
 
@@ -472,6 +597,40 @@ impl CommissionReport {
                 if g.start_kept { "start's" } else { "tuned" }
             );
         }
+        if let Some(v) = &self.verification {
+            let _ = writeln!(
+                out,
+                "== verification on the rig (measured positions, no air): the {} gains are written",
+                if v.start_kept { "start's" } else { "tuned" }
+            );
+            for c in &v.candidates {
+                let _ = write!(out, "  {:<6} objective {:.5}:", c.label, c.objective);
+                for r in &c.runs {
+                    match (&r.metrics, &r.stopped) {
+                        (Some(m), _) => {
+                            let _ = write!(
+                                out,
+                                " {} L2[e] {:.3}/{:.3} L2[sigma] {:.3} mm, at limit {:.1} %;",
+                                r.scenario,
+                                m.l2_e[0],
+                                m.l2_e.get(1).copied().unwrap_or(f64::NAN),
+                                m.l2_sigma,
+                                100.0 * m.valve.at_limit_fraction
+                            );
+                        }
+                        (None, why) => {
+                            let _ = write!(
+                                out,
+                                " {} stopped ({});",
+                                r.scenario,
+                                why.as_deref().unwrap_or("?")
+                            );
+                        }
+                    }
+                }
+                out.push('\n');
+            }
+        }
         let _ = writeln!(out, "paper's figures (mm):");
         for sc in &self.tune.options.scenarios {
             let p = &sc.paper;
@@ -488,10 +647,7 @@ impl CommissionReport {
     /// rig, then the draws), from the tuner's runs of the chosen gains.
     pub fn predicted(&self) -> Vec<PredictedRig> {
         let runs = self.runs();
-        let per_rig = match &self.governed {
-            Some(g) => &g.per_rig,
-            None => &self.tune.per_rig,
-        };
+        let per_rig = self.per_rig();
         self.rigs
             .iter()
             .enumerate()
@@ -548,6 +704,11 @@ impl CommissionReport {
                 "start_kept": g.start_kept,
                 "runs": g.runs,
             })),
+            "verification": self.verification.as_ref().map(|v| serde_json::json!({
+                "start_kept": v.start_kept,
+                "candidates": v.candidates,
+            })),
+            "start_kept": self.start_kept(),
         })
     }
 }

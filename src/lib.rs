@@ -19,7 +19,9 @@
 //! * [`plumbing`]: the plumbing / movement check (swapped tubes, inverted
 //!   valve, dead sensors);
 //! * [`identify`]: identification of every axis through that interface;
-//! * [`family`]: a family of rigs around a nominal one, sampled with a seed.
+//! * [`family`]: a family of rigs around a nominal one, sampled with a seed;
+//! * [`verify`]: candidate configurations run on the rig itself through
+//!   that interface, compared by the tuning objective.
 
 pub mod axis_io;
 pub mod commission;
@@ -36,3 +38,4 @@ pub mod runner;
 pub mod scenario;
 pub mod table;
 pub mod tune;
+pub mod verify;

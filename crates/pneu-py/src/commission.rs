@@ -2,17 +2,22 @@
 //! runs as in `pneu.identify` (the simulated rig without the GIL, or a rig
 //! driven by `measure()` / `apply(u)` callbacks on the calling thread); the
 //! family and the tuning then run like `pneu.tune`, on a worker thread
-//! without the GIL, interruptible by Ctrl-C (as `pneu.tune`).
+//! without the GIL, interruptible by Ctrl-C (as `pneu.tune`); the
+//! verification on the rig (step 5) runs where the identification ran.
 
 use crate::analysis::{extract_weights, interruptible_with, Reporter};
 use crate::config::{diarc_preset, PyDiarcConfig, PyExtendedConfig, PyRigConfig};
 use crate::convert::{to_py, type_error, type_name, value_error};
 use crate::identify::{
-    identify_callbacks, rig_source, to_py_err, PyIdentifyResult, RigArgs, RigSource,
+    identify_callbacks, rig_source, to_py_err, CallbackIo, PyIdentifyResult, RigArgs, RigSource,
 };
-use pneu::commission::{commission_identified, CommissionOptions, CommissionReport};
-use pneu::identify::{identify_simulated, IdentifyOptions};
+use pneu::axis_io::SimulatedRig;
+use pneu::commission::{
+    commission_identified, verify_commissioned, CommissionOptions, CommissionReport,
+};
+use pneu::identify::{identify, IdentifyError, IdentifyOptions};
 use pneu::tune::Aggregate;
+use pneu::verify::VerifyOptions;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -79,11 +84,30 @@ impl PyCommissionResult {
         self.report.tune.start_objective
     }
     /// `config` has the start's gains, not the tuned ones: with the valve
-    /// governor attached they scored better on the tuning's rigs (False
-    /// without a governor).
+    /// governor attached they scored better on the tuning's rigs, or on
+    /// the rig itself in the verification (False without a governor).
     #[getter]
     fn start_kept(&self) -> bool {
-        self.report.governed.as_ref().is_some_and(|g| g.start_kept)
+        self.report.start_kept()
+    }
+    /// The verification on the rig (step 5), or None when it did not run
+    /// (`verify=False`, or the tuning's rigs already kept the start's
+    /// gains): a dict with start_kept and candidates (label "tuned" and
+    /// "start", each with objective and runs: scenario, stopped (None or
+    /// why the safety layer stopped it), metrics (from the measured
+    /// positions; no air), score).
+    #[getter]
+    fn verification<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        self.report
+            .verification
+            .as_ref()
+            .map(|v| {
+                let d = PyDict::new(py);
+                d.set_item("start_kept", v.start_kept)?;
+                d.set_item("candidates", to_py(py, &v.candidates)?)?;
+                Ok(d.into_any())
+            })
+            .transpose()
     }
     /// The measurement delay of every rig tuned on (0: the identified
     /// rig, then the draws), periods.
@@ -203,6 +227,12 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
 ///   `DiarcConfig` or another preset name: the paper's plain law from
 ///   those gains; "valve": the plain law from the start for the identified
 ///   rig's slowest valve), `tune_seed` (the initial simplex).
+/// * `verify`: when the tuned gains win on the tuning's rigs, run them and
+///   the start's on the rig itself (sine-0.25, sine-0.5 and multisine, 68 s
+///   each, through the same rig as the identification: the callbacks or
+///   the simulated rig; stroke window +-0.2 m, tracking error at most
+///   20 mm, else the valves are centred and that run scores as diverged)
+///   and write the start's if they did better there (`verification`).
 /// * `progress`: as `pneu.tune` (Nelder-Mead iterations); `evaluate`: as
 ///   `pneu.tune` (where the tuner's runs go; `pneu.cluster.commission`).
 ///
@@ -213,7 +243,7 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
 /// the next period.
 /// Errors: ValueError naming the option.
 #[pyfunction]
-#[pyo3(signature = (rig = None, seed = None, *, delay = 0, supply_sensor = true, measure = None, apply = None, window = 0.05, max_offset = 1.5, widen = 3.0, floor = 0.1, draws = 4, family_seed = 1, aggregate = "cvar:0.3", weights = None, iterations = 60, start = None, tune_seed = 1, progress = None, evaluate = None))]
+#[pyo3(signature = (rig = None, seed = None, *, delay = 0, supply_sensor = true, measure = None, apply = None, window = 0.05, max_offset = 1.5, widen = 3.0, floor = 0.1, draws = 4, family_seed = 1, aggregate = "cvar:0.3", weights = None, iterations = 60, start = None, tune_seed = 1, verify = true, progress = None, evaluate = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn commission<'py>(
     py: Python<'py>,
@@ -234,6 +264,7 @@ pub fn commission<'py>(
     iterations: i128,
     start: Option<&Bound<'py, PyAny>>,
     tune_seed: i128,
+    verify: bool,
     progress: Option<&Bound<'py, PyAny>>,
     evaluate: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<PyCommissionResult> {
@@ -260,6 +291,7 @@ pub fn commission<'py>(
         start: start.0,
         extension: start.1,
         governor: start.2,
+        verify: verify.then(VerifyOptions::default),
         seed: int(tune_seed, "tune_seed")?,
     };
     // Bad options before the rig moves.
@@ -283,10 +315,21 @@ pub fn commission<'py>(
             // worker.
             let identified = identify_callbacks(py, datasheet, &measure, &apply, &opts.identify)?;
             let id = identified.inner().clone();
-            let report = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
+            let verify = opts.verify.clone();
+            let weights = opts.weights;
+            let mut report = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
                 commission_identified(id, &datasheet, &opts, hooks)
             })?
             .map_err(value_error)?;
+            if let Some(v) = &verify {
+                // Back on this thread: the callbacks drive the rig.
+                let mut io = CallbackIo::new(py, &measure, &apply, datasheet.ts);
+                let r = verify_commissioned(&mut io, &datasheet, &mut report, v, &weights);
+                if let Some(e) = io.take_error() {
+                    return Err(e);
+                }
+                r.map_err(value_error)?;
+            }
             (report, identified)
         }
         RigSource::Simulated {
@@ -299,9 +342,23 @@ pub fn commission<'py>(
             // during both (a cancelled identification finishes in the
             // background, then the tuning skips its runs).
             let r = interruptible_with(py, &mut reporter, evaluate, move |hooks| {
-                match identify_simulated(&truth, seed, delay, supply_sensor, &opts.identify) {
+                let mut io = match SimulatedRig::new(truth, seed, delay) {
+                    Ok(io) if supply_sensor => io,
+                    Ok(io) => io.without_supply_sensor(),
+                    Err(e) => return Ok(Err(IdentifyError::Options(e))),
+                };
+                match identify(&mut io, &truth, &opts.identify) {
                     Err(e) => Ok(Err(e)),
-                    Ok(id) => commission_identified(id, &truth, &opts, hooks).map(Ok),
+                    Ok(id) => {
+                        let mut report = commission_identified(id, &truth, &opts, hooks)?;
+                        if let Some(v) = &opts.verify {
+                            if hooks.cancelled() {
+                                return Err(pneu::tune::CANCELLED.to_string());
+                            }
+                            verify_commissioned(&mut io, &truth, &mut report, v, &opts.weights)?;
+                        }
+                        Ok(Ok(report))
+                    }
                 }
             })?
             .map_err(value_error)?;

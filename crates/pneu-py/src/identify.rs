@@ -243,7 +243,7 @@ impl PyIdentifyResult {
 }
 
 /// A rig driven by Python callbacks.
-struct CallbackIo<'py> {
+pub(crate) struct CallbackIo<'py> {
     py: Python<'py>,
     measure: Bound<'py, PyAny>,
     apply: Bound<'py, PyAny>,
@@ -251,7 +251,28 @@ struct CallbackIo<'py> {
     error: Option<PyErr>,
 }
 
-impl CallbackIo<'_> {
+impl<'py> CallbackIo<'py> {
+    /// The rig behind `measure()` / `apply(u)` at period `ts`.
+    pub(crate) fn new(
+        py: Python<'py>,
+        measure: &Bound<'py, PyAny>,
+        apply: &Bound<'py, PyAny>,
+        ts: f64,
+    ) -> Self {
+        Self {
+            py,
+            measure: measure.clone(),
+            apply: apply.clone(),
+            ts,
+            error: None,
+        }
+    }
+
+    /// The first Python exception a callback raised (or Ctrl-C), if any.
+    pub(crate) fn take_error(&mut self) -> Option<PyErr> {
+        self.error.take()
+    }
+
     fn fail(&mut self, e: PyErr) -> IoError {
         let msg = e.to_string();
         self.error.get_or_insert(e);
@@ -421,15 +442,9 @@ pub(crate) fn identify_callbacks(
     apply: &Bound<'_, PyAny>,
     options: &IdentifyOptions,
 ) -> PyResult<PyIdentifyResult> {
-    let mut io = CallbackIo {
-        py,
-        measure: measure.clone(),
-        apply: apply.clone(),
-        ts: datasheet.ts,
-        error: None,
-    };
+    let mut io = CallbackIo::new(py, measure, apply, datasheet.ts);
     let r = run_identify(&mut io, &datasheet, options);
-    if let Some(e) = io.error.take() {
+    if let Some(e) = io.take_error() {
         return Err(e);
     }
     Ok(PyIdentifyResult::new(
