@@ -26,9 +26,11 @@
 //! 5. when the tuned gains won step 4, [`CommissionOptions::verify`]: both
 //!    run the machine's motions on the rig itself, through the same
 //!    interface ([`crate::verify`]: the measured positions, a stroke window
-//!    and an error bound), and the start's gains are written instead if
-//!    they did better there ([`Verification`]). The family is a model of
-//!    the rig; this step asks the rig.
+//!    and an error bound), and the tuned gains are written only if they
+//!    have the lower objective there without a worse L2[sigma] or more
+//!    time at a valve limit ([`crate::verify::prefer`], within a
+//!    tolerance); otherwise the start's ([`Verification`]). The family is
+//!    a model of the rig; this step asks the rig.
 //!
 //! The report has the identified values with their uncertainties, the
 //! family, the tuned gains, which gains were written (and why) and the
@@ -42,7 +44,7 @@ use crate::tune::{
     evaluate, per_rig_means, tune_with, Aggregate, FamilyRig, Hooks, RunScore, TuneOptions,
     TuneReport, Weights,
 };
-use crate::verify::{verify, Verified, VerifyOptions};
+use crate::verify::{prefer, verify, Verified, VerifyOptions};
 use diarc::extended::{ExtendedConfig, ValveGovernor};
 use diarc::DiarcConfig;
 use pneu_model::RigConfig;
@@ -256,7 +258,8 @@ pub struct CommissionReport {
 pub struct Verification {
     /// The tuned gains' runs (label "tuned"), then the start's ("start").
     pub candidates: Vec<Verified>,
-    /// The start's gains did strictly better on the rig: they are written.
+    /// The tuned gains were not preferred on the rig
+    /// ([`crate::verify::prefer`]): the start's are written.
     pub start_kept: bool,
 }
 
@@ -408,8 +411,8 @@ pub fn commission_identified(
 /// tuned gains, run them and the start's (both with the governor) on the
 /// rig through `io` with `opts` and `weights`
 /// ([`crate::verify::verify`]), record the result in
-/// [`CommissionReport::verification`] and write the start's gains if they
-/// did strictly better. Without step 4 (no governor, or the plain law) or
+/// [`CommissionReport::verification`] and write the start's gains unless
+/// [`crate::verify::prefer`] prefers the tuned ones. Without step 4 (no governor, or the plain law) or
 /// when it kept the start's gains, nothing runs.
 pub fn verify_commissioned<IO: AxisIo<2> + ?Sized>(
     io: &mut IO,
@@ -450,7 +453,7 @@ pub fn verify_commissioned<IO: AxisIo<2> + ?Sized>(
     });
     let candidates = verify(io, datasheet, &centre, &candidates, weights, opts)?;
     let start_kept = match candidates.as_slice() {
-        [tuned, start] => start.objective < tuned.objective,
+        [tuned, start] => !prefer(tuned, start, opts),
         _ => false,
     };
     report.verification = Some(Verification {

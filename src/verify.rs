@@ -29,7 +29,10 @@
 //! **Safety.** Every period, before the command is sent, every position
 //! must be inside `+-window` of mid-stroke and every tracking error below
 //! `max_error` (during the approach: `max_error` plus the axis's offset
-//! from the mean when it started), and the measurement must be finite. Otherwise every valve
+//! from the mean when it started; during the motion's settling window:
+//! `max_error` plus how far the reference has gone since t = 0, since a
+//! motion starts with a jump in speed), and the measurement must be
+//! finite. Otherwise every valve
 //! is centred (its null, which locks the air in the chambers and brakes the
 //! pistons) for 100 ms, the run stops, and it scores as diverged
 //! ([`crate::tune::DIVERGED_PENALTY`]). A run that completes is followed by
@@ -57,13 +60,21 @@ pub struct VerifyOptions {
     pub max_error: f64,
     /// Settling window of the metrics, s.
     pub settle: f64,
+    /// How much larger (relative) the candidate's mean L2[sigma] may be
+    /// than the reference's for it to be kept ([`prefer`]).
+    pub sync_tolerance: f64,
+    /// How much larger (absolute, a fraction of the periods) its mean
+    /// at-limit fraction may be.
+    pub at_limit_tolerance: f64,
 }
 
 impl Default for VerifyOptions {
     /// The tuning's motions (sine-0.25, sine-0.5, multisine: 68 s per
     /// candidate), a window of +-0.2 m (the presets' strokes are 0.5 m,
     /// their motions +-0.125 m), 20 mm of tracking error, the metrics'
-    /// settling window.
+    /// settling window; a candidate is kept over the reference with at most
+    /// 10 % more L2[sigma] and 1 % more of the periods at a limit (about
+    /// the spread of one run's figures over noise seeds).
     fn default() -> Self {
         Self {
             scenarios: ["sine-0.25", "sine-0.5", "multisine"]
@@ -73,6 +84,8 @@ impl Default for VerifyOptions {
             window: 0.2,
             max_error: 0.02,
             settle: SETTLE,
+            sync_tolerance: 0.1,
+            at_limit_tolerance: 0.01,
         }
     }
 }
@@ -105,6 +118,19 @@ impl VerifyOptions {
             return Err(format!(
                 "verify.max_error: must be > 0 m, got {}",
                 self.max_error
+            ));
+        }
+        if !(self.sync_tolerance.is_finite() && self.sync_tolerance >= 0.0) {
+            return Err(format!(
+                "verify.sync_tolerance: must be >= 0, got {}",
+                self.sync_tolerance
+            ));
+        }
+        if !(self.at_limit_tolerance.is_finite() && (0.0..=1.0).contains(&self.at_limit_tolerance))
+        {
+            return Err(format!(
+                "verify.at_limit_tolerance: must be in [0, 1], got {}",
+                self.at_limit_tolerance
             ));
         }
         if !(self.settle.is_finite() && self.settle >= 0.0) {
@@ -212,6 +238,49 @@ fn unsafe_reading(
     })
 }
 
+impl Verified {
+    /// The means over its runs of L2[sigma] (mm) and of the at-limit
+    /// fraction; None if a run was stopped.
+    pub fn means(&self) -> Option<(f64, f64)> {
+        let m: Vec<&Metrics> = self
+            .runs
+            .iter()
+            .map(|r| r.metrics.as_ref())
+            .collect::<Option<_>>()?;
+        let n = m.len().max(1) as f64;
+        Some((
+            m.iter().map(|x| x.l2_sigma).sum::<f64>() / n,
+            m.iter().map(|x| x.valve.at_limit_fraction).sum::<f64>() / n,
+        ))
+    }
+}
+
+/// Whether `candidate` should replace `reference` after both were
+/// verified on the rig: every run of the candidate completed, and either
+/// one of the reference's was stopped, or the candidate
+///
+/// * synchronises no worse and uses the valve no more, within the
+///   tolerances: mean L2[sigma] at most `1 + sync_tolerance` times the
+///   reference's, mean at-limit fraction at most `at_limit_tolerance` above
+///   it;
+/// * and has the lower objective, or is strictly better in both means.
+///
+/// A better objective alone is not enough (it also weighs accuracy and
+/// single-run peaks, which are chaotic under stick-slip): what replaces
+/// the reference must not synchronise worse or wear the valve more.
+pub fn prefer(candidate: &Verified, reference: &Verified, opts: &VerifyOptions) -> bool {
+    match (candidate.means(), reference.means()) {
+        (None, _) => false,
+        (Some(_), None) => true,
+        (Some((s_c, l_c)), Some((s_r, l_r))) => {
+            let no_worse =
+                s_c <= (1.0 + opts.sync_tolerance) * s_r && l_c <= l_r + opts.at_limit_tolerance;
+            let better = candidate.objective < reference.objective || (s_c < s_r && l_c < l_r);
+            no_worse && better
+        }
+    }
+}
+
 /// Centre every valve for 100 ms (I/O errors ignored: it is the reaction
 /// to one).
 fn brake<IO: AxisIo<2> + ?Sized>(io: &mut IO, centre: &SVector<f64, 2>) {
@@ -258,10 +327,8 @@ pub fn verify<IO: AxisIo<2> + ?Sized>(
             // start, with the candidate itself.
             let first = io.measure().map_err(io_error)?;
             let from = 0.5 * (first.x[0] + first.x[1]);
-            let approach = Approach::new(
-                if from.is_finite() { from } else { 0.0 },
-                sc.reference.at(0.0).x,
-            );
+            let start = sc.reference.at(0.0);
+            let approach = Approach::new(if from.is_finite() { from } else { 0.0 }, start.x);
             let n_approach = (approach.duration() / ts).round() as usize;
             let offset = first.x.add_scalar(-approach.from).abs();
             let mut measured = Some(first);
@@ -284,8 +351,14 @@ pub fn verify<IO: AxisIo<2> + ?Sized>(
                 let e = m.x.add_scalar(-r.x);
                 // During the approach each axis may start away from the
                 // common reference by its initial offset.
+                // During the settling window the bound grows by how far the
+                // reference has gone since t = 0: a piston that starts
+                // late is not stopped (the stroke window still catches one
+                // that runs away).
                 let bound = if k < n_approach {
                     offset.add_scalar(opts.max_error)
+                } else if t < opts.settle {
+                    SVector::repeat(opts.max_error + (r.x - start.x).abs())
                 } else {
                     SVector::repeat(opts.max_error)
                 };

@@ -90,6 +90,33 @@ fn commissioning_a_slow_valve_with_delay() {
         }
         _ => panic!("an extended controller"),
     }
+    // Step 5 ran on the rig (its measured positions): the tuned gains
+    // keep the valve calm there too, diarc-robust's limit-cycle; the
+    // tuned ones are written.
+    let v = r.verification.as_ref().expect("the tuned gains won step 4");
+    assert!(!v.start_kept && !r.start_kept());
+    let (tuned, start) = (&v.candidates[0], &v.candidates[1]);
+    assert_eq!(
+        (tuned.label.as_str(), start.label.as_str()),
+        ("tuned", "start")
+    );
+    assert!(tuned.objective < start.objective);
+    for run in &tuned.runs {
+        let m = run.metrics.as_ref().expect("completed on the rig");
+        assert!(
+            m.valve.at_limit_fraction < 0.05 && m.l2_sigma < 0.6,
+            "{}",
+            run.scenario
+        );
+    }
+    for run in &start.runs {
+        let m = run.metrics.as_ref().expect("completed on the rig");
+        assert!(
+            m.valve.at_limit_fraction > 0.3 && m.l2_sigma > 1.0,
+            "{}",
+            run.scenario
+        );
+    }
     // Identified: the dead time exactly, the valve within 15 %.
     assert_eq!(r.identified.dead_time(), 1);
     for a in &r.identified.axes {
@@ -148,4 +175,62 @@ fn commissioning_a_slow_valve_with_delay() {
     assert!(text.contains("draws around the identified rig"));
     assert!(text.contains("paper's figures"));
     assert_eq!(r.json()["schema"], "pneu.commission/1");
+}
+
+/// Step 5 keeps the start's gains when the rig says they are better: a
+/// commissioning whose written gains are replaced by the paper's (which
+/// run the valve bang-bang on the nominal rig) before the verification.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn the_verification_on_the_rig_falls_back_to_the_start() {
+    use pneu::commission::{commission_identified, verify_commissioned};
+    use pneu::identify::identify;
+    use pneu::tune::Hooks;
+    let truth = RigConfig::<f64, 2>::paper_like();
+    let mut io = SimulatedRig::new(truth, 5, 0).unwrap();
+    let opts = CommissionOptions {
+        draws: 1,
+        iterations: 1,
+        ..CommissionOptions::default()
+    };
+    let id = identify(&mut io, &truth, &opts.identify).unwrap();
+    let mut r = commission_identified(id, &truth, &opts, &Hooks::default()).unwrap();
+    let g = r.governed.as_mut().expect("a governor");
+    g.start_kept = false;
+    g.config = DiarcConfig::paper();
+    let start_runs = g.other_runs.len();
+    verify_commissioned(
+        &mut io,
+        &truth,
+        &mut r,
+        opts.verify.as_ref().unwrap(),
+        &opts.weights,
+    )
+    .unwrap();
+    let v = r.verification.as_ref().unwrap();
+    println!("{}", r.render());
+    let at_limit = |c: usize| {
+        v.candidates[c]
+            .runs
+            .iter()
+            .map(|x| x.metrics.as_ref().unwrap().valve.at_limit_fraction)
+            .fold(0.0, f64::max)
+    };
+    // The paper's gains at a limit most of the time, the start's not.
+    assert!(at_limit(0) > 0.8 && at_limit(1) < 0.1);
+    assert!(v.start_kept && r.start_kept());
+    match r.controller() {
+        ControllerConfig::Extended(e) => {
+            assert_eq!(e.inner, r.tune.options.start);
+            assert_eq!(e.governor, opts.governor);
+        }
+        _ => panic!("an extended controller"),
+    }
+    // The predicted rows are the start's runs on the tuning's rigs.
+    assert_eq!(r.runs().len(), start_runs);
+    assert!(r.json()["start_kept"].as_bool().unwrap());
+    assert!(r.render().contains("the start's gains are written"));
 }

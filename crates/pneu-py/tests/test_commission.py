@@ -60,6 +60,17 @@ def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None
     assert "valve governor attached" in small.report
     assert isinstance(small.start_kept, bool)
     assert "with the governor, on the same rigs" in small.report
+    # Step 5: the tuned gains won on the tuning's rigs, so both ran on the
+    # rig itself (its measured positions, no air) and the choice is there.
+    v = small.verification
+    assert v is not None and "== verification on the rig" in small.report
+    assert [c["label"] for c in v["candidates"]] == ["tuned", "start"]
+    for c in v["candidates"]:
+        assert [r["scenario"] for r in c["runs"]] == ["sine-0.25", "sine-0.5", "multisine"]
+        for r in c["runs"]:
+            assert r["stopped"] is None and r["metrics"]["valve"]["air_g_per_s"] == 0.0
+    assert small.start_kept == v["start_kept"]
+    assert small.to_dict()["verification"]["start_kept"] == v["start_kept"]
     res = pneu.simulate("sine-0.25", controller=small.config, seed=5)
     assert res.completed
     assert math.isfinite(res.metrics()["l2_sigma"])
@@ -165,3 +176,10 @@ def test_a_miswired_rig_is_refused() -> None:
         pneu.commission(measure=swapped, apply=rig.step, iterations=1, draws=0)
     msg, axis, fault = e.value.args
     assert (axis, fault) == (0, "swapped_tubes") and "axis 1" in msg
+
+
+def test_verify_false_skips_the_run_on_the_rig() -> None:
+    r = pneu.commission(seed=1, verify=False, **SMALL)
+    assert r.verification is None
+    assert "== verification on the rig" not in r.report
+    assert r.to_dict()["verification"] is None

@@ -876,6 +876,8 @@ class CommissionResult:
     @property
     def start_kept(self) -> bool: ...
     @property
+    def verification(self) -> Optional[Dict[str, Any]]: ...
+    @property
     def rig_delays(self) -> List[int]: ...
     @property
     def predicted(self) -> List[PredictedRig]: ...
@@ -905,6 +907,7 @@ def commission(
     iterations: int = 60,
     start: Union[None, DiarcConfig, ExtendedConfig, DiarcPreset, Literal["valve"]] = None,
     tune_seed: int = 1,
+    verify: bool = True,
     progress: Union[None, bool, Callable[[int, int], Any]] = None,
     evaluate: Optional[Callable[[List[Dict[str, Any]]], Sequence[Dict[str, Any]]]] = None,
 ) -> CommissionResult:
@@ -916,4 +919,8 @@ def commission(
     raises KeyboardInterrupt). Defaults: those of `pneu commission`. An
     ExtendedConfig start (or the default, diarc-robust) is tuned without its
     valve governor, which is attached to the result's config afterwards.
+    When the tuned gains win on the tuning's rigs, verify=True runs them
+    and the start's on the rig itself (the same simulated rig or
+    callbacks) and keeps the tuned ones only if they do better there
+    without worse synchronisation or valve activity (`verification`).
     Raises PlumbingError on a miswired rig, ValueError naming a bad option."""
