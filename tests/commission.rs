@@ -234,3 +234,67 @@ fn the_verification_on_the_rig_falls_back_to_the_start() {
     assert!(r.json()["start_kept"].as_bool().unwrap());
     assert!(r.render().contains("the start's gains are written"));
 }
+
+/// Two held-out draws of the family `diarc-robust` is judged on (seed 303,
+/// noise seed 8; docs/family.md), commissioned through their interface
+/// (identification noise seed 3): on draw 16 (valves 80 / 179 Hz, a period
+/// of delay) the tuned gains score better on the identified family than
+/// `diarc-robust`'s but worse on the rig, and the verification on the rig
+/// keeps `diarc-robust`'s; on draw 17 (94 / 106 Hz, a period of delay) the
+/// tuned gains are better on the rig and kept. Either way the result is at
+/// least as good as `diarc-robust` in L2[sigma] and at-limit on every sine
+/// (within 10 % + 0.01 mm and one point: one noise seed's spread).
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn commissioned_is_at_least_as_good_as_diarc_robust_on_held_out_draws() {
+    use pneu::family::RigFamily;
+    let nominal = RigConfig::<f64, 2>::paper_like();
+    for (k, start_kept) in [(16u64, true), (17, false)] {
+        let d = RigFamily::paper().sample(&nominal, 303, k).unwrap();
+        let mut io = SimulatedRig::new(d.config, 3, d.delay).unwrap();
+        let opts = CommissionOptions {
+            draws: 2,
+            iterations: 30,
+            ..CommissionOptions::default()
+        };
+        let r = commission(&mut io, &d.config, &opts).unwrap();
+        assert_eq!(r.start_kept(), start_kept, "draw {k}");
+        let judge = |spec: ControllerSpec| -> Vec<(f64, f64)> {
+            let jobs: Vec<RunOptions> = ["sine-0.25", "sine-0.5", "multisine"]
+                .iter()
+                .map(|n| {
+                    let mut sc = Scenario::preset(n).unwrap();
+                    sc.delay = Delay::all(d.delay);
+                    let mut o = RunOptions::new(sc, spec.clone());
+                    o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
+                    o.seed = 8;
+                    o
+                })
+                .collect();
+            run_all(&jobs, |_, _, _| {})
+                .iter()
+                .map(|x| {
+                    let m = x.metrics.as_ref().expect("completed");
+                    (m.l2_sigma, m.valve.at_limit_fraction)
+                })
+                .collect()
+        };
+        let c = judge(ControllerSpec::Two(
+            Box::new(r.controller()),
+            "commissioned".into(),
+        ));
+        let robust = judge(ControllerKind::DiarcRobust.into());
+        for ((s_c, l_c), (s_r, l_r)) in c.iter().zip(&robust) {
+            println!(
+                "draw {k}: commissioned L2[sigma] {s_c:.3} mm, at limit {:.1} %; diarc-robust {s_r:.3} mm, {:.1} %",
+                100.0 * l_c,
+                100.0 * l_r
+            );
+            assert!(*s_c <= 1.1 * s_r + 0.01, "draw {k}: L2[sigma]");
+            assert!(*l_c <= l_r + 0.01, "draw {k}: at limit");
+        }
+    }
+}
