@@ -403,6 +403,10 @@ struct CommissionArgs {
     /// Nelder-Mead iterations.
     #[arg(long, default_value_t = 60)]
     iterations: u64,
+    /// Skip the verification on the rig (step 5: the tuned gains and
+    /// diarc-robust's run the motions on the rig, the better is written).
+    #[arg(long)]
+    no_verify: bool,
     /// Write the commissioned controller file here (loadable with --config).
     #[arg(long, short, value_name = "FILE")]
     output: Option<PathBuf>,
@@ -451,6 +455,11 @@ fn commission(a: CommissionArgs) -> Result<ExitCode, String> {
         floor: a.floor,
         aggregate: pneu::tune::Aggregate::parse(&a.aggregate).map_err(|e| format!("--{e}"))?,
         iterations: a.iterations,
+        verify: if a.no_verify {
+            None
+        } else {
+            CommissionOptions::default().verify
+        },
         ..CommissionOptions::default()
     };
     let (seed, delay) = (a.sim.seed, a.sim.delay);
