@@ -27,7 +27,7 @@
 //!    run the machine's motions on the rig itself, through the same
 //!    interface ([`crate::verify`]: the measured positions, a stroke window
 //!    and an error bound), and the tuned gains are written only if they
-//!    have the lower objective there without a worse L2[sigma] or more
+//!    have the lower objective there without a worse L2\[sigma\] or more
 //!    time at a valve limit ([`crate::verify::prefer`], within a
 //!    tolerance); otherwise the start's ([`Verification`]). The family is
 //!    a model of the rig; this step asks the rig.

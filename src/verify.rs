@@ -60,7 +60,7 @@ pub struct VerifyOptions {
     pub max_error: f64,
     /// Settling window of the metrics, s.
     pub settle: f64,
-    /// How much larger (relative) the candidate's mean L2[sigma] may be
+    /// How much larger (relative) the candidate's mean L2\[sigma\] may be
     /// than the reference's for it to be kept ([`prefer`]).
     pub sync_tolerance: f64,
     /// How much larger (absolute, a fraction of the periods) its mean
@@ -73,7 +73,7 @@ impl Default for VerifyOptions {
     /// candidate), a window of +-0.2 m (the presets' strokes are 0.5 m,
     /// their motions +-0.125 m), 20 mm of tracking error, the metrics'
     /// settling window; a candidate is kept over the reference with at most
-    /// 10 % more L2[sigma] and 1 % more of the periods at a limit (about
+    /// 10 % more L2\[sigma\] and 1 % more of the periods at a limit (about
     /// the spread of one run's figures over noise seeds).
     fn default() -> Self {
         Self {
@@ -239,7 +239,7 @@ fn unsafe_reading(
 }
 
 impl Verified {
-    /// The means over its runs of L2[sigma] (mm) and of the at-limit
+    /// The means over its runs of L2\[sigma\] (mm) and of the at-limit
     /// fraction; None if a run was stopped.
     pub fn means(&self) -> Option<(f64, f64)> {
         let m: Vec<&Metrics> = self
@@ -260,7 +260,7 @@ impl Verified {
 /// one of the reference's was stopped, or the candidate
 ///
 /// * synchronises no worse and uses the valve no more, within the
-///   tolerances: mean L2[sigma] at most `1 + sync_tolerance` times the
+///   tolerances: mean L2\[sigma\] at most `1 + sync_tolerance` times the
 ///   reference's, mean at-limit fraction at most `at_limit_tolerance` above
 ///   it;
 /// * and has the lower objective, or is strictly better in both means.
