@@ -9,9 +9,10 @@
 //!   draws `tests/robust.rs` judges on, which no tuning and no choice saw.
 //!
 //! The commissioned gains are found per rig through its measure / apply
-//! interface only (`SimulatedRig`, identification noise seed 3), with the
-//! budget given on the command line, and judged on the true rig with the
-//! same noise seed as the others.
+//! interface only (`SimulatedRig`, identification noise seed 3; the
+//! verification of step 5 continues on it), with the budget given on the
+//! command line, and judged on the true rig with the same noise seed as
+//! the others.
 //!
 //! ```text
 //! cargo run --release --example family_study -- [--iterations 30] [--draws 2] [--no-commission] [--config FILE ...]

@@ -27,10 +27,11 @@
 //!    run the machine's motions on the rig itself, through the same
 //!    interface ([`crate::verify`]: the measured positions, a stroke window
 //!    and an error bound), and the tuned gains are written only if they
-//!    have the lower objective there without a worse L2\[sigma\] or more
-//!    time at a valve limit ([`crate::verify::prefer`], within a
-//!    tolerance); otherwise the start's ([`Verification`]). The family is
-//!    a model of the rig; this step asks the rig.
+//!    synchronise no worse and keep the valve at a limit no longer there
+//!    (within a tolerance), and have the lower objective or are better in
+//!    both ([`crate::verify::prefer`]); otherwise the start's
+//!    ([`Verification`]). The family is a model of the rig; this step
+//!    asks the rig.
 //!
 //! The report has the identified values with their uncertainties, the
 //! family, the tuned gains, which gains were written (and why) and the
@@ -185,8 +186,9 @@ pub struct CommissionOptions {
     /// written ([`CommissionReport::governed`]).
     pub governor: Option<ValveGovernor<f64>>,
     /// Step 5: when the tuned gains won step 4, run them and the start's on
-    /// the rig itself and write the better ([`Verification`]); None: no
-    /// run on the rig after the identification.
+    /// the rig itself and write the one [`crate::verify::prefer`] picks
+    /// ([`Verification`]); None: no run on the rig after the
+    /// identification.
     pub verify: Option<VerifyOptions>,
     /// Seed of the tuner's initial simplex.
     pub seed: u64,

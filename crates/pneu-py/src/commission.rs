@@ -232,9 +232,10 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
 ///   each, through the same rig as the identification: the callbacks or
 ///   the simulated rig; stroke window +-0.2 m, tracking error at most
 ///   20 mm, else the valves are centred and that run scores as diverged)
-///   and keep the tuned gains only if they have the lower objective there
-///   with at most 10 % more `L2[sigma]` and 1 % more periods at a valve
-///   limit; otherwise write the start's (`verification`).
+///   and keep the tuned gains only if they have at most 10 % more
+///   `L2[sigma]` and 1 % more periods at a valve limit there, and the
+///   lower objective or both strictly better; otherwise write the start's
+///   (`verification`).
 /// * `progress`: as `pneu.tune` (Nelder-Mead iterations); `evaluate`: as
 ///   `pneu.tune` (where the tuner's runs go; `pneu.cluster.commission`).
 ///
