@@ -291,7 +291,13 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         } else {
             let (unit, unit_norm) = if m > zero {
                 let u = proj / m;
-                let n = pneu_fpu::sqrt(u.norm_squared()); // in [1, sqrt(P)]
+                // in [1, sqrt(P)]; for one parameter u = +-1 exactly, so
+                // the norm is 1 without the square root
+                let n = if P == 1 {
+                    one
+                } else {
+                    pneu_fpu::sqrt(u.norm_squared())
+                };
                 (u, n)
             } else {
                 (SVector::zeros(), one)
@@ -322,8 +328,13 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         }
 
         // Gamma
-        let covariance_frozen =
-            rate_saturated || !(lambda_max_bound(&self.gamma) <= cfg.covariance_bound);
+        // min(trace, Gershgorin) <= rho_M holds whenever the trace alone
+        // does (Gamma is finite: a rejected update never reaches it), so the
+        // row sums are only needed when the trace exceeds the bound.
+        let trace = self.gamma.trace();
+        let covariance_frozen = rate_saturated
+            || (!(trace <= cfg.covariance_bound)
+                && !(lambda_max_bound(&self.gamma) <= cfg.covariance_bound));
         let gamma = if covariance_frozen {
             self.gamma
         } else {
@@ -331,7 +342,7 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
             let c = if g.iter().all(|v| v.is_zero()) {
                 zero
             } else {
-                let c_max = self.max_decrease(&g, a);
+                let c_max = self.max_decrease(&g, a, trace);
                 if den > zero {
                     // ts / den may overflow to +inf; then c_max (a
                     // comparison, not `min`: that is a libm call on the M4F)
@@ -382,10 +393,10 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
     /// Largest admissible `c` in `a Gamma - c g g^T` (PD guard):
     /// `kappa * a / (g^T (Gamma - delta tr(Gamma) I)^-1 g)`, or 0 if
     /// `Gamma - delta tr(Gamma) I` is not (numerically) positive definite.
-    fn max_decrease(&self, g: &SVector<T, P>, a: T) -> T {
+    /// `trace` is trace(Gamma).
+    fn max_decrease(&self, g: &SVector<T, P>, a: T, trace: T) -> T {
         let zero = T::zero();
-        let shifted =
-            self.gamma - SMatrix::<T, P, P>::identity() * (self.floor * self.gamma.trace());
+        let shifted = self.gamma - SMatrix::<T, P, P>::identity() * (self.floor * trace);
         // g^T S^-1 g from the LDL^T factorisation of S = shifted (no square
         // roots; S is positive definite iff every pivot d_j is positive):
         // L y = g, g^T S^-1 g = sum_j y_j^2 / d_j.
