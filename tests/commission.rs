@@ -2,11 +2,14 @@
 //! rig with an 80 Hz valve (damping 0.7) and one period of measurement
 //! delay. The commissioning sees it only through measure / apply
 //! (`SimulatedRig`); the result is judged on the true rig with noise seeds
-//! the tuning never saw.
+//! the tuning never saw. The last test commissions each of the 20 held-out
+//! family draws the same way and judges them beside `diarc-robust` with
+//! three noise seeds.
 //!
 //! Release only (an identification and a tuning over a family of rigs take
-//! about a minute there, far longer in a debug build): `scripts/test.sh`
-//! runs `cargo test --release --test commission`.
+//! about a minute there, the 20 draws about 7 minutes on 2 cores, far
+//! longer in a debug build): `scripts/test.sh` runs `cargo test --release
+//! --test commission`.
 
 use diarc::DiarcConfig;
 use pneu::axis_io::SimulatedRig;
@@ -297,4 +300,125 @@ fn commissioned_is_at_least_as_good_as_diarc_robust_on_held_out_draws() {
             assert!(*l_c <= l_r + 0.01, "draw {k}: at limit");
         }
     }
+}
+
+/// Issue 16 over all 20 held-out draws (family seed 303), each
+/// commissioned through its interface (identification noise seed 3, the
+/// test budget: 30 iterations, 2 draws), then judged with three noise
+/// seeds (8, the held-out seed of `tests/robust.rs`, and 9, 10) beside
+/// `diarc-robust` (docs/family.md, "The same draws under other noise
+/// seeds"). Per run: no limit cycle, the valve at a limit < 15 %. Per seed:
+/// the paper's L2 figures met on at least 17 draws (measured 17, 18, 18).
+/// Per draw and sine, "at least as good within seed noise": the median
+/// over the seeds of the commissioned L2[sigma] at most 1.1x
+/// `diarc-robust`'s median + 0.01 mm, and of its at-limit at most
+/// `diarc-robust`'s median + its spread over the seeds (max - min, at
+/// least 1 point). Measured: that spread is at most 0.7 points, so the
+/// 1-point floor applies; the largest excesses are draw 18's multisine
+/// (L2[sigma] 0.250 against 0.229 mm, 4.7 against 4.0 %) and draw 1's
+/// sine-0.25 (2.9 against 2.0 %, with 15 % less L2[sigma]).
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only (20 commissionings): cargo test --release --test commission"
+)]
+fn commissioned_on_all_twenty_held_out_draws_over_three_noise_seeds() {
+    use pneu::family::RigFamily;
+    const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
+    const SEEDS: [u64; 3] = [8, 9, 10];
+    let nominal = RigConfig::<f64, 2>::paper_like();
+    let fam = RigFamily::paper();
+    let opts = CommissionOptions {
+        draws: 2,
+        iterations: 30,
+        ..CommissionOptions::default()
+    };
+    let draws: Vec<_> = (0..20)
+        .map(|k| fam.sample(&nominal, 303, k).unwrap())
+        .collect();
+    let commissioned: Vec<ControllerSpec> = draws
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let mut io = SimulatedRig::new(d.config, 3, d.delay).unwrap();
+            let r = commission(&mut io, &d.config, &opts).unwrap();
+            ControllerSpec::Two(Box::new(r.controller()), format!("commissioned {k}"))
+        })
+        .collect();
+    // (L2[sigma] mm, at-limit fraction) per draw, sine, seed, [commissioned, diarc-robust]
+    let mut data = vec![[[[(0.0, 0.0); 2]; SEEDS.len()]; 3]; 20];
+    for (si, &seed) in SEEDS.iter().enumerate() {
+        let mut jobs = Vec::new();
+        for (k, d) in draws.iter().enumerate() {
+            for spec in [commissioned[k].clone(), ControllerKind::DiarcRobust.into()] {
+                for n in SINES {
+                    let mut sc = Scenario::preset(n).unwrap();
+                    sc.delay = Delay::all(d.delay);
+                    let mut o = RunOptions::new(sc, spec.clone());
+                    o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
+                    o.seed = seed;
+                    jobs.push(o);
+                }
+            }
+        }
+        let res = run_all(&jobs, |_, _, _| {});
+        let mut meets = 0;
+        for (k, c) in res.chunks(6).enumerate() {
+            let mut ok = true;
+            for (j, x) in c.iter().enumerate() {
+                let m = x.metrics.as_ref().expect("run completed");
+                let sc = &x.options.scenario;
+                data[k][j % 3][si][j / 3] = (m.l2_sigma, m.valve.at_limit_fraction);
+                assert_eq!(m.limit_cycle_s, 0.0, "seed {seed} draw {k} {}", sc.name);
+                assert!(m.valve.at_limit_fraction < 0.15, "seed {seed} draw {k}");
+                if j < 3 {
+                    println!(
+                        "seed {seed} draw {k:>2} {}: commissioned L2[e] {:.2}/{:.2} L2[sigma] {:.3} mm, limit {:.1} %",
+                        sc.name,
+                        m.l2_e[0],
+                        m.l2_e[1],
+                        m.l2_sigma,
+                        100.0 * m.valve.at_limit_fraction
+                    );
+                    let l2 = sc.paper.l2_e.unwrap();
+                    ok &= m.l2_e[0] <= l2[0]
+                        && m.l2_e[1] <= l2[1]
+                        && m.l2_sigma <= sc.paper.l2_sigma.unwrap();
+                }
+            }
+            meets += usize::from(ok);
+        }
+        println!("seed {seed}: commissioned meets the paper's L2 figures on {meets}/20");
+        assert!(meets >= 17, "seed {seed}: {meets}/20");
+    }
+    let median = |mut v: [f64; 3]| {
+        v.sort_by(f64::total_cmp);
+        v[1]
+    };
+    let mut worse = Vec::new();
+    for (k, per_sine) in data.iter().enumerate() {
+        for (n, per_seed) in SINES.iter().zip(per_sine) {
+            let pick = |c: usize, f: fn((f64, f64)) -> f64| -> [f64; 3] {
+                core::array::from_fn(|s| f(per_seed[s][c]))
+            };
+            let (sig_c, sig_r) = (pick(0, |p| p.0), pick(1, |p| p.0));
+            let (lim_c, lim_r) = (pick(0, |p| p.1), pick(1, |p| p.1));
+            let spread = lim_r.iter().copied().fold(f64::MIN, f64::max)
+                - lim_r.iter().copied().fold(f64::MAX, f64::min);
+            println!(
+                "draw {k:>2} {n}: L2[sigma] median {:.3} vs {:.3} mm; at limit median {:.1} vs {:.1} % (diarc-robust's spread {:.1})",
+                median(sig_c),
+                median(sig_r),
+                100.0 * median(lim_c),
+                100.0 * median(lim_r),
+                100.0 * spread
+            );
+            if median(sig_c) > 1.1 * median(sig_r) + 0.01
+                || median(lim_c) > median(lim_r) + spread.max(0.01)
+            {
+                worse.push(format!("draw {k} {n}"));
+            }
+        }
+    }
+    assert!(worse.is_empty(), "worse than diarc-robust: {worse:?}");
 }
