@@ -246,7 +246,8 @@ fn the_verification_on_the_rig_falls_back_to_the_start() {
 /// keeps `diarc-robust`'s; on draw 17 (94 / 106 Hz, a period of delay) the
 /// tuned gains are better on the rig and kept. Either way the result is at
 /// least as good as `diarc-robust` in L2[sigma] and at-limit on every sine
-/// (within 10 % + 0.01 mm and one point: one noise seed's spread).
+/// (within 10 % + 0.01 mm and one point; the at-limit's own spread over
+/// noise seeds is smaller, at most 0.7 points: see the last test).
 #[test]
 #[cfg_attr(
     debug_assertions,
