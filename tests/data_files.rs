@@ -213,6 +213,25 @@ fn a_tuned_config_file_runs_like_the_in_memory_config() {
     assert_eq!(*c2, pneu::controllers::ControllerConfig::Diarc(cfg));
 }
 
+/// The start file of docs/family.md's integral-action study is
+/// `diarc-robust` with `k_i` 8 1/s on both axes, its valve governor
+/// included, and nothing else changed.
+#[test]
+fn the_integral_study_start_file_is_diarc_robust_with_k_i_8() {
+    let f = root().join("docs/data/robust_integral_start.json");
+    let ControllerSpec::Two(c, name) = pneu::files::load_controller(&f).unwrap() else {
+        panic!("a two-axis controller file")
+    };
+    assert_eq!(name, "robust-integral-start");
+    let mut want = diarc::extended::ExtendedConfig::<f64, 2>::robust();
+    want.k_i = nalgebra::SVector::repeat(8.0);
+    assert!(want.governor.is_some());
+    assert_eq!(
+        *c,
+        pneu::controllers::ControllerConfig::Extended(Box::new(want))
+    );
+}
+
 #[test]
 fn named_controller_and_rig_files_round_trip() {
     let f = tmp("tuned-harsh.json");
