@@ -163,10 +163,38 @@ fn robust_gains_on_the_nominal_rig() {
         // g/s and 0.6-1.8 %; the paper's gains: 24 g/s and 96 %).
         assert!(air.1 <= 8.0, "{name}: air {}", air.1);
         assert!(lim.1 < 0.10, "{name}: at limit {}", lim.1);
-        // The paper's L2 figures on the sines (median over seeds).
+        // The paper's L2 figures on the sines: the median over the seeds
+        // within the figure and the worst seed within 1.25x of it (issue
+        // 16, SPEC E8).
         if let (Some(e), Some(s)) = (p.l2_e, p.l2_sigma) {
-            assert!(l2e[0].0 <= e[0] && l2e[1].0 <= e[1], "{name}: L2[e]");
-            assert!(l2s.0 <= s, "{name}: L2[sigma]");
+            for (axis, v) in l2e.iter().enumerate() {
+                assert!(
+                    v.0 <= e[axis] && v.1 <= 1.25 * e[axis],
+                    "{name}: L2[e{}]",
+                    axis + 1
+                );
+            }
+            assert!(l2s.0 <= s && l2s.1 <= 1.25 * s, "{name}: L2[sigma]");
+        }
+        // The peak figures the same way on sine-0.5 and multisine
+        // (measured: max|e| 1.69-1.74 mm against 2.19-2.79, max|sigma|
+        // 0.98-1.00 against 1.44-1.45; the worst seeds 1.88 and 1.44 mm).
+        // sine-0.25's peaks are not met: max|e| 2.11 / 2.16 mm against
+        // 1.31 / 1.40, max|sigma| 1.20 against 1.05, from the piston
+        // sticking at the reversals (docs/family.md).
+        if let (Some(e), Some(s), true) = (p.max_e, p.max_sigma, name != "sine-0.25") {
+            let maxe = [med(&|x| x.max_e[0]), med(&|x| x.max_e[1])];
+            for (axis, v) in maxe.iter().enumerate() {
+                assert!(
+                    v.0 <= e[axis] && v.1 <= 1.25 * e[axis],
+                    "{name}: max|e{}| {v:?}",
+                    axis + 1
+                );
+            }
+            assert!(
+                maxs.0 <= s && maxs.1 <= 1.25 * s,
+                "{name}: max|sigma| {maxs:?}"
+            );
         }
     }
 }
