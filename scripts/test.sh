@@ -59,7 +59,7 @@ if [ -f tests/soak.rs ]; then
 fi
 
 step "commissioning: identify, family, robust tune (release build)"
-cargo test --release --test commission --test robust
+cargo test --release --test commission --test robust --test reversal
 
 if [ -x scripts/ffi-header.sh ]; then
   step "C header of crates/diarc-ffi (cbindgen, must match the committed one)"

@@ -811,6 +811,19 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> {
         }
     }
 
+    /// Reverse axis `i`'s fast compensation: `dc1_hat_i := -k dc1_hat_i`
+    /// (the reversal layer of [`crate::extended`], section 7). With
+    /// `k` in [0, 1] the result stays inside the projection bound
+    /// `|dc1_hat| <= dc1M`; a non-finite result leaves dc1_hat unchanged.
+    pub(crate) fn reverse_dc1(&mut self, i: usize, k: T) {
+        if let Some(d) = self.state.dc1.get_mut(i) {
+            let next = -*d * k;
+            if next.is_finite() {
+                *d = next;
+            }
+        }
+    }
+
     /// The state.
     pub fn state(&self) -> &DiarcState<T, N> {
         &self.state

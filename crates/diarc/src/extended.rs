@@ -5,7 +5,8 @@
 //! [`Extended`] wraps a [`Controller`] built with two options of the inner
 //! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds
 //! integral action around it (3), breakaway preloads (4), a second instance
-//! of the law for moves from rest (5) and a valve governor (6). Nothing
+//! of the law for moves from rest (5), a valve governor (6) and a reversal
+//! of the fast compensation where the reference turns (7). Nothing
 //! changes the rig, the scenarios or the gains of docs/model.md §7.
 //!
 //! ## Cause found
@@ -147,6 +148,31 @@
 //! a larger ultimate bound. The scale moves slowly (at most `down_rate`
 //! per second) against the pressure loop's time constant of a few
 //! milliseconds.
+//!
+//! ## 7. The fast compensation at the reference's turns (`reversal`)
+//!
+//! On a sine the piston stops some 55 ms *before* the reference turns and
+//! static friction holds it. While it is stuck the fast compensation dc1_hat
+//! integrates the growing error in the old direction (on the paper-like rig
+//! from +10 to +85 N); after the turn it must first unwind through zero to
+//! the breakaway force the other way, and the piston breaks away 120 ms
+//! after the turn with 2 mm of error. Friction changes sign with the
+//! motion, so at the period where the reference velocity changes sign (a
+//! direct sign change; a rest in between is no turn) the layer sets
+//! `dc1_hat := -k dc1_hat` on every axis whose measured speed is at most
+//! `max_speed`, and leaves alone an axis whose gain the valve governor has
+//! lowered (`skip_while_governed`): on a slow valve with delay the step in
+//! the demanded pressure would feed the chatter the governor is damping.
+//! The law of that period already runs with the reversed value.
+//!
+//! *Stability.* `0 <= k <= 1` keeps `|dc1_hat| <= dc1M`: the reset is a
+//! jump inside the projection's set, at most once per turn of the
+//! reference (half a period of the slowest sine apart), of the same kind as
+//! the bounded resets of sections 4 and 5; between turns the law is
+//! unchanged.
+//!
+//! What it buys, and why it is not in `diarc-robust`: docs/family.md,
+//! "The fast compensation reversed at the turns".
 //!
 //! ## Measured on `Rig::paper_like()` (tests; `examples/extended_study.rs`)
 //!
@@ -330,6 +356,49 @@ impl<T: RealField + Copy> ValveGovernor<T> {
     }
 }
 
+/// The reversal layer of [`Extended`] (module docs, section 7): when the
+/// reference velocity changes sign, each axis's fast compensation becomes
+/// `dc1_hat := -gain dc1_hat`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct Reversal<T> {
+    /// k, the share of dc1_hat carried over reversed (in [0, 1]; 0 clears
+    /// it, 1 reverses it whole).
+    pub gain: T,
+    /// Largest |measured velocity| of an axis that is reversed, m/s
+    /// (`> 0`, may be infinite): a piston still moving at the reference's
+    /// turn keeps its dc1_hat.
+    pub max_speed: T,
+    /// Leave an axis alone while the valve governor (section 6) has
+    /// lowered its gain (scale below 1).
+    pub skip_while_governed: bool,
+}
+
+impl<T: RealField + Copy> Reversal<T> {
+    /// The whole of dc1_hat reversed on every axis (gain 1, any speed),
+    /// skipped on a governed axis.
+    pub fn full() -> Self {
+        Self {
+            gain: T::one(),
+            max_speed: T::max_value().unwrap_or_else(T::one),
+            skip_while_governed: true,
+        }
+    }
+
+    /// Check every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::finite(self.gain, "reversal.gain")?;
+        if !(self.gain >= T::zero() && self.gain <= T::one()) {
+            return Err(Error::OutOfRange("reversal.gain"));
+        }
+        if !(self.max_speed > T::zero()) {
+            return Err(Error::NonPositive("reversal.max_speed"));
+        }
+        Ok(())
+    }
+}
+
 /// Configuration of [`Extended`] (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -366,6 +435,11 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     /// written before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub governor: Option<ValveGovernor<T>>,
+    /// The fast compensation reversed at the reference's reversals
+    /// (section 7; `None`: off, the default of files written before it
+    /// existed).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub reversal: Option<Reversal<T>>,
 }
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
@@ -384,6 +458,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             breakaway: None,
             move_state: false,
             governor: None,
+            reversal: None,
         }
     }
 
@@ -432,6 +507,9 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
         if let Some(g) = &self.governor {
             g.validate()?;
         }
+        if let Some(v) = &self.reversal {
+            v.validate()?;
+        }
         Ok(())
     }
 }
@@ -464,6 +542,9 @@ pub struct ExtendedOutput<T: RealField + Copy, const N: usize> {
     /// The valve governor's scale of each axis's pressure-loop robust gain
     /// after this period (section 6; 1 without a governor).
     pub gain_scale: SVector<T, N>,
+    /// Per axis: its dc1_hat was reversed before the law ran this period
+    /// (section 7).
+    pub reversed: [bool; N],
 }
 
 /// Where the reference is in a move-dwell cycle this period.
@@ -523,6 +604,9 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     last_limit: [i8; N],
     /// The governor's scale of the pressure-loop robust gain per axis.
     gain_scale: SVector<T, N>,
+    /// Sign of the last non-zero reference velocity since the reference
+    /// last rested (0: none).
+    heading: T,
 }
 
 impl<T: RealField + Copy, const N: usize> Extended<T, N> {
@@ -549,6 +633,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             reversals: SVector::zeros(),
             last_limit: [0; N],
             gain_scale: SVector::repeat(T::one()),
+            heading: T::zero(),
         })
     }
 
@@ -789,6 +874,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         // A fault latched in one instance holds both (until `rearm`).
         let latched_mover = self.mover.state().awaiting_rearm();
         let use_mover = (self.in_move || latched_mover) && !self.inner.state().awaiting_rearm();
+        let reversed = self.reverse_at_turn(m, r, use_mover);
         let mut fed = *m;
         let out = if use_mover {
             for i in 0..N {
@@ -838,7 +924,52 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             rest,
             moving: use_mover,
             gain_scale: self.gain_scale,
+            reversed,
         }
+    }
+
+    /// Section 7, before the law runs: at a reversal of the reference
+    /// velocity, reverse dc1_hat of the instance about to run on every axis
+    /// the layer's conditions allow. Not in a latched fault (the law does
+    /// not run then).
+    fn reverse_at_turn(
+        &mut self,
+        m: &Measurement<T, N>,
+        r: &Reference<T>,
+        use_mover: bool,
+    ) -> [bool; N] {
+        let mut reversed = [false; N];
+        let Some(v) = self.cfg.reversal else {
+            return reversed;
+        };
+        if r.is_rest() {
+            self.heading = T::zero();
+            return reversed;
+        }
+        if r.xdot == T::zero() {
+            return reversed;
+        }
+        let sign = r.xdot.signum();
+        let turn = self.heading != T::zero() && sign != self.heading;
+        self.heading = sign;
+        let law = if use_mover {
+            &mut self.mover
+        } else {
+            &mut self.inner
+        };
+        if !turn || law.state().awaiting_rearm() {
+            return reversed;
+        }
+        for (i, done) in reversed.iter_mut().enumerate() {
+            let governed = v.skip_while_governed && self.gain_scale[i] < T::one();
+            // a NaN speed is not slow: not reversed
+            let slow = m.xdot[i].abs() <= v.max_speed;
+            if slow && !governed {
+                law.reverse_dc1(i, v.gain);
+                *done = true;
+            }
+        }
+        reversed
     }
 }
 
@@ -860,6 +991,7 @@ impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N
             self.was_rest = false;
             self.in_move = false;
             self.mover_ran = false;
+            self.heading = T::zero();
         }
     }
 }

@@ -1,6 +1,6 @@
 //! The extended controller: configuration checks, equivalence with the
 //! paper-faithful law when every extension is off, robustness.
-use diarc::extended::{Extended, ExtendedConfig};
+use diarc::extended::{Extended, ExtendedConfig, Reversal};
 use diarc::trajectory::{Sine, SmoothSteps};
 use diarc::{Controller, Error, Fault, SyncController, Trajectory};
 use nalgebra::Vector2;
@@ -563,4 +563,130 @@ fn governor_leaves_a_valve_held_open_at_one_limit() {
     }
     assert!(at_limit > 1900, "{at_limit} of 2000 periods at a limit");
     assert_eq!(*ctrl.gain_scale(), Vector2::new(1.0, 1.0));
+}
+
+#[test]
+fn reversal_validate_names_the_field() {
+    let ok = ExtendedConfig::<f64, 2> {
+        reversal: Some(Reversal::full()),
+        ..ExtendedConfig::robust()
+    };
+    assert!(ok.validate().is_ok());
+    let cases = [
+        (f64::NAN, 1.0, Error::NonFinite("reversal.gain")),
+        (1.5, 1.0, Error::OutOfRange("reversal.gain")),
+        (-0.1, 1.0, Error::OutOfRange("reversal.gain")),
+        (1.0, 0.0, Error::NonPositive("reversal.max_speed")),
+        (1.0, f64::NAN, Error::NonPositive("reversal.max_speed")),
+    ];
+    for (gain, max_speed, err) in cases {
+        let c = ExtendedConfig {
+            reversal: Some(Reversal {
+                gain,
+                max_speed,
+                skip_while_governed: true,
+            }),
+            ..ok
+        };
+        assert_eq!(c.validate(), Err(err));
+        assert_eq!(Extended::new(c).err(), Some(err));
+    }
+}
+
+/// Section 7 in closed loop (diarc-robust, paper-like rig, 0.25 Hz sine,
+/// 4.5 s): dc1_hat is reversed exactly in the two periods where the
+/// reference velocity changes sign (t = 1 s and 3 s), on both axes, and the
+/// law of that period runs with `-gain` times the dc1_hat it had; in every
+/// other period the law runs with the dc1_hat it had. Without the layer the
+/// commands differ only from the first turn on.
+#[test]
+fn reversal_reverses_dc1_where_the_reference_turns() {
+    let sine = Sine::new(0.125, 0.25);
+    let gain = 0.5;
+    let with = ExtendedConfig::<f64, 2> {
+        reversal: Some(Reversal {
+            gain,
+            ..Reversal::full()
+        }),
+        ..ExtendedConfig::robust()
+    };
+    let mut rig_a = Rig::<f64, 2>::paper_like();
+    let mut rig_b = Rig::<f64, 2>::paper_like();
+    let mut a = Extended::new(with).unwrap();
+    let mut b = Extended::new(ExtendedConfig::robust()).unwrap();
+    let mut turns: Vec<usize> = Vec::new();
+    let mut first_difference = None;
+    let mut previous = sine.at(0.0).xdot;
+    for k in 0..4500 {
+        let r = sine.at(k as f64 * 1e-3);
+        let before = *a.inner().state().dc1();
+        let out = a.update(&rig_a.measure(), &r);
+        let ub = b.step(&rig_b.measure(), &r);
+        let turned = r.xdot != 0.0 && previous != 0.0 && r.xdot.signum() != previous.signum();
+        if r.xdot != 0.0 {
+            previous = r.xdot;
+        }
+        for i in 0..2 {
+            assert_eq!(out.reversed[i], turned, "period {k} axis {i}");
+            let used = out.inner.diagnostics.dc1[i];
+            let expected = if turned { -gain * before[i] } else { before[i] };
+            assert_eq!(used, expected, "period {k} axis {i}");
+        }
+        if turned {
+            assert_ne!(before, nalgebra::Vector2::zeros(), "period {k}");
+            turns.push(k);
+        }
+        if first_difference.is_none() && out.u != ub {
+            first_difference = Some(k);
+        }
+        rig_a.step(&out.u);
+        rig_b.step(&ub);
+    }
+    assert_eq!(turns.len(), 2, "{turns:?}");
+    assert!(
+        turns[0].abs_diff(1000) <= 1 && turns[1].abs_diff(3000) <= 1,
+        "{turns:?}"
+    );
+    assert_eq!(first_difference, Some(turns[0]));
+}
+
+/// An axis whose gain the governor has lowered keeps its dc1_hat at a turn
+/// (`skip_while_governed`); the other axis is reversed. A resting
+/// reference between two moves is no turn.
+#[test]
+fn reversal_skips_a_governed_axis_and_ignores_rests() {
+    let mut cfg = ExtendedConfig::<f64, 2> {
+        reversal: Some(Reversal::full()),
+        ..ExtendedConfig::robust()
+    };
+    cfg.inner = cfg.inner.uncoupled();
+    let mut ctrl = Extended::new(cfg).unwrap();
+    let at = |x1: f64| Measurement {
+        x: Vector2::new(0.0, x1),
+        xdot: Vector2::zeros(),
+        pa: Vector2::new(4e5, 4e5),
+        pb: Vector2::new(4e5, 4e5),
+        p_supply: 7e5,
+    };
+    let moving = |v: f64| diarc::Reference {
+        x: 0.0,
+        xdot: v,
+        xddot: 0.0,
+        xdddot: 0.0,
+    };
+    // Chatter on axis 1 under a slow forward reference: the governor
+    // lowers axis 1's gain.
+    for k in 0..2000 {
+        let side = if (k / 20) % 2 == 0 { 0.05 } else { -0.05 };
+        let out = ctrl.update(&at(side), &moving(1e-6));
+        assert_eq!(out.reversed, [false, false], "period {k}");
+    }
+    assert!(ctrl.gain_scale()[1] < 1.0 && ctrl.gain_scale()[0] == 1.0);
+    // A rest, then a backward move: no turn.
+    ctrl.update(&at(0.0), &diarc::Reference::hold(0.0));
+    let out = ctrl.update(&at(0.0), &moving(-1e-6));
+    assert_eq!(out.reversed, [false, false]);
+    // A direct turn: axis 0 reversed, the governed axis 1 not.
+    let out = ctrl.update(&at(0.0), &moving(1e-6));
+    assert_eq!(out.reversed, [true, false]);
 }

@@ -180,6 +180,17 @@ fn governor_mut(c: &mut ExtCfg) -> &mut diarc::extended::ValveGovernor<f64> {
         .get_or_insert_with(diarc::extended::ValveGovernor::robust)
 }
 
+/// The reversal layer of an `ExtendedConfig` (its defaults when off).
+fn reversal(c: &ExtCfg) -> diarc::extended::Reversal<f64> {
+    c.reversal.unwrap_or_else(diarc::extended::Reversal::full)
+}
+
+/// The reversal layer to write (switched on by the write).
+fn reversal_mut(c: &mut ExtCfg) -> &mut diarc::extended::Reversal<f64> {
+    c.reversal
+        .get_or_insert_with(diarc::extended::Reversal::full)
+}
+
 macro_rules! governor_scalar {
     ($name:literal, $doc:literal, $f:ident) => {
         Field {
@@ -292,6 +303,38 @@ impl Config for ExtCfg {
             governor_scalar!("governor.down_rate", "rate at which the scale falls while engaged, 1/s (>= 0)", down_rate),
             governor_scalar!("governor.up_rate", "rate at which the scale recovers, 1/s (>= 0)", up_rate),
             governor_scalar!("governor.min_reversal_rate", "reversals per second (the command at the limit opposite to the last one) needed as well to engage, 1/s (>= 0; 0: the time at a limit alone)", min_reversal_rate),
+            Field {
+                name: "reversal.enabled",
+                doc: "reversal layer on: dc1_hat := -gain dc1_hat where the reference velocity changes sign (setting any other reversal field switches it on)",
+                kind: Kind::Flag(
+                    |c| c.reversal.is_some(),
+                    |c, v| {
+                        if v {
+                            reversal_mut(c);
+                        } else {
+                            c.reversal = None;
+                        }
+                    },
+                ),
+            },
+            Field {
+                name: "reversal.gain",
+                doc: "share of dc1_hat carried over reversed at a turn of the reference (in [0, 1])",
+                kind: Kind::Scalar(|c| reversal(c).gain, |c, v| reversal_mut(c).gain = v),
+            },
+            Field {
+                name: "reversal.max_speed",
+                doc: "largest |measured velocity| of an axis that is reversed, m/s (> 0)",
+                kind: Kind::Scalar(|c| reversal(c).max_speed, |c, v| reversal_mut(c).max_speed = v),
+            },
+            Field {
+                name: "reversal.skip_while_governed",
+                doc: "leave an axis alone while the valve governor has lowered its gain",
+                kind: Kind::Flag(
+                    |c| reversal(c).skip_while_governed,
+                    |c, v| reversal_mut(c).skip_while_governed = v,
+                ),
+            },
         ]
     }
 

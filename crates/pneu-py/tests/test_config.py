@@ -263,3 +263,20 @@ def test_extended_config_governor_section() -> None:
         robust.replace(**{"governor.min_scale": 0.0})
     with pytest.raises(ValueError, match="release"):
         robust.replace(**{"governor.release": 0.5})
+
+
+def test_extended_config_reversal_section() -> None:
+    robust = pneu.ExtendedConfig.robust()
+    assert not robust.reversal.enabled  # off in diarc-robust
+    on = robust.replace(**{"reversal.gain": 0.5})
+    assert on.reversal.enabled and on.reversal.gain == 0.5
+    assert on.reversal.skip_while_governed
+    assert pneu.ExtendedConfig(on.inner, **on.to_dict()) == on
+    with pytest.raises(ValueError, match="reversal.gain"):
+        robust.replace(**{"reversal.gain": 1.5})
+    with pytest.raises(ValueError, match="reversal.max_speed"):
+        robust.replace(**{"reversal.max_speed": 0.0})
+    # The layer acts where the reference turns: sine-0.25 turns at t = 3 s.
+    a = pneu.simulate("sine-0.25", controller=robust, duration=3.5, settle=0.5)
+    b = pneu.simulate("sine-0.25", controller=on, duration=3.5, settle=0.5)
+    assert not np.array_equal(a.u, b.u)

@@ -303,6 +303,12 @@ class _GovernorSection(ConfigSection):
     up_rate: float
     min_reversal_rate: float
 
+class _ReversalSection(ConfigSection):
+    enabled: bool
+    gain: float
+    max_speed: float
+    skip_while_governed: bool
+
 @final
 class ExtendedConfig(_Config):
     """The extended controller (diarc::extended): the inner law plus
@@ -332,6 +338,8 @@ class ExtendedConfig(_Config):
     move_state: bool
     breakaway: _BreakawaySection
     governor: _GovernorSection
+    #: dc1_hat reversed where the reference turns (diarc::extended section 7).
+    reversal: _ReversalSection
     def __new__(cls, inner: Optional[DiarcConfig] = None, **fields: Any) -> Self: ...
     @staticmethod
     def paper() -> ExtendedConfig: ...
