@@ -1,20 +1,22 @@
 //! The reversal layer (`diarc::extended` section 7: dc1_hat := -dc1_hat
 //! where the reference velocity changes sign, skipped on an axis whose gain
 //! the valve governor has lowered) with the gains of docs/family.md's
-//! integral run: `docs/data/reversal_study.json`. A study, not a shipped
-//! default: what the layer buys on the nominal rig (noise seeds 1-10, not
+//! integral run: `docs/data/reversal_study.json`, the layer as first
+//! measured (no release at breakaway); and the candidate with a release,
+//! `diarc-robust`'s gains with `Reversal::released()`, judged once. What
+//! the study buys on the nominal rig (noise seeds 1-10, not
 //! seen by the tuning, which used noise seed 1) and what the skip keeps on
 //! the development draws (family seeds 202-909, noise seed 5) where the
 //! reversal without it was bad. docs/family.md, "The fast compensation
 //! reversed at the turns", has the tables.
 //!
-//! Release only (190 closed-loop runs): `scripts/test.sh` runs
+//! Release only (232 closed-loop runs): `scripts/test.sh` runs
 //! `cargo test --release --test reversal`.
 
 use std::path::Path;
 
 use diarc::extended::{ExtendedConfig, Reversal};
-use pneu::controllers::ControllerConfig;
+use pneu::controllers::{ControllerConfig, ControllerKind};
 use pneu::family::RigFamily;
 use pneu::files::load_controller;
 use pneu::metrics::Metrics;
@@ -214,4 +216,110 @@ fn skipping_governed_axes_keeps_the_gains_robustness() {
     assert_eq!(bad_draws(without, "without", &draws), [false; 4]);
     assert_eq!(bad_draws(unskipped, "unskipped", &draws), [true; 4]);
     assert_eq!(bad_draws(with, "skipped", &draws), [false; 4]);
+}
+
+/// The candidate of docs/family.md's "The reversal layer with a release at
+/// breakaway": `diarc-robust` with [`Reversal::released`] (its values chosen
+/// on the development draws and the nominal rig's noise seeds 11-20),
+/// judged once. On the nominal rig (noise seeds 1-10) it meets every paper
+/// figure on the three sines, which `diarc-robust` does not; on the 20
+/// held-out draws (family seed 303, noise seed 8) it meets the L2 figures
+/// on 18 (`diarc-robust`: 16) without a limit cycle. But under noise seed 9
+/// held-out draw 12 (157 / 210 Hz valves, a period of delay, Coulomb
+/// friction 0.6x) limit-cycles on sine-0.25 after the turns, where
+/// `diarc-robust` does not: that is why it is not shipped.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn released_reversal_with_diarc_robust_gains_judged() {
+    let robust = ExtendedConfig::<f64, 2>::robust();
+    assert_eq!(robust.reversal, None);
+    let cand = ExtendedConfig {
+        reversal: Some(Reversal::released()),
+        ..robust
+    };
+    // The nominal rig.
+    let mut jobs = Vec::new();
+    for n in SINES {
+        for seed in 1..=10u64 {
+            let mut o = RunOptions::new(Scenario::preset(n).unwrap(), spec(cand, "candidate"));
+            o.seed = seed;
+            jobs.push(o);
+        }
+    }
+    let res = run_all(&jobs, |_, _, _| {});
+    for c in res.chunks(10) {
+        let name = c[0].options.scenario.name.clone();
+        let p = c[0].options.scenario.paper;
+        let m = metrics(c);
+        let (e, s, me, ms) = (
+            p.l2_e.unwrap(),
+            p.l2_sigma.unwrap(),
+            p.max_e.unwrap(),
+            p.max_sigma.unwrap(),
+        );
+        // Measured on sine-0.25: max|e| 1.15 / 1.03 mm (worst 1.30 / 1.09),
+        // max|sigma| 0.94 (1.06); diarc-robust 2.11 / 2.16 and 1.20.
+        for (what, (median, worst), figure) in [
+            ("L2[e1]", med(&m, &|x| x.l2_e[0]), e[0]),
+            ("L2[e2]", med(&m, &|x| x.l2_e[1]), e[1]),
+            ("L2[sigma]", med(&m, &|x| x.l2_sigma), s),
+            ("max|e1|", med(&m, &|x| x.max_e[0]), me[0]),
+            ("max|e2|", med(&m, &|x| x.max_e[1]), me[1]),
+            ("max|sigma|", med(&m, &|x| x.max_sigma), ms),
+        ] {
+            println!("candidate {name:<10} {what} {median:.3} / {worst:.3} (paper {figure})");
+            assert!(median <= figure && worst <= 1.25 * figure, "{name}: {what}");
+        }
+        let lim = med(&m, &|x| x.valve.at_limit_fraction);
+        let air = med(&m, &|x| x.valve.air_g_per_s);
+        assert!(lim.1 < 0.10 && air.1 <= 8.0, "{name}: {lim:?} {air:?}");
+    }
+    // The held-out draws: noise seed 8, and draw 12 under noise seed 9.
+    let nominal = RigConfig::<f64, 2>::paper_like();
+    let fam = RigFamily::paper();
+    let run_draws = |cfg: ControllerSpec, noise: u64, draws: &[u64]| {
+        let mut jobs = Vec::new();
+        for &k in draws {
+            let d = fam.sample(&nominal, 303, k).unwrap();
+            for n in SINES {
+                let mut sc = Scenario::preset(n).unwrap();
+                sc.delay = Delay::all(d.delay);
+                let mut o = RunOptions::new(sc, cfg.clone());
+                o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
+                o.seed = noise;
+                jobs.push(o);
+            }
+        }
+        run_all(&jobs, |_, _, _| {})
+    };
+    let all: Vec<u64> = (0..20).collect();
+    let res = run_draws(spec(cand, "candidate"), 8, &all);
+    let mut meets = 0;
+    for c in res.chunks(3) {
+        let m = metrics(c);
+        let ok = c.iter().zip(&m).all(|(r, x)| {
+            let p = &r.options.scenario.paper;
+            let e = p.l2_e.unwrap();
+            x.l2_e[0] <= e[0] && x.l2_e[1] <= e[1] && x.l2_sigma <= p.l2_sigma.unwrap()
+        });
+        assert!(m
+            .iter()
+            .all(|x| x.limit_cycle_s == 0.0 && x.valve.at_limit_fraction < 0.15));
+        meets += usize::from(ok);
+    }
+    println!("candidate, held-out draws (noise seed 8): meets on {meets}/20");
+    assert!(meets >= 18, "{meets}/20");
+    let cycle = |r: &[RunResult]| {
+        metrics(r)
+            .iter()
+            .map(|x| x.limit_cycle_s)
+            .fold(0.0, f64::max)
+    };
+    let cand_12 = cycle(&run_draws(spec(cand, "candidate"), 9, &[12]));
+    let robust_12 = cycle(&run_draws(ControllerKind::DiarcRobust.into(), 9, &[12]));
+    println!("held-out draw 12, noise seed 9: limit cycle {cand_12:.2} s (diarc-robust {robust_12:.2} s)");
+    assert!(cand_12 > 0.0 && robust_12 == 0.0, "{cand_12} {robust_12}");
 }

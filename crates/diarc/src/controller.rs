@@ -811,13 +811,14 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> {
         }
     }
 
-    /// Reverse axis `i`'s fast compensation: `dc1_hat_i := -k dc1_hat_i`
-    /// (the reversal layer of [`crate::extended`], section 7). With
-    /// `k` in [0, 1] the result stays inside the projection bound
+    /// Scale axis `i`'s fast compensation: `dc1_hat_i := factor dc1_hat_i`
+    /// (the reversal layer of [`crate::extended`], section 7: `-k` at a
+    /// turn of the reference, the release gain at breakaway). With
+    /// `|factor| <= 1` the result stays inside the projection bound
     /// `|dc1_hat| <= dc1M`; a non-finite result leaves dc1_hat unchanged.
-    pub(crate) fn reverse_dc1(&mut self, i: usize, k: T) {
+    pub(crate) fn scale_dc1(&mut self, i: usize, factor: T) {
         if let Some(d) = self.state.dc1.get_mut(i) {
-            let next = -*d * k;
+            let next = *d * factor;
             if next.is_finite() {
                 *d = next;
             }

@@ -165,14 +165,25 @@
 //! the demanded pressure would feed the chatter the governor is damping.
 //! The law of that period already runs with the reversed value.
 //!
-//! *Stability.* `0 <= k <= 1` keeps `|dc1_hat| <= dc1M`: the reset is a
-//! jump inside the projection's set, at most once per turn of the
-//! reference (half a period of the slowest sine apart), of the same kind as
-//! the bounded resets of sections 4 and 5; between turns the law is
-//! unchanged.
+//! Once the piston slides again (the first period it moves faster than
+//! `release_speed` in the new direction) `dc1_hat := release_gain dc1_hat`,
+//! once per turn: the static friction the reversed value pushed through is
+//! gone, and a piston whose static friction is well above its Coulomb
+//! friction would otherwise be thrown past the reference and ring (14 Hz,
+//! +-1.2 mm after every turn on one development draw).
 //!
-//! What it buys, and why it is not in `diarc-robust`: docs/family.md,
-//! "The fast compensation reversed at the turns".
+//! *Stability.* `0 <= k <= 1` and `0 <= release_gain <= 1` keep
+//! `|dc1_hat| <= dc1M`: each reset is a jump inside the projection's set,
+//! at most twice per turn of the reference (half a period of the slowest
+//! sine apart), of the same kind as the bounded resets of sections 4 and 5;
+//! between them the law is unchanged.
+//!
+//! What it buys, and why `diarc-robust` does not have it yet:
+//! docs/family.md, "The fast compensation reversed at the turns" and "The
+//! reversal layer with a release at breakaway" ([`Reversal::released`]:
+//! with `diarc-robust`'s gains every paper figure on the three sines is met
+//! on the nominal rig, but one held-out draw limit-cycles under a second
+//! noise seed).
 //!
 //! ## Measured on `Rig::paper_like()` (tests; `examples/extended_study.rs`)
 //!
@@ -373,16 +384,41 @@ pub struct Reversal<T> {
     /// Leave an axis alone while the valve governor (section 6) has
     /// lowered its gain (scale below 1).
     pub skip_while_governed: bool,
+    /// Speed in the new direction at which a reversed axis counts as
+    /// broken away, m/s (`> 0`, may be the largest finite value: never).
+    pub release_speed: T,
+    /// At that breakaway, `dc1_hat := release_gain dc1_hat` once (in
+    /// [0, 1]; 1 keeps it): the static friction the reversed dc1_hat
+    /// pushed through is gone once the piston slides.
+    pub release_gain: T,
 }
 
 impl<T: RealField + Copy> Reversal<T> {
     /// The whole of dc1_hat reversed on every axis (gain 1, any speed),
-    /// skipped on a governed axis.
+    /// skipped on a governed axis, kept at breakaway.
     pub fn full() -> Self {
+        let never = T::max_value().unwrap_or_else(T::one);
         Self {
             gain: T::one(),
-            max_speed: T::max_value().unwrap_or_else(T::one),
+            max_speed: never,
             skip_while_governed: true,
+            release_speed: never,
+            release_gain: T::one(),
+        }
+    }
+
+    /// [`full`] with 70 % of dc1_hat released at breakaway, once the piston
+    /// moves at 20 mm/s in the new direction (twice the Stribeck speed of
+    /// the paper-like rig): the layer of the candidate judged with
+    /// `diarc-robust`'s gains in docs/family.md ("The reversal layer with
+    /// a release at breakaway").
+    ///
+    /// [`full`]: Reversal::full
+    pub fn released() -> Self {
+        Self {
+            release_speed: c(0.02),
+            release_gain: c(0.3),
+            ..Self::full()
         }
     }
 
@@ -394,6 +430,13 @@ impl<T: RealField + Copy> Reversal<T> {
         }
         if !(self.max_speed > T::zero()) {
             return Err(Error::NonPositive("reversal.max_speed"));
+        }
+        if !(self.release_speed > T::zero()) {
+            return Err(Error::NonPositive("reversal.release_speed"));
+        }
+        check::finite(self.release_gain, "reversal.release_gain")?;
+        if !(self.release_gain >= T::zero() && self.release_gain <= T::one()) {
+            return Err(Error::OutOfRange("reversal.release_gain"));
         }
         Ok(())
     }
@@ -607,6 +650,9 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     /// Sign of the last non-zero reference velocity since the reference
     /// last rested (0: none).
     heading: T,
+    /// An axis was reversed at the last turn and has not broken away yet
+    /// (section 7).
+    reversed_pending: [bool; N],
 }
 
 impl<T: RealField + Copy, const N: usize> Extended<T, N> {
@@ -634,6 +680,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             last_limit: [0; N],
             gain_scale: SVector::repeat(T::one()),
             heading: T::zero(),
+            reversed_pending: [false; N],
         })
     }
 
@@ -930,8 +977,9 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
 
     /// Section 7, before the law runs: at a reversal of the reference
     /// velocity, reverse dc1_hat of the instance about to run on every axis
-    /// the layer's conditions allow. Not in a latched fault (the law does
-    /// not run then).
+    /// the layer's conditions allow; release part of it on a reversed axis
+    /// when it breaks away in the new direction. Not in a latched fault
+    /// (the law does not run then).
     fn reverse_at_turn(
         &mut self,
         m: &Measurement<T, N>,
@@ -944,6 +992,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         };
         if r.is_rest() {
             self.heading = T::zero();
+            self.reversed_pending = [false; N];
             return reversed;
         }
         if r.xdot == T::zero() {
@@ -957,17 +1006,29 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         } else {
             &mut self.inner
         };
-        if !turn || law.state().awaiting_rearm() {
+        if law.state().awaiting_rearm() {
+            return reversed;
+        }
+        for i in 0..N {
+            // Broken away in the direction of the reference (a NaN speed
+            // is not).
+            if self.reversed_pending[i] && sign * m.xdot[i] > v.release_speed {
+                self.reversed_pending[i] = false;
+                law.scale_dc1(i, v.release_gain);
+            }
+        }
+        if !turn {
             return reversed;
         }
         for (i, done) in reversed.iter_mut().enumerate() {
             let governed = v.skip_while_governed && self.gain_scale[i] < T::one();
             // a NaN speed is not slow: not reversed
             let slow = m.xdot[i].abs() <= v.max_speed;
-            if slow && !governed {
-                law.reverse_dc1(i, v.gain);
-                *done = true;
+            *done = slow && !governed;
+            if *done {
+                law.scale_dc1(i, -v.gain);
             }
+            self.reversed_pending[i] = *done;
         }
         reversed
     }
@@ -992,6 +1053,7 @@ impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N
             self.in_move = false;
             self.mover_ran = false;
             self.heading = T::zero();
+            self.reversed_pending = [false; N];
         }
     }
 }

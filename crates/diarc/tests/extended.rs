@@ -572,19 +572,55 @@ fn reversal_validate_names_the_field() {
         ..ExtendedConfig::robust()
     };
     assert!(ok.validate().is_ok());
+    assert!(ExtendedConfig::<f64, 2>::robust().validate().is_ok());
     let cases = [
-        (f64::NAN, 1.0, Error::NonFinite("reversal.gain")),
-        (1.5, 1.0, Error::OutOfRange("reversal.gain")),
-        (-0.1, 1.0, Error::OutOfRange("reversal.gain")),
-        (1.0, 0.0, Error::NonPositive("reversal.max_speed")),
-        (1.0, f64::NAN, Error::NonPositive("reversal.max_speed")),
+        (f64::NAN, 1.0, 0.02, 0.3, Error::NonFinite("reversal.gain")),
+        (1.5, 1.0, 0.02, 0.3, Error::OutOfRange("reversal.gain")),
+        (-0.1, 1.0, 0.02, 0.3, Error::OutOfRange("reversal.gain")),
+        (
+            1.0,
+            0.0,
+            0.02,
+            0.3,
+            Error::NonPositive("reversal.max_speed"),
+        ),
+        (
+            1.0,
+            f64::NAN,
+            0.02,
+            0.3,
+            Error::NonPositive("reversal.max_speed"),
+        ),
+        (
+            1.0,
+            1.0,
+            0.0,
+            0.3,
+            Error::NonPositive("reversal.release_speed"),
+        ),
+        (
+            1.0,
+            1.0,
+            0.02,
+            f64::INFINITY,
+            Error::NonFinite("reversal.release_gain"),
+        ),
+        (
+            1.0,
+            1.0,
+            0.02,
+            1.2,
+            Error::OutOfRange("reversal.release_gain"),
+        ),
     ];
-    for (gain, max_speed, err) in cases {
+    for (gain, max_speed, release_speed, release_gain, err) in cases {
         let c = ExtendedConfig {
             reversal: Some(Reversal {
                 gain,
                 max_speed,
                 skip_while_governed: true,
+                release_speed,
+                release_gain,
             }),
             ..ok
         };
@@ -597,8 +633,8 @@ fn reversal_validate_names_the_field() {
 /// 4.5 s): dc1_hat is reversed exactly in the two periods where the
 /// reference velocity changes sign (t = 1 s and 3 s), on both axes, and the
 /// law of that period runs with `-gain` times the dc1_hat it had; in every
-/// other period the law runs with the dc1_hat it had. Without the layer the
-/// commands differ only from the first turn on.
+/// other period the law runs with the dc1_hat it had (no release: gain 1).
+/// Without the layer the commands differ only from the first turn on.
 #[test]
 fn reversal_reverses_dc1_where_the_reference_turns() {
     let sine = Sine::new(0.125, 0.25);
@@ -612,8 +648,12 @@ fn reversal_reverses_dc1_where_the_reference_turns() {
     };
     let mut rig_a = Rig::<f64, 2>::paper_like();
     let mut rig_b = Rig::<f64, 2>::paper_like();
+    let without = ExtendedConfig {
+        reversal: None,
+        ..ExtendedConfig::robust()
+    };
     let mut a = Extended::new(with).unwrap();
-    let mut b = Extended::new(ExtendedConfig::robust()).unwrap();
+    let mut b = Extended::new(without).unwrap();
     let mut turns: Vec<usize> = Vec::new();
     let mut first_difference = None;
     let mut previous = sine.at(0.0).xdot;
@@ -689,4 +729,55 @@ fn reversal_skips_a_governed_axis_and_ignores_rests() {
     // A direct turn: axis 0 reversed, the governed axis 1 not.
     let out = ctrl.update(&at(0.0), &moving(1e-6));
     assert_eq!(out.reversed, [true, false]);
+}
+
+/// The layer with a release ([`Reversal::released`], with diarc-robust's
+/// gains) in closed loop (paper-like rig, 0.25 Hz sine, 4.5 s): after each
+/// turn, each axis's dc1_hat is
+/// scaled by the release gain exactly once, in the first period its
+/// measured velocity exceeds the release speed in the new direction, and
+/// that happens within 0.25 s of the turn (the piston slides again).
+#[test]
+fn reversal_releases_dc1_once_when_the_piston_breaks_away() {
+    let sine = Sine::new(0.125, 0.25);
+    let v = Reversal::released();
+    let cfg = ExtendedConfig::<f64, 2> {
+        reversal: Some(v),
+        ..ExtendedConfig::robust()
+    };
+    let mut rig = Rig::<f64, 2>::paper_like();
+    let mut ctrl = Extended::new(cfg).unwrap();
+    let mut turn_at: Option<usize> = None;
+    let mut pending = [false; 2];
+    let mut releases = [Vec::new(), Vec::new()];
+    for k in 0..4500usize {
+        let r = sine.at(k as f64 * 1e-3);
+        let m = rig.measure();
+        let before = *ctrl.inner().state().dc1();
+        let out = ctrl.update(&m, &r);
+        let used = out.inner.diagnostics.dc1;
+        if out.reversed.iter().any(|x| *x) {
+            turn_at = Some(k);
+            pending = out.reversed;
+            for i in 0..2 {
+                assert_eq!(used[i], -before[i], "period {k} axis {i}");
+            }
+        } else {
+            for i in 0..2 {
+                let slides = r.xdot.signum() * m.xdot[i] > v.release_speed;
+                if pending[i] && slides {
+                    pending[i] = false;
+                    assert_eq!(used[i], v.release_gain * before[i], "period {k} axis {i}");
+                    releases[i].push(k - turn_at.unwrap());
+                } else {
+                    assert_eq!(used[i], before[i], "period {k} axis {i}");
+                }
+            }
+        }
+        rig.step(&out.u);
+    }
+    for (i, r) in releases.iter().enumerate() {
+        assert_eq!(r.len(), 2, "axis {i}: {r:?}");
+        assert!(r.iter().all(|d| *d <= 250), "axis {i}: {r:?}");
+    }
 }

@@ -182,13 +182,14 @@ fn governor_mut(c: &mut ExtCfg) -> &mut diarc::extended::ValveGovernor<f64> {
 
 /// The reversal layer of an `ExtendedConfig` (its defaults when off).
 fn reversal(c: &ExtCfg) -> diarc::extended::Reversal<f64> {
-    c.reversal.unwrap_or_else(diarc::extended::Reversal::full)
+    c.reversal
+        .unwrap_or_else(diarc::extended::Reversal::released)
 }
 
 /// The reversal layer to write (switched on by the write).
 fn reversal_mut(c: &mut ExtCfg) -> &mut diarc::extended::Reversal<f64> {
     c.reversal
-        .get_or_insert_with(diarc::extended::Reversal::full)
+        .get_or_insert_with(diarc::extended::Reversal::released)
 }
 
 macro_rules! governor_scalar {
@@ -326,6 +327,16 @@ impl Config for ExtCfg {
                 name: "reversal.max_speed",
                 doc: "largest |measured velocity| of an axis that is reversed, m/s (> 0)",
                 kind: Kind::Scalar(|c| reversal(c).max_speed, |c, v| reversal_mut(c).max_speed = v),
+            },
+            Field {
+                name: "reversal.release_speed",
+                doc: "speed in the new direction at which a reversed axis counts as broken away, m/s (> 0)",
+                kind: Kind::Scalar(|c| reversal(c).release_speed, |c, v| reversal_mut(c).release_speed = v),
+            },
+            Field {
+                name: "reversal.release_gain",
+                doc: "dc1_hat := release_gain dc1_hat once at that breakaway (in [0, 1]; 1 keeps it)",
+                kind: Kind::Scalar(|c| reversal(c).release_gain, |c, v| reversal_mut(c).release_gain = v),
             },
             Field {
                 name: "reversal.skip_while_governed",

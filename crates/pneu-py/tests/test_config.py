@@ -269,13 +269,19 @@ def test_extended_config_reversal_section() -> None:
     robust = pneu.ExtendedConfig.robust()
     assert not robust.reversal.enabled  # off in diarc-robust
     on = robust.replace(**{"reversal.gain": 0.5})
+    # Switched on with Reversal::released()'s other values.
     assert on.reversal.enabled and on.reversal.gain == 0.5
     assert on.reversal.skip_while_governed
+    assert on.reversal.release_speed == 0.02 and on.reversal.release_gain == 0.3
     assert pneu.ExtendedConfig(on.inner, **on.to_dict()) == on
+    off = on.replace(reversal={"enabled": False})
+    assert not off.reversal.enabled and off == robust
     with pytest.raises(ValueError, match="reversal.gain"):
         robust.replace(**{"reversal.gain": 1.5})
     with pytest.raises(ValueError, match="reversal.max_speed"):
         robust.replace(**{"reversal.max_speed": 0.0})
+    with pytest.raises(ValueError, match="reversal.release_gain"):
+        robust.replace(**{"reversal.release_gain": -0.1})
     # The layer acts where the reference turns: sine-0.25 turns at t = 3 s.
     a = pneu.simulate("sine-0.25", controller=robust, duration=3.5, settle=0.5)
     b = pneu.simulate("sine-0.25", controller=on, duration=3.5, settle=0.5)

@@ -308,6 +308,8 @@ class _ReversalSection(ConfigSection):
     gain: float
     max_speed: float
     skip_while_governed: bool
+    release_speed: float
+    release_gain: float
 
 @final
 class ExtendedConfig(_Config):
