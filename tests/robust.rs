@@ -8,7 +8,7 @@
 //! the previous `diarc-robust`) are counted beside it.
 //! Every table row has the valve's activity beside the errors.
 //!
-//! Release only (170 closed-loop runs): `scripts/test.sh` runs
+//! Release only (350 closed-loop runs): `scripts/test.sh` runs
 //! `cargo test --release --test robust`.
 
 use diarc::DiarcConfig;
@@ -23,24 +23,37 @@ const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
 
 /// (draws meeting the paper's L2[e] and L2[sigma] figures on all three
 /// sines without a limit cycle, draws with a limit cycle, draws with the
-/// valve at a limit in >= 15 % of the periods on some sine, diverged runs).
+/// valve at a limit in >= 15 % of the periods on some sine, diverged runs)
+/// on the 20 held-out draws of family seed 303, noise seed 8.
 fn family_counts(spec: ControllerSpec, label: &str) -> (usize, usize, usize, usize) {
+    let (meets, cycling, busy, diverged) = family_run(spec, label, 303, 8);
+    (meets, cycling.len(), busy, diverged)
+}
+
+/// As [`family_counts`] on 20 draws of `family_seed` under `noise_seed`,
+/// with the limit-cycling draws listed.
+fn family_run(
+    spec: ControllerSpec,
+    label: &str,
+    family_seed: u64,
+    noise_seed: u64,
+) -> (usize, Vec<usize>, usize, usize) {
     let nominal = RigConfig::<f64, 2>::paper_like();
     let fam = RigFamily::paper();
     let mut jobs = Vec::new();
     for k in 0..20 {
-        let d = fam.sample(&nominal, 303, k).unwrap();
+        let d = fam.sample(&nominal, family_seed, k).unwrap();
         for n in SINES {
             let mut sc = Scenario::preset(n).unwrap();
             sc.delay = Delay::all(d.delay);
             let mut o = RunOptions::new(sc, spec.clone());
             o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
-            o.seed = 8;
+            o.seed = noise_seed;
             jobs.push(o);
         }
     }
     let res = run_all(&jobs, |_, _, _| {});
-    let (mut meets, mut cycles, mut busy, mut diverged) = (0, 0, 0, 0);
+    let (mut meets, mut cycles, mut busy, mut diverged) = (0, Vec::new(), 0, 0);
     for (k, c) in res.chunks(3).enumerate() {
         let (mut ok, mut cyc, mut lim) = (true, false, false);
         let mut row = String::new();
@@ -72,10 +85,12 @@ fn family_counts(spec: ControllerSpec, label: &str) -> (usize, usize, usize, usi
             if ok { " meets" } else { "      " }
         );
         meets += usize::from(ok);
-        cycles += usize::from(cyc);
+        if cyc {
+            cycles.push(k);
+        }
         busy += usize::from(lim);
     }
-    println!("{label}: meets the paper's L2 figures on {meets}/20, limit cycles on {cycles}, valve at a limit >= 15 % on {busy}, diverged runs {diverged}");
+    println!("{label} (family seed {family_seed}, noise seed {noise_seed}): meets the paper's L2 figures on {meets}/20, limit cycles on {cycles:?}, valve at a limit >= 15 % on {busy}, diverged runs {diverged}");
     (meets, cycles, busy, diverged)
 }
 
@@ -109,6 +124,34 @@ fn robust_gains_over_held_out_family_draws() {
     assert!(plain_meets >= 10 && plain_cycles <= 1 && plain_busy <= 3);
     assert!(meets >= plain_meets + 5);
     assert!(tuned_meets <= 3 && tuned_cycles >= 10);
+}
+
+/// A second held-out family seed, 313, first run after the choices above
+/// (noise seeds 8, 9, 10): `diarc-robust` meets the L2 figures on 15 of 20
+/// draws under each seed and never keeps the valve at a limit in >= 15 %
+/// of the periods, but draw 7 (118 / 154 Hz valves, a period of delay)
+/// has a 22-28 Hz limit cycle of 0.2-0.4 s on one sine under each seed
+/// (at a limit in 4-5 % of the periods, below the governor's 10 %). The
+/// claim "no limit cycle on held-out draws" holds for seed 303, not for
+/// every family seed (docs/family.md, "A second held-out family seed").
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn robust_gains_on_a_second_held_out_family_seed() {
+    for noise in [8, 9, 10] {
+        let (meets, cycling, busy, diverged) = family_run(
+            ControllerKind::DiarcRobust.into(),
+            "diarc-robust",
+            313,
+            noise,
+        );
+        assert_eq!(diverged, 0);
+        assert_eq!(busy, 0, "noise seed {noise}");
+        assert!(meets >= 15, "noise seed {noise}: {meets}/20");
+        assert_eq!(cycling, [7], "noise seed {noise}");
+    }
 }
 
 #[test]
