@@ -378,8 +378,8 @@ pub struct Reversal<T> {
     /// it, 1 reverses it whole).
     pub gain: T,
     /// Largest |measured velocity| of an axis that is reversed, m/s
-    /// (`> 0`, may be infinite): a piston still moving at the reference's
-    /// turn keeps its dc1_hat.
+    /// (`> 0`; the largest finite value: any speed): a piston still moving
+    /// at the reference's turn keeps its dc1_hat.
     pub max_speed: T,
     /// Leave an axis alone while the valve governor (section 6) has
     /// lowered its gain (scale below 1).
@@ -995,7 +995,9 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             self.reversed_pending = [false; N];
             return reversed;
         }
-        if r.xdot == T::zero() {
+        // A resting velocity is no turn; a non-finite one (bad input) leaves
+        // the layer's state as it was.
+        if r.xdot == T::zero() || !r.xdot.is_finite() {
             return reversed;
         }
         let sign = r.xdot.signum();

@@ -729,6 +729,15 @@ fn reversal_skips_a_governed_axis_and_ignores_rests() {
     // A direct turn: axis 0 reversed, the governed axis 1 not.
     let out = ctrl.update(&at(0.0), &moving(1e-6));
     assert_eq!(out.reversed, [true, false]);
+    // A non-finite reference velocity is no turn and leaves the heading:
+    // the same direction after it is no turn either.
+    for v in [f64::NAN, f64::INFINITY, 1e-6] {
+        let out = ctrl.update(&at(0.0), &moving(v));
+        assert_eq!(out.reversed, [false, false], "{v}");
+        assert!(out.u.iter().all(|u| u.is_finite()));
+    }
+    let out = ctrl.update(&at(0.0), &moving(-1e-6));
+    assert_eq!(out.reversed, [true, false]);
 }
 
 /// The layer with a release ([`Reversal::released`], with diarc-robust's
