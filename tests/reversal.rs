@@ -21,7 +21,7 @@ use pneu::family::RigFamily;
 use pneu::files::load_controller;
 use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions, RunResult};
-use pneu::scenario::{Delay, Scenario};
+use pneu::scenario::{Delay, PaperFigures, Scenario};
 use pneu_model::RigConfig;
 
 const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
@@ -57,6 +57,49 @@ fn metrics(c: &[RunResult]) -> Vec<&Metrics> {
     c.iter()
         .map(|r| r.metrics.as_ref().expect("completed"))
         .collect()
+}
+
+/// Every paper figure of a sine, L2 and peaks of e and sigma: the median
+/// over the runs within the figure, the worst within 1.25x (issue 16,
+/// SPEC E8). Scenarios without peak figures are skipped.
+fn assert_sine_figures(label: &str, name: &str, m: &[&Metrics], p: &PaperFigures) {
+    let (Some(e), Some(s), Some(me), Some(ms)) = (p.l2_e, p.l2_sigma, p.max_e, p.max_sigma) else {
+        return;
+    };
+    for (what, (median, worst), figure) in [
+        ("L2[e1]", med(m, &|x| x.l2_e[0]), e[0]),
+        ("L2[e2]", med(m, &|x| x.l2_e[1]), e[1]),
+        ("L2[sigma]", med(m, &|x| x.l2_sigma), s),
+        ("max|e1|", med(m, &|x| x.max_e[0]), me[0]),
+        ("max|e2|", med(m, &|x| x.max_e[1]), me[1]),
+        ("max|sigma|", med(m, &|x| x.max_sigma), ms),
+    ] {
+        println!("{label} {name:<12} {what} {median:.3} / {worst:.3} (paper {figure})");
+        assert!(
+            median <= figure && worst <= 1.25 * figure,
+            "{label} {name}: {what} {median} / {worst} against {figure}"
+        );
+    }
+}
+
+/// The three sines on family draws (family seed, draw), each with its
+/// measurement delay, under `noise`; results in order, three per draw.
+fn run_draws(cfg: &ControllerSpec, noise: u64, draws: &[(u64, u64)]) -> Vec<RunResult> {
+    let nominal = RigConfig::<f64, 2>::paper_like();
+    let fam = RigFamily::paper();
+    let mut jobs = Vec::new();
+    for &(seed, k) in draws {
+        let d = fam.sample(&nominal, seed, k).unwrap();
+        for n in SINES {
+            let mut sc = Scenario::preset(n).unwrap();
+            sc.delay = Delay::all(d.delay);
+            let mut o = RunOptions::new(sc, cfg.clone());
+            o.rig = RigSpec::Two(Box::new(d.config), format!("draw {seed}/{k}"));
+            o.seed = noise;
+            jobs.push(o);
+        }
+    }
+    run_all(&jobs, |_, _, _| {})
 }
 
 #[test]
@@ -105,27 +148,10 @@ fn reversal_meets_the_sine_figures_on_the_nominal_rig() {
         );
         // The valve stays smooth on every run (measured <= 1.8 %, <= 3.8 g/s).
         assert!(lim.1 < 0.10 && air.1 <= 8.0, "{name}: {lim:?} {air:?}");
-        // Every paper figure on the sines, L2 and peaks: median within the
-        // figure, worst seed within 1.25x (issue 16, SPEC E8). Measured on
-        // sine-0.25: max|e| 0.91 / 1.08 mm (worst 1.01 / 1.15) against
-        // 1.31 / 1.40, max|sigma| 1.02 (1.10) against 1.05.
-        if let (Some(e), Some(s), Some(me), Some(ms)) = (p.l2_e, p.l2_sigma, p.max_e, p.max_sigma) {
-            let figures = [
-                ("L2[e1]", med(&m, &|x| x.l2_e[0]), e[0]),
-                ("L2[e2]", med(&m, &|x| x.l2_e[1]), e[1]),
-                ("L2[sigma]", med(&m, &|x| x.l2_sigma), s),
-                ("max|e1|", med(&m, &|x| x.max_e[0]), me[0]),
-                ("max|e2|", med(&m, &|x| x.max_e[1]), me[1]),
-                ("max|sigma|", med(&m, &|x| x.max_sigma), ms),
-            ];
-            for (what, (median, worst), figure) in figures {
-                println!("{name:<12} {what} {median:.3} / {worst:.3} (paper {figure})");
-                assert!(
-                    median <= figure && worst <= 1.25 * figure,
-                    "{name}: {what} {median} / {worst} against {figure}"
-                );
-            }
-        }
+        // Every paper figure on the sines. Measured on sine-0.25: max|e|
+        // 0.91 / 1.08 mm (worst 1.01 / 1.15) against 1.31 / 1.40,
+        // max|sigma| 1.02 (1.10) against 1.05.
+        assert_sine_figures("study", &name, &m, &p);
         // The smooth step's dwells end in position on 9 of 10 seeds. Not
         // met, printed: its max|sigma| (1.67 mm against 0.92) and the load
         // phase (0.41 against 0.3): the layer acts at turns only.
@@ -154,21 +180,7 @@ fn reversal_meets_the_sine_figures_on_the_nominal_rig() {
 /// A draw is bad if some sine limit-cycles or keeps the valve at a limit
 /// in >= 15 % of its periods.
 fn bad_draws(cfg: ExtendedConfig<f64, 2>, label: &str, draws: &[(u64, u64)]) -> Vec<bool> {
-    let nominal = RigConfig::<f64, 2>::paper_like();
-    let fam = RigFamily::paper();
-    let mut jobs = Vec::new();
-    for &(seed, k) in draws {
-        let d = fam.sample(&nominal, seed, k).unwrap();
-        for n in SINES {
-            let mut sc = Scenario::preset(n).unwrap();
-            sc.delay = Delay::all(d.delay);
-            let mut o = RunOptions::new(sc, spec(cfg, label));
-            o.rig = RigSpec::Two(Box::new(d.config), format!("draw {seed}/{k}"));
-            o.seed = 5;
-            jobs.push(o);
-        }
-    }
-    let res = run_all(&jobs, |_, _, _| {});
+    let res = run_draws(&spec(cfg, label), 5, draws);
     res.chunks(3)
         .zip(draws)
         .map(|(c, (seed, k))| {
@@ -254,49 +266,17 @@ fn released_reversal_with_diarc_robust_gains_judged() {
         let name = c[0].options.scenario.name.clone();
         let p = c[0].options.scenario.paper;
         let m = metrics(c);
-        let (e, s, me, ms) = (
-            p.l2_e.unwrap(),
-            p.l2_sigma.unwrap(),
-            p.max_e.unwrap(),
-            p.max_sigma.unwrap(),
-        );
         // Measured on sine-0.25: max|e| 1.15 / 1.03 mm (worst 1.30 / 1.09),
         // max|sigma| 0.94 (1.06); diarc-robust 2.11 / 2.16 and 1.20.
-        for (what, (median, worst), figure) in [
-            ("L2[e1]", med(&m, &|x| x.l2_e[0]), e[0]),
-            ("L2[e2]", med(&m, &|x| x.l2_e[1]), e[1]),
-            ("L2[sigma]", med(&m, &|x| x.l2_sigma), s),
-            ("max|e1|", med(&m, &|x| x.max_e[0]), me[0]),
-            ("max|e2|", med(&m, &|x| x.max_e[1]), me[1]),
-            ("max|sigma|", med(&m, &|x| x.max_sigma), ms),
-        ] {
-            println!("candidate {name:<10} {what} {median:.3} / {worst:.3} (paper {figure})");
-            assert!(median <= figure && worst <= 1.25 * figure, "{name}: {what}");
-        }
+        assert!(p.max_e.is_some(), "{name} has peak figures");
+        assert_sine_figures("candidate", &name, &m, &p);
         let lim = med(&m, &|x| x.valve.at_limit_fraction);
         let air = med(&m, &|x| x.valve.air_g_per_s);
         assert!(lim.1 < 0.10 && air.1 <= 8.0, "{name}: {lim:?} {air:?}");
     }
     // The held-out draws: noise seed 8, and draw 12 under noise seed 9.
-    let nominal = RigConfig::<f64, 2>::paper_like();
-    let fam = RigFamily::paper();
-    let run_draws = |cfg: ControllerSpec, noise: u64, draws: &[u64]| {
-        let mut jobs = Vec::new();
-        for &k in draws {
-            let d = fam.sample(&nominal, 303, k).unwrap();
-            for n in SINES {
-                let mut sc = Scenario::preset(n).unwrap();
-                sc.delay = Delay::all(d.delay);
-                let mut o = RunOptions::new(sc, cfg.clone());
-                o.rig = RigSpec::Two(Box::new(d.config), format!("draw {k}"));
-                o.seed = noise;
-                jobs.push(o);
-            }
-        }
-        run_all(&jobs, |_, _, _| {})
-    };
-    let all: Vec<u64> = (0..20).collect();
-    let res = run_draws(spec(cand, "candidate"), 8, &all);
+    let all: Vec<(u64, u64)> = (0..20).map(|k| (303, k)).collect();
+    let res = run_draws(&spec(cand, "candidate"), 8, &all);
     let mut meets = 0;
     for c in res.chunks(3) {
         let m = metrics(c);
@@ -318,8 +298,12 @@ fn released_reversal_with_diarc_robust_gains_judged() {
             .map(|x| x.limit_cycle_s)
             .fold(0.0, f64::max)
     };
-    let cand_12 = cycle(&run_draws(spec(cand, "candidate"), 9, &[12]));
-    let robust_12 = cycle(&run_draws(ControllerKind::DiarcRobust.into(), 9, &[12]));
+    let cand_12 = cycle(&run_draws(&spec(cand, "candidate"), 9, &[(303, 12)]));
+    let robust_12 = cycle(&run_draws(
+        &ControllerKind::DiarcRobust.into(),
+        9,
+        &[(303, 12)],
+    ));
     println!("held-out draw 12, noise seed 9: limit cycle {cand_12:.2} s (diarc-robust {robust_12:.2} s)");
     assert!(cand_12 > 0.0 && robust_12 == 0.0, "{cand_12} {robust_12}");
 }
