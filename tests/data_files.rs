@@ -213,23 +213,53 @@ fn a_tuned_config_file_runs_like_the_in_memory_config() {
     assert_eq!(*c2, pneu::controllers::ControllerConfig::Diarc(cfg));
 }
 
-/// The start file of docs/family.md's integral-action study is
-/// `diarc-robust` with `k_i` 8 1/s on both axes, its valve governor
-/// included, and nothing else changed.
-#[test]
-fn the_integral_study_start_file_is_diarc_robust_with_k_i_8() {
-    let f = root().join("docs/data/robust_integral_start.json");
-    let ControllerSpec::Two(c, name) = pneu::files::load_controller(&f).unwrap() else {
+/// An extended two-axis controller file of the repository: its name and
+/// configuration.
+fn extended_file(rel: &str) -> (String, diarc::extended::ExtendedConfig<f64, 2>) {
+    let ControllerSpec::Two(c, name) = pneu::files::load_controller(&root().join(rel)).unwrap()
+    else {
         panic!("a two-axis controller file")
     };
+    let pneu::controllers::ControllerConfig::Extended(e) = *c else {
+        panic!("an extended configuration")
+    };
+    (name, *e)
+}
+
+/// The start file of docs/family.md's integral-action study is the
+/// previous `diarc-robust` (`docs/data/robust_previous.json`) with `k_i` 8
+/// 1/s on both axes, its valve governor included, and nothing else
+/// changed.
+#[test]
+fn the_integral_study_start_file_is_the_previous_diarc_robust_with_k_i_8() {
+    let (name, start) = extended_file("docs/data/robust_integral_start.json");
     assert_eq!(name, "robust-integral-start");
-    let mut want = diarc::extended::ExtendedConfig::<f64, 2>::robust();
+    let (_, mut want) = extended_file("docs/data/robust_previous.json");
     want.k_i = nalgebra::SVector::repeat(8.0);
     assert!(want.governor.is_some());
-    assert_eq!(
-        *c,
-        pneu::controllers::ControllerConfig::Extended(Box::new(want))
-    );
+    assert_eq!(start, want);
+}
+
+/// `diarc-robust` is the integral run's gains of the reversal study
+/// (`docs/data/reversal_study.json`: the tuning from the start file above,
+/// with the reversal layer) plus the slip release and the governor's floor
+/// at 0.1; nothing else differs.
+#[test]
+fn diarc_robust_is_the_reversal_study_with_the_slip_release() {
+    let (_, study) = extended_file("docs/data/reversal_study.json");
+    let robust = diarc::extended::ExtendedConfig::<f64, 2>::robust();
+    let mut want = study;
+    want.slip_release = Some(diarc::extended::SlipRelease::robust());
+    if let Some(g) = want.governor.as_mut() {
+        g.min_scale = 0.1;
+    }
+    assert_eq!(robust, want);
+    // The previous diarc-robust had the same law and governor but none of
+    // the three: no integral action, no reversal, no slip release.
+    let (_, prev) = extended_file("docs/data/robust_previous.json");
+    assert!(prev.k_i.iter().all(|k| *k == 0.0));
+    assert!(prev.reversal.is_none() && prev.slip_release.is_none());
+    assert_eq!(prev.law, robust.law);
 }
 
 #[test]

@@ -3,7 +3,8 @@
 //! the valve governor has lowered) with the gains of docs/family.md's
 //! integral run: `docs/data/reversal_study.json`, the layer as first
 //! measured (no release at breakaway); and the candidate with a release,
-//! `diarc-robust`'s gains with `Reversal::released()`, judged once. What
+//! the previous `diarc-robust`'s gains with `Reversal::released()`, judged
+//! once. What
 //! the study buys on the nominal rig (noise seeds 1-10, not
 //! seen by the tuning, which used noise seed 1) and what the skip keeps on
 //! the development draws (family seeds 202-909, noise seed 5) where the
@@ -16,7 +17,7 @@
 use std::path::Path;
 
 use diarc::extended::{ExtendedConfig, Reversal};
-use pneu::controllers::{ControllerConfig, ControllerKind};
+use pneu::controllers::ControllerConfig;
 use pneu::family::RigFamily;
 use pneu::files::load_controller;
 use pneu::metrics::Metrics;
@@ -28,7 +29,19 @@ const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
 
 /// The study's configuration.
 fn study() -> ExtendedConfig<f64, 2> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/data/reversal_study.json");
+    extended_file("docs/data/reversal_study.json")
+}
+
+/// The previous `diarc-robust` (before the slip release: the gains of the
+/// tuning without integral action, no reversal), whose gains the candidate
+/// with a release was judged with.
+fn previous() -> ExtendedConfig<f64, 2> {
+    extended_file("docs/data/robust_previous.json")
+}
+
+/// An extended two-axis configuration from a file of the repository.
+fn extended_file(rel: &str) -> ExtendedConfig<f64, 2> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
     match load_controller(&path).unwrap() {
         ControllerSpec::Two(c, _) => match *c {
             ControllerConfig::Extended(e) => *e,
@@ -231,7 +244,8 @@ fn skipping_governed_axes_keeps_the_gains_robustness() {
 }
 
 /// The candidate of docs/family.md's "The reversal layer with a release at
-/// breakaway": `diarc-robust` with [`Reversal::released`] (its values chosen
+/// breakaway": the previous `diarc-robust` (`docs/data/robust_previous.json`)
+/// with [`Reversal::released`] (its values chosen
 /// on the development draws and the nominal rig's noise seeds 11-20),
 /// judged once. On the nominal rig (noise seeds 1-10) it meets every paper
 /// figure on the three sines, which `diarc-robust` does not; on the 20
@@ -246,7 +260,7 @@ fn skipping_governed_axes_keeps_the_gains_robustness() {
     ignore = "release only: scripts/test.sh runs it with --release"
 )]
 fn released_reversal_with_diarc_robust_gains_judged() {
-    let robust = ExtendedConfig::<f64, 2>::robust();
+    let robust = previous();
     assert_eq!(robust.reversal, None);
     let cand = ExtendedConfig {
         reversal: Some(Reversal::released()),
@@ -299,11 +313,7 @@ fn released_reversal_with_diarc_robust_gains_judged() {
             .fold(0.0, f64::max)
     };
     let cand_12 = cycle(&run_draws(&spec(cand, "candidate"), 9, &[(303, 12)]));
-    let robust_12 = cycle(&run_draws(
-        &ControllerKind::DiarcRobust.into(),
-        9,
-        &[(303, 12)],
-    ));
+    let robust_12 = cycle(&run_draws(&spec(robust, "previous"), 9, &[(303, 12)]));
     println!("held-out draw 12, noise seed 9: limit cycle {cand_12:.2} s (diarc-robust {robust_12:.2} s)");
     assert!(cand_12 > 0.0 && robust_12 == 0.0, "{cand_12} {robust_12}");
 }

@@ -1,14 +1,18 @@
 //! `diarc-robust` (`ExtendedConfig::robust()`: the law with desired
-//! compensation and gains tuned for a family of rigs around
-//! `paper_like()`), judged on what its tuning never saw: the nominal rig on
-//! noise seeds 1-10, and 20 rigs drawn from the family with seed 303 and
-//! noise seed 8 (the tuning used draws of seed 101 and noise seed 1; the
-//! choice between tuning runs used 20 draws each of seeds 202 and 404,
-//! noise seed 5). The plain law's family gains (`DiarcConfig::robust()`,
-//! the previous `diarc-robust`) are counted beside it.
-//! Every table row has the valve's activity beside the errors.
+//! compensation, integral action, the valve governor, dc1_hat reversed at
+//! the reference's turns and released at every breakaway, gains tuned for
+//! a family of rigs around `paper_like()`), judged on what its tuning and
+//! choices never saw: the nominal rig on noise seeds 1-10, and 20 rigs
+//! drawn from the family with seed 323 and noise seeds 8-10 (the tuning
+//! used draws of seed 101 and noise seed 1; the layers were chosen on 140
+//! development draws of seeds 202-909 under noise seeds 5-7 and on the
+//! nominal rig's noise seeds 11-20). Seeds 303 and 313, which judged
+//! earlier candidates, are run as well. The plain law's family gains
+//! (`DiarcConfig::robust()`) and the previous `diarc-robust`
+//! (`docs/data/robust_previous.json`) are counted beside it. Every table
+//! row has the valve's activity beside the errors.
 //!
-//! Release only (350 closed-loop runs): `scripts/test.sh` runs
+//! Release only (about 1,000 closed-loop runs): `scripts/test.sh` runs
 //! `cargo test --release --test robust`.
 
 use diarc::DiarcConfig;
@@ -18,6 +22,14 @@ use pneu::metrics::Metrics;
 use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
 use pneu::scenario::{Delay, Scenario};
 use pneu_model::RigConfig;
+use std::path::Path;
+
+/// The previous `diarc-robust` (the gains of the tuning without integral
+/// action, the governor's floor at 0.3, no reversal or slip release).
+fn previous() -> ControllerSpec {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/data/robust_previous.json");
+    pneu::files::load_controller(&path).unwrap()
+}
 
 const SINES: [&str; 3] = ["sine-0.25", "sine-0.5", "multisine"];
 
@@ -108,14 +120,12 @@ fn robust_gains_over_held_out_family_draws() {
     );
     let (tuned_meets, tuned_cycles, _, _) =
         family_counts(ControllerSpec::diarc(DiarcConfig::tuned()), "tuned");
-    // Measured: diarc-robust (desired compensation, K_sigma 1.6e4, the
-    // valve governor) meets the L2 figures on 16/20, with no limit cycle
-    // and the valve at a limit < 15 % on every draw (worst run 7.7 %): the
-    // issue's bar (15/20, no limit cycle, < 15 %) is met. Without the
-    // governor: 16/20, 2 limit-cycling draws (12 and 16: an 80 Hz valve
-    // with delay, 54-64 % at a limit) and 2 busy (16, 17). The plain law's family gains
-    // (DiarcConfig::robust(), the previous diarc-robust): 10/20, 1 limit
-    // cycle, 3 busy; tuned() 2/20 and 12 draws that limit-cycle.
+    // Measured: diarc-robust meets the L2 figures on 16/20, with no limit
+    // cycle and the valve at a limit < 15 % on every draw (worst run
+    // 13.0 %, draw 17's sine-0.25): the issue's bar (15/20, no limit
+    // cycle, < 15 %) is met. The previous diarc-robust: 16/20, worst run
+    // 7.7 %. The plain law's family gains (DiarcConfig::robust()): 10/20,
+    // 1 limit cycle, 3 busy; tuned() 2/20 and 12 draws that limit-cycle.
     assert_eq!(diverged, 0);
     assert!(meets >= 15, "diarc-robust meets on {meets}/20");
     assert_eq!(cycles, 0, "diarc-robust limit-cycles on {cycles} draws");
@@ -126,14 +136,13 @@ fn robust_gains_over_held_out_family_draws() {
     assert!(tuned_meets <= 3 && tuned_cycles >= 10);
 }
 
-/// A second held-out family seed, 313, first run after the choices above
-/// (noise seeds 8, 9, 10): `diarc-robust` meets the L2 figures on 15 of 20
-/// draws under each seed and never keeps the valve at a limit in >= 15 %
-/// of the periods, but draw 7 (118 / 154 Hz valves, a period of delay)
-/// has a 22-28 Hz limit cycle of 0.2-0.4 s on one sine under each seed
-/// (at a limit in 4-5 % of the periods, below the governor's 10 %). The
-/// claim "no limit cycle on held-out draws" holds for seed 303, not for
-/// every family seed (docs/family.md, "A second held-out family seed").
+/// A second held-out family seed, 313 (noise seeds 8, 9, 10), first run
+/// to judge the previous `diarc-robust`: that one met the L2 figures on 15
+/// of 20 draws under each seed, but draw 7 (118 / 154 Hz valves, a period
+/// of delay) had a 22-28 Hz stick-slip limit cycle of 0.2-0.4 s on one
+/// sine under each seed. `diarc-robust` meets on 19, 19 and 18 draws and
+/// nothing limit-cycles (its slip release is what removes draw 7's cycle:
+/// docs/family.md, "The fast compensation released at every breakaway").
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -149,8 +158,38 @@ fn robust_gains_on_a_second_held_out_family_seed() {
         );
         assert_eq!(diverged, 0);
         assert_eq!(busy, 0, "noise seed {noise}");
-        assert!(meets >= 15, "noise seed {noise}: {meets}/20");
-        assert_eq!(cycling, [7], "noise seed {noise}");
+        assert!(meets >= 18, "noise seed {noise}: {meets}/20");
+        assert!(cycling.is_empty(), "noise seed {noise}: {cycling:?}");
+        let (old_meets, old_cycling, _, _) = family_run(previous(), "previous", 313, noise);
+        assert_eq!(old_cycling, [7], "noise seed {noise}");
+        assert!(meets >= old_meets + 3, "noise seed {noise}");
+    }
+}
+
+/// A third held-out family seed, 323, that no tuning, choice or earlier
+/// judgement saw (noise seeds 8, 9, 10): `diarc-robust` meets the L2
+/// figures on 18 of 20 draws under each seed (the previous one: 17, 17,
+/// 15), nothing limit-cycles and no draw keeps the valve at a limit in
+/// >= 15 % of the periods (worst run 11.4 %).
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn robust_gains_on_a_third_held_out_family_seed() {
+    for noise in [8, 9, 10] {
+        let (meets, cycling, busy, diverged) = family_run(
+            ControllerKind::DiarcRobust.into(),
+            "diarc-robust",
+            323,
+            noise,
+        );
+        assert_eq!(diverged, 0);
+        assert_eq!(busy, 0, "noise seed {noise}");
+        assert!(cycling.is_empty(), "noise seed {noise}: {cycling:?}");
+        assert!(meets >= 17, "noise seed {noise}: {meets}/20");
+        let (old_meets, _, _, _) = family_run(previous(), "previous", 323, noise);
+        assert!(meets >= old_meets, "noise seed {noise}");
     }
 }
 
@@ -202,8 +241,8 @@ fn robust_gains_on_the_nominal_rig() {
             100.0 * lim.0, 100.0 * lim.1, air.0, air.1, p.l2_e, p.l2_sigma, p.max_sigma
         );
         // The smooth valve (issue 16): air <= 8 g/s and at a limit < 10 %
-        // of the periods on every run of every scenario (measured 2.0-3.7
-        // g/s and 0.6-1.8 %; the paper's gains: 24 g/s and 96 %).
+        // of the periods on every run of every scenario (measured 2.1-3.9
+        // g/s and 0.6-2.3 %; the paper's gains: 24 g/s and 96 %).
         assert!(air.1 <= 8.0, "{name}: air {}", air.1);
         assert!(lim.1 < 0.10, "{name}: at limit {}", lim.1);
         // The paper's L2 figures on the sines: the median over the seeds
@@ -219,13 +258,12 @@ fn robust_gains_on_the_nominal_rig() {
             }
             assert!(l2s.0 <= s && l2s.1 <= 1.25 * s, "{name}: L2[sigma]");
         }
-        // The peak figures the same way on sine-0.5 and multisine
-        // (measured: max|e| 1.69-1.74 mm against 2.19-2.79, max|sigma|
-        // 0.98-1.00 against 1.44-1.45; the worst seeds 1.88 and 1.44 mm).
-        // sine-0.25's peaks are not met: max|e| 2.11 / 2.16 mm against
-        // 1.31 / 1.40, max|sigma| 1.20 against 1.05, from the piston
-        // sticking at the reversals (docs/family.md).
-        if let (Some(e), Some(s), true) = (p.max_e, p.max_sigma, name != "sine-0.25") {
+        // The peak figures the same way on every sine. Measured on
+        // sine-0.25: max|e| 1.12 / 1.21 mm (worst 1.19 / 1.23) against
+        // 1.31 / 1.40, max|sigma| 0.81 (1.04) against 1.05 (the previous
+        // diarc-robust: 2.11 / 2.16 and 1.20, from the piston sticking
+        // at the turns; the reversal meets them).
+        if let (Some(e), Some(s)) = (p.max_e, p.max_sigma) {
             let maxe = [med(&|x| x.max_e[0]), med(&|x| x.max_e[1])];
             for (axis, v) in maxe.iter().enumerate() {
                 assert!(
@@ -238,6 +276,24 @@ fn robust_gains_on_the_nominal_rig() {
                 maxs.0 <= s && maxs.1 <= 1.25 * s,
                 "{name}: max|sigma| {maxs:?}"
             );
+        }
+        // Not met, asserted as measured: the smooth step's dwells end
+        // below 0.05 mm on 7 of 10 seeds (the issue: 9; the previous
+        // diarc-robust 0), its max|sigma| is 1.41 mm median (0.92; 2.27)
+        // and the disturbance's load-phase L2[sigma] 0.38 mm (0.3; 1.33).
+        if name == "smooth-step" {
+            let ok = m
+                .iter()
+                .filter(|x| x.end_of_dwell.as_ref().is_some_and(|d| d.max_mm < 0.05))
+                .count();
+            println!("{name:<12} end of dwell < 0.05 mm on {ok}/10");
+            assert!(ok >= 6, "{name}: end of dwell on {ok}/10");
+            assert!(maxs.0 < 1.6, "{name}: max|sigma| {maxs:?}");
+        }
+        if name == "disturbance" {
+            let lp = med(&|x| x.load_phase.as_ref().map_or(f64::NAN, |l| l.l2_sigma_mm));
+            println!("{name:<12} load-phase L2[sigma] {lp:?}");
+            assert!(lp.0 < 0.45, "{name}: load phase {lp:?}");
         }
     }
 }

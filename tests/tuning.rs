@@ -453,7 +453,7 @@ fn tune_and_map_subcommands() {
     assert!(doc["runs"][0]["metrics"]["l2_sigma"].is_number(), "{doc}");
     assert_eq!(doc["runs"][0]["controller_config"]["kind"], "extended");
     // --start-file: from diarc-robust's file, its law (desired
-    // compensation, no integral action) stays and the gains move.
+    // compensation, its integral gain and layers) stays and the gains move.
     let start = dir.join("robust.json");
     let cfg = pneu_ok(&["config", "diarc-robust"]);
     std::fs::write(&start, &cfg.stdout).unwrap();
@@ -476,8 +476,9 @@ fn tune_and_map_subcommands() {
     let tuned: serde_json::Value = serde_json::from_slice(&std::fs::read(&from).unwrap()).unwrap();
     assert_eq!(tuned["kind"], "extended");
     assert_eq!(tuned["config"]["law"]["compensation_velocity"], "desired");
-    assert_eq!(tuned["config"]["k_i"][0], 0.0);
+    assert_eq!(tuned["config"]["k_i"][0], 6.960177495272494);
     assert!(tuned["config"]["breakaway"].is_null());
+    assert!(tuned["config"]["slip_release"].is_object());
     // A PID file cannot start the tuner: the error names the option.
     let pid = dir.join("pid.json");
     std::fs::write(&pid, &pneu_ok(&["config", "pid"]).stdout).unwrap();

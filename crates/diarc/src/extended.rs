@@ -185,6 +185,30 @@
 //! on the nominal rig, but one held-out draw limit-cycles under a second
 //! noise seed).
 //!
+//! ## 8. The fast compensation released at every breakaway (`slip_release`)
+//!
+//! While a piston sticks, dc1_hat integrates the error until the demanded
+//! force passes the static friction; once the piston slides, only the
+//! Coulomb friction is left, which the feed-forward `A_f S_f` already
+//! carries. The excess throws the piston past the reference, it sticks
+//! again and the cycle repeats: a stick-slip limit cycle of 15-30 Hz
+//! after a turn on a slow valve with a dead time (one held-out draw of
+//! docs/family.md, dc1_hat swinging between 0 and its 105 N bound). Per
+//! axis the layer counts the periods the measured speed is below
+//! `stuck_speed`; the first period an axis that was stuck for at least
+//! `stuck_periods` moves at `release_speed` or faster, the part of dc1_hat
+//! that pushes the way it slides (`dc1_hat xdot < 0`: dc1_hat enters the
+//! force as `-dc1_hat`) becomes `release_gain dc1_hat`. Between the two
+//! speeds the count is kept (the axis is breaking away); a non-finite
+//! speed changes nothing. Unlike section 7's release it needs no turn of
+//! the reference: it acts at starts from rest and within a stick-slip
+//! cycle too.
+//!
+//! *Stability.* `0 <= release_gain <= 1` keeps `|dc1_hat| <= dc1M`; each
+//! release is a jump of dc1_hat towards 0 inside the projection's set,
+//! at most once per stick (a stick lasts at least a period), of the same
+//! kind as section 7's; between them the law is unchanged.
+//!
 //! ## Measured on `Rig::paper_like()` (tests; `examples/extended_study.rs`)
 //!
 //! On the current rig (W-method at 1/3 ms sub-steps; tests/extended.rs):
@@ -326,13 +350,13 @@ impl<T: RealField + Copy> ValveGovernor<T> {
     /// The values of `ExtendedConfig::robust()` (docs/family.md): a 0.5 s
     /// average, engaged while above 10 % of the periods at a limit with at
     /// least 3 reversals per second, released below 4 %, the gain lowered
-    /// at 0.5 /s to at most 0.3 of its value and recovering at 0.2 /s.
+    /// at 0.5 /s to at most 0.1 of its value and recovering at 0.2 /s.
     pub fn robust() -> Self {
         Self {
             window: c(0.5),
             engage: c(0.1),
             release: c(0.04),
-            min_scale: c(0.3),
+            min_scale: c(0.1),
             down_rate: c(0.5),
             up_rate: c(0.2),
             min_reversal_rate: c(3.0),
@@ -442,6 +466,60 @@ impl<T: RealField + Copy> Reversal<T> {
     }
 }
 
+/// The slip release of [`Extended`] (module docs, section 8): once an axis
+/// that was stuck for `stuck_periods` breaks away, the part of its fast
+/// compensation that pushes in the direction it now slides is scaled,
+/// `dc1_hat := release_gain dc1_hat`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct SlipRelease<T> {
+    /// |measured velocity| below which an axis counts as stuck, m/s (`> 0`).
+    pub stuck_speed: T,
+    /// Periods an axis must have been stuck for its breakaway to count
+    /// (`>= 1`).
+    pub stuck_periods: u32,
+    /// |measured velocity| at which a stuck axis counts as broken away,
+    /// m/s (`>= stuck_speed`).
+    pub release_speed: T,
+    /// `dc1_hat := release_gain dc1_hat` at that breakaway when dc1_hat
+    /// pushes the way the axis slides (in [0, 1]; 1 keeps it).
+    pub release_gain: T,
+}
+
+impl<T: RealField + Copy> SlipRelease<T> {
+    /// The values of `ExtendedConfig::robust()`: stuck below 2 mm/s (one
+    /// period is enough), broken away at 50 mm/s, the whole of the pushing
+    /// dc1_hat cleared (chosen on development draws; docs/family.md, "The
+    /// fast compensation released at every breakaway").
+    pub fn robust() -> Self {
+        Self {
+            stuck_speed: c(0.002),
+            stuck_periods: 1,
+            release_speed: c(0.05),
+            release_gain: T::zero(),
+        }
+    }
+
+    /// Check every field; the error names the first offending one.
+    pub fn validate(&self) -> Result<(), Error> {
+        check::finite(self.stuck_speed, "slip_release.stuck_speed")?;
+        check::positive(self.stuck_speed, "slip_release.stuck_speed")?;
+        if self.stuck_periods == 0 {
+            return Err(Error::NonPositive("slip_release.stuck_periods"));
+        }
+        check::finite(self.release_speed, "slip_release.release_speed")?;
+        if !(self.release_speed >= self.stuck_speed) {
+            return Err(Error::OutOfRange("slip_release.release_speed"));
+        }
+        check::finite(self.release_gain, "slip_release.release_gain")?;
+        if !(self.release_gain >= T::zero() && self.release_gain <= T::one()) {
+            return Err(Error::OutOfRange("slip_release.release_gain"));
+        }
+        Ok(())
+    }
+}
+
 /// Configuration of [`Extended`] (see the module docs).
 #[derive(Copy, Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -483,6 +561,10 @@ pub struct ExtendedConfig<T: RealField + Copy, const N: usize> {
     /// existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub reversal: Option<Reversal<T>>,
+    /// The fast compensation released at every breakaway (section 8;
+    /// `None`: off, the default of files written before it existed).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub slip_release: Option<SlipRelease<T>>,
 }
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
@@ -502,6 +584,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             move_state: false,
             governor: None,
             reversal: None,
+            slip_release: None,
         }
     }
 
@@ -551,6 +634,9 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             g.validate()?;
         }
         if let Some(v) = &self.reversal {
+            v.validate()?;
+        }
+        if let Some(v) = &self.slip_release {
             v.validate()?;
         }
         Ok(())
@@ -653,6 +739,8 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     /// An axis was reversed at the last turn and has not broken away yet
     /// (section 7).
     reversed_pending: [bool; N],
+    /// Periods each axis has been stuck (section 8).
+    slip_stuck: [u32; N],
 }
 
 impl<T: RealField + Copy, const N: usize> Extended<T, N> {
@@ -681,6 +769,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             gain_scale: SVector::repeat(T::one()),
             heading: T::zero(),
             reversed_pending: [false; N],
+            slip_stuck: [0; N],
         })
     }
 
@@ -922,6 +1011,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         let latched_mover = self.mover.state().awaiting_rearm();
         let use_mover = (self.in_move || latched_mover) && !self.inner.state().awaiting_rearm();
         let reversed = self.reverse_at_turn(m, r, use_mover);
+        self.release_at_slip(m, use_mover);
         let mut fed = *m;
         let out = if use_mover {
             for i in 0..N {
@@ -1034,6 +1124,41 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         }
         reversed
     }
+
+    /// Section 8, before the law runs: count the periods each axis is
+    /// stuck; at the breakaway of an axis stuck long enough, release the
+    /// part of dc1_hat that pushes the way it slides. Not in a latched
+    /// fault (the law does not run then).
+    fn release_at_slip(&mut self, m: &Measurement<T, N>, use_mover: bool) {
+        let Some(v) = self.cfg.slip_release else {
+            return;
+        };
+        let law = if use_mover {
+            &mut self.mover
+        } else {
+            &mut self.inner
+        };
+        if law.state().awaiting_rearm() {
+            return;
+        }
+        for i in 0..N {
+            let speed = m.xdot[i].abs();
+            if speed < v.stuck_speed {
+                self.slip_stuck[i] = self.slip_stuck[i].saturating_add(1);
+            } else if speed >= v.release_speed {
+                // dc1_hat enters the force as -dc1_hat: it pushes the way
+                // the axis slides when dc1_hat xdot < 0.
+                if self.slip_stuck[i] >= v.stuck_periods
+                    && law.state().dc1()[i] * m.xdot[i] < T::zero()
+                {
+                    law.scale_dc1(i, v.release_gain);
+                }
+                self.slip_stuck[i] = 0;
+            }
+            // between the two speeds (or a NaN speed): breaking away, the
+            // count is kept
+        }
+    }
 }
 
 impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N> {
@@ -1056,6 +1181,7 @@ impl<T: RealField + Copy, const N: usize> SyncController<T, N> for Extended<T, N
             self.mover_ran = false;
             self.heading = T::zero();
             self.reversed_pending = [false; N];
+            self.slip_stuck = [0; N];
         }
     }
 }

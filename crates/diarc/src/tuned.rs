@@ -34,7 +34,7 @@
 //! learned again and K_sigma is 1.6e4 N/m (see its documentation).
 
 use crate::config::DiarcConfig;
-use crate::extended::{ExtendedConfig, ValveGovernor};
+use crate::extended::{ExtendedConfig, Reversal, SlipRelease, ValveGovernor};
 use crate::options::{CompensationVelocity, LawOptions};
 use nalgebra::{RealField, SVector};
 use pneu_model::convert as c;
@@ -186,65 +186,66 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// `diarc-robust`: the DIARC law with desired compensation (section 1
-    /// of [`crate::extended`]; no other layer of the extension: no integral
-    /// action, no preloads, one law instance) and gains tuned for the
-    /// family of rigs around the paper-like rig (issue 16's family: valve
-    /// 80-250 Hz, damping 0.5-0.9, measurement delay 0-1 period, supply
-    /// 5-7 bar absolute, payload 0-4 kg per axis, Coulomb and static
-    /// friction 0.5-1.5x, valve gain +-10 %).
+    /// of [`crate::extended`]), integral action on the reference shift
+    /// while the reference moves (`k_i` 7 1/s), the valve governor
+    /// (section 6), dc1_hat reversed at the reference's turns (section 7)
+    /// and released at every breakaway (section 8), with gains tuned for
+    /// the family of rigs around the paper-like rig (issue 16's family:
+    /// valve 80-250 Hz, damping 0.5-0.9, measurement delay 0-1 period,
+    /// supply 5-7 bar absolute, payload 0-4 kg per axis, Coulomb and
+    /// static friction 0.5-1.5x, valve gain +-10 %).
     ///
     /// What makes it work over the family where [`DiarcConfig::robust`]
     /// (the plain law) does not: the Coulomb friction estimate A_f is
     /// learned again and its feed-forward `A_f S_f(xd_d)` follows the
-    /// reference (smooth, no relay at a reversal; A_f bounded by 197 N,
-    /// starting at 80 N), and K_sigma is about 1.6e4 N/m: the
+    /// reference (smooth, no relay at a reversal; A_f bounded by 125 N,
+    /// starting at 80 N), and K_sigma is about 7e3 N/m: the
     /// synchronization term `K_sigma T^T sigma` only acts against the
     /// feedback `K_r r` (a few hundred N s/m times r ~ Lambda e) from
     /// about 1e4 N/m up, so the paper's 45 N/m (and `robust()`'s 60) leave
     /// the axes uncoupled in effect when their friction differs.
     ///
-    /// Found by `pneu tune --extended` (10 gains of `pneu::tune::Param`,
-    /// 150 iterations, on `paper_like()` plus 8 draws of
-    /// `RigFamily::paper()` seed 101, sine-0.25, sine-0.5 and multisine,
-    /// noise seed 1, CVaR 0.3, weights 1, 1, 5, 0.05, 1, 0, 1) from the
-    /// start file `docs/data/robust_start.json` (how that start was made:
-    /// docs/family.md); chosen between tunings on 20 draws each of seeds
-    /// 202 and 404 (noise seed 5); judged on 20 draws of seed 303 (noise
-    /// seed 8) that no tuning or choice saw (`tests/robust.rs`, README).
-    /// Axes 3, 5, ... take axis 1's K_p and eta1, axes 4, 6, ... axis 2's.
-    ///
-    /// The valve governor ([`ValveGovernor::robust`], section 6) lowers an
-    /// axis's pressure-loop robust gain while its valve chatters between
-    /// its limits (more than 10 % of the last half second at a limit, at
-    /// least 3 reversals per second): a slow valve with a dead time
-    /// otherwise keeps a pressure-loop limit cycle going. It was
-    /// chosen after the gains, on 120 development draws (seeds 202, 404,
-    /// 505, 606, 707, 808, noise seed 5; docs/family.md); the tuning above
-    /// gives the gains without it.
+    /// The gains (with `k_i`) were found by `pneu tune --extended` (11
+    /// parameters, 150 iterations, on `paper_like()` plus 8 draws of
+    /// `RigFamily::paper()` seed 101, the five scenarios, noise seed 1,
+    /// CVaR 0.3) from the start file `docs/data/robust_integral_start.json`
+    /// with the governor in the loop (docs/family.md, "Integral action
+    /// with the governor inside the tuning"). The layers of sections 7 and
+    /// 8 and the governor's smallest scale (0.1) were chosen after the
+    /// gains, on 140 development draws (seeds 202, 404, 505, 606, 707,
+    /// 808, 909, noise seeds 5-7) and the nominal rig's noise seeds 11-20;
+    /// judged on the nominal rig's noise seeds 1-10 and on 20 draws of
+    /// seed 323 (noise seeds 8-10) that no tuning or choice saw
+    /// (`tests/robust.rs`, README, docs/family.md "The fast compensation
+    /// released at every breakaway"). Axes 3, 5, ... take axis 1's K_p
+    /// and eta1, axes 4, 6, ... axis 2's.
     pub fn robust() -> Self {
         let v = |x: f64| SVector::<T, N>::repeat(c(x));
         let alt =
             |a: f64, b: f64| SVector::<T, N>::from_fn(|i, _| c(if i % 2 == 0 { a } else { b }));
         let mut inner = DiarcConfig::paper();
-        inner.beta = v(0.24744456737698087);
-        inner.lambda = v(43.60161052448974);
-        inner.k_sigma = v(16303.257849416348);
-        inner.k_p = alt(22.47894507400976, 13.205974931631598);
-        inner.k_q = v(14.52375534831179);
-        inner.eta1 = alt(5.338328805240263, 12.115727981336702);
-        inner.eta2 = v(275.4108633801073);
-        inner.gamma_c1 = v(39578.50871237165);
-        inner.dc1_max = v(104.87406953000337);
-        inner.theta1.theta_max[1] = c(197.28268966601823);
-        inner.theta1.theta_min[2] = c(-1.2364642032574238);
-        inner.theta1.theta_max[2] = c(1.2364642032574238);
+        inner.beta = v(0.2618281368890317);
+        inner.lambda = v(42.305942689546384);
+        inner.k_sigma = v(7298.948816839838);
+        inner.k_p = alt(16.270697987849932, 7.943813125325054);
+        inner.k_q = v(42.95312186406222);
+        inner.eta1 = alt(7.375221400434663, 20.14146071612843);
+        inner.eta2 = v(93.12477944348672);
+        inner.gamma_c1 = v(40094.52958972579);
+        inner.dc1_max = v(52.98262667782416);
+        inner.theta1.theta_max[1] = c(124.59700078822212);
+        inner.theta1.theta_min[2] = c(-0.6584545326562323);
+        inner.theta1.theta_max[2] = c(0.6584545326562323);
         Self {
             inner,
             law: LawOptions {
                 compensation_velocity: CompensationVelocity::Desired,
                 estimation_min_speed: T::zero(),
             },
+            k_i: v(6.960177495272494),
             governor: Some(ValveGovernor::robust()),
+            reversal: Some(Reversal::full()),
+            slip_release: Some(SlipRelease::robust()),
             ..Self::paper()
         }
     }

@@ -1,6 +1,6 @@
 //! The extended controller: configuration checks, equivalence with the
 //! paper-faithful law when every extension is off, robustness.
-use diarc::extended::{Extended, ExtendedConfig, Reversal};
+use diarc::extended::{Extended, ExtendedConfig, Reversal, SlipRelease};
 use diarc::trajectory::{Sine, SmoothSteps};
 use diarc::{Controller, Error, Fault, SyncController, Trajectory};
 use nalgebra::Vector2;
@@ -565,11 +565,20 @@ fn governor_leaves_a_valve_held_open_at_one_limit() {
     assert_eq!(*ctrl.gain_scale(), Vector2::new(1.0, 1.0));
 }
 
+/// `diarc-robust` without its slip release (section 8), so that section
+/// 7's own effect on dc1_hat is all there is.
+fn robust_without_slip() -> ExtendedConfig<f64, 2> {
+    ExtendedConfig {
+        slip_release: None,
+        ..ExtendedConfig::robust()
+    }
+}
+
 #[test]
 fn reversal_validate_names_the_field() {
     let ok = ExtendedConfig::<f64, 2> {
         reversal: Some(Reversal::full()),
-        ..ExtendedConfig::robust()
+        ..robust_without_slip()
     };
     assert!(ok.validate().is_ok());
     assert!(ExtendedConfig::<f64, 2>::robust().validate().is_ok());
@@ -644,13 +653,13 @@ fn reversal_reverses_dc1_where_the_reference_turns() {
             gain,
             ..Reversal::full()
         }),
-        ..ExtendedConfig::robust()
+        ..robust_without_slip()
     };
     let mut rig_a = Rig::<f64, 2>::paper_like();
     let mut rig_b = Rig::<f64, 2>::paper_like();
     let without = ExtendedConfig {
         reversal: None,
-        ..ExtendedConfig::robust()
+        ..robust_without_slip()
     };
     let mut a = Extended::new(with).unwrap();
     let mut b = Extended::new(without).unwrap();
@@ -697,7 +706,7 @@ fn reversal_reverses_dc1_where_the_reference_turns() {
 fn reversal_skips_a_governed_axis_and_ignores_rests() {
     let mut cfg = ExtendedConfig::<f64, 2> {
         reversal: Some(Reversal::full()),
-        ..ExtendedConfig::robust()
+        ..robust_without_slip()
     };
     cfg.inner = cfg.inner.uncoupled();
     let mut ctrl = Extended::new(cfg).unwrap();
@@ -752,7 +761,7 @@ fn reversal_releases_dc1_once_when_the_piston_breaks_away() {
     let v = Reversal::released();
     let cfg = ExtendedConfig::<f64, 2> {
         reversal: Some(v),
-        ..ExtendedConfig::robust()
+        ..robust_without_slip()
     };
     let mut rig = Rig::<f64, 2>::paper_like();
     let mut ctrl = Extended::new(cfg).unwrap();
@@ -789,4 +798,140 @@ fn reversal_releases_dc1_once_when_the_piston_breaks_away() {
         assert_eq!(r.len(), 2, "axis {i}: {r:?}");
         assert!(r.iter().all(|d| *d <= 250), "axis {i}: {r:?}");
     }
+}
+
+#[test]
+fn slip_release_validate_names_the_field() {
+    let ok = ExtendedConfig::<f64, 2>::robust();
+    assert_eq!(ok.slip_release, Some(SlipRelease::robust()));
+    assert!(ok.validate().is_ok());
+    let base = SlipRelease::<f64>::robust();
+    let cases = [
+        (
+            SlipRelease {
+                stuck_speed: 0.0,
+                ..base
+            },
+            Error::NonPositive("slip_release.stuck_speed"),
+        ),
+        (
+            SlipRelease {
+                stuck_speed: f64::NAN,
+                ..base
+            },
+            Error::NonFinite("slip_release.stuck_speed"),
+        ),
+        (
+            SlipRelease {
+                stuck_periods: 0,
+                ..base
+            },
+            Error::NonPositive("slip_release.stuck_periods"),
+        ),
+        (
+            SlipRelease {
+                release_speed: 0.001,
+                ..base
+            },
+            Error::OutOfRange("slip_release.release_speed"),
+        ),
+        (
+            SlipRelease {
+                release_speed: f64::INFINITY,
+                ..base
+            },
+            Error::NonFinite("slip_release.release_speed"),
+        ),
+        (
+            SlipRelease {
+                release_gain: 1.5,
+                ..base
+            },
+            Error::OutOfRange("slip_release.release_gain"),
+        ),
+        (
+            SlipRelease {
+                release_gain: f64::NAN,
+                ..base
+            },
+            Error::NonFinite("slip_release.release_gain"),
+        ),
+    ];
+    for (v, err) in cases {
+        let c = ExtendedConfig {
+            slip_release: Some(v),
+            ..ok
+        };
+        assert_eq!(c.validate(), Err(err));
+        assert_eq!(Extended::new(c).err(), Some(err));
+    }
+}
+
+/// Section 8 on fed measurements (a resting reference, both pistons 0.5
+/// mm past it, so dc1_hat grows): a breakaway after at least
+/// `stuck_periods` stuck periods scales the pushing dc1_hat once, in the
+/// period the speed first reaches `release_speed`; a dc1_hat that opposes
+/// the motion, a speed between the two thresholds, a stick shorter than
+/// `stuck_periods`, the periods after a release and a NaN speed leave it.
+#[test]
+fn slip_release_scales_the_pushing_dc1_once_at_breakaway() {
+    let v = SlipRelease {
+        stuck_speed: 0.002,
+        stuck_periods: 5,
+        release_speed: 0.05,
+        release_gain: 0.25,
+    };
+    let cfg = ExtendedConfig::<f64, 2> {
+        reversal: None,
+        slip_release: Some(v),
+        ..ExtendedConfig::robust()
+    };
+    let mut ctrl = Extended::new(cfg).unwrap();
+    let r = diarc::Reference::hold(0.0);
+    let at = |v0: f64, v1: f64| Measurement {
+        x: Vector2::new(5e-4, 5e-4),
+        xdot: Vector2::new(v0, v1),
+        pa: Vector2::new(4e5, 4e5),
+        pb: Vector2::new(4e5, 4e5),
+        p_supply: 7e5,
+    };
+    // One period: the dc1_hat before it and the one its law used.
+    let period = |ctrl: &mut Extended<f64, 2>, v0: f64, v1: f64| {
+        let before = *ctrl.inner().state().dc1();
+        let out = ctrl.update(&at(v0, v1), &r);
+        assert!(out.u.iter().all(|u| u.is_finite()));
+        (before, out.inner.diagnostics.dc1)
+    };
+    for _ in 0..50 {
+        period(&mut ctrl, 0.0, 0.0);
+    }
+    let (before, used) = period(&mut ctrl, 0.0, 0.0);
+    assert!(before[0] > 0.0 && before[1] > 0.0, "{before:?}");
+    assert_eq!(used, before);
+    // Breaking away (between the two speeds): kept.
+    let (before, used) = period(&mut ctrl, -0.03, 0.03);
+    assert_eq!(used, before);
+    // Broken away: axis 0 slides the way -dc1_hat pushes (released), axis
+    // 1 the other way (kept).
+    let (before, used) = period(&mut ctrl, -0.06, 0.06);
+    assert_eq!(used[0], 0.25 * before[0]);
+    assert_eq!(used[1], before[1]);
+    // Still sliding: no second release.
+    let (before, used) = period(&mut ctrl, -0.06, 0.06);
+    assert_eq!(used, before);
+    // A stick of 3 periods (< 5) and a breakaway: kept.
+    for _ in 0..3 {
+        period(&mut ctrl, 0.0, 0.0);
+    }
+    let (before, used) = period(&mut ctrl, -0.06, 0.0);
+    assert_eq!(used, before);
+    // A stick of 5 periods, a NaN speed (nothing changes) and a breakaway:
+    // released.
+    for _ in 0..5 {
+        period(&mut ctrl, 0.0, 0.0);
+    }
+    let (before, used) = period(&mut ctrl, f64::NAN, 0.0);
+    assert_eq!(used[0], before[0]);
+    let (before, used) = period(&mut ctrl, -0.06, 0.0);
+    assert_eq!(used[0], 0.25 * before[0]);
 }

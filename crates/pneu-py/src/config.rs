@@ -192,6 +192,18 @@ fn reversal_mut(c: &mut ExtCfg) -> &mut diarc::extended::Reversal<f64> {
         .get_or_insert_with(diarc::extended::Reversal::released)
 }
 
+/// The slip release of an `ExtendedConfig` (its defaults when off).
+fn slip_release(c: &ExtCfg) -> diarc::extended::SlipRelease<f64> {
+    c.slip_release
+        .unwrap_or_else(diarc::extended::SlipRelease::robust)
+}
+
+/// The slip release to write (switched on by the write).
+fn slip_release_mut(c: &mut ExtCfg) -> &mut diarc::extended::SlipRelease<f64> {
+    c.slip_release
+        .get_or_insert_with(diarc::extended::SlipRelease::robust)
+}
+
 macro_rules! governor_scalar {
     ($name:literal, $doc:literal, $f:ident) => {
         Field {
@@ -345,6 +357,47 @@ impl Config for ExtCfg {
                     |c| reversal(c).skip_while_governed,
                     |c, v| reversal_mut(c).skip_while_governed = v,
                 ),
+            },
+            Field {
+                name: "slip_release.enabled",
+                doc: "slip release on: at the breakaway of a stuck axis, the dc1_hat that pushes the way it slides := release_gain dc1_hat (setting any other slip_release field switches it on)",
+                kind: Kind::Flag(
+                    |c| c.slip_release.is_some(),
+                    |c, v| {
+                        if v {
+                            slip_release_mut(c);
+                        } else {
+                            c.slip_release = None;
+                        }
+                    },
+                ),
+            },
+            Field {
+                name: "slip_release.stuck_speed",
+                doc: "|measured velocity| below which an axis counts as stuck, m/s (> 0)",
+                kind: Kind::Scalar(|c| slip_release(c).stuck_speed, |c, v| slip_release_mut(c).stuck_speed = v),
+            },
+            Field {
+                name: "slip_release.stuck_periods",
+                doc: "periods an axis must have been stuck for its breakaway to count (a whole number >= 1)",
+                kind: Kind::Scalar(
+                    |c| f64::from(slip_release(c).stuck_periods),
+                    |c, v| {
+                        // not a whole number in range: 0, which validation refuses by name
+                        let whole = v.is_finite() && v.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&v);
+                        slip_release_mut(c).stuck_periods = if whole { v as u32 } else { 0 };
+                    },
+                ),
+            },
+            Field {
+                name: "slip_release.release_speed",
+                doc: "|measured velocity| at which a stuck axis counts as broken away, m/s (>= stuck_speed)",
+                kind: Kind::Scalar(|c| slip_release(c).release_speed, |c, v| slip_release_mut(c).release_speed = v),
+            },
+            Field {
+                name: "slip_release.release_gain",
+                doc: "dc1_hat := release_gain dc1_hat at that breakaway when it pushes the way the axis slides (in [0, 1]; 1 keeps it)",
+                kind: Kind::Scalar(|c| slip_release(c).release_gain, |c, v| slip_release_mut(c).release_gain = v),
             },
         ]
     }

@@ -50,10 +50,12 @@ def cli_small() -> Dict[str, Any]:
 
 
 def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None:
-    # By default the gains of diarc-robust's law (desired compensation).
+    # By default the gains of diarc-robust's law (desired compensation)
+    # and its layers; its integral gain is not among the tuned parameters.
     assert isinstance(small.config, pneu.ExtendedConfig)
     assert small.config.compensation_velocity == "desired"
-    assert small.config.k_i.tolist() == [0.0, 0.0]
+    assert small.config.k_i.tolist() == pneu.ExtendedConfig.robust().k_i.tolist()
+    assert small.config.reversal.enabled and small.config.slip_release.enabled
     # diarc-robust's valve governor, attached after the tuning.
     assert small.config.governor.enabled
     assert small.config.governor.min_reversal_rate == 3.0

@@ -249,7 +249,7 @@ def test_extended_config_fields_validation_and_runs():
 def test_extended_config_governor_section() -> None:
     robust = pneu.ExtendedConfig.robust()
     assert robust.governor.enabled
-    assert robust.governor.min_scale == 0.3 and robust.governor.min_reversal_rate == 3.0
+    assert robust.governor.min_scale == 0.1 and robust.governor.min_reversal_rate == 3.0
     # to_dict() has the extension's fields; the inner law is passed apart.
     # Sections that are off (breakaway here) stay off.
     assert pneu.ExtendedConfig(robust.inner, **robust.to_dict()) == robust
@@ -266,8 +266,12 @@ def test_extended_config_governor_section() -> None:
 
 
 def test_extended_config_reversal_section() -> None:
-    robust = pneu.ExtendedConfig.robust()
-    assert not robust.reversal.enabled  # off in diarc-robust
+    # diarc-robust reverses the whole of dc1_hat at any speed, no release.
+    full = pneu.ExtendedConfig.robust()
+    assert full.reversal.enabled and full.reversal.gain == 1.0
+    assert full.reversal.release_gain == 1.0 and full.reversal.skip_while_governed
+    robust = full.replace(reversal={"enabled": False})
+    assert not robust.reversal.enabled
     on = robust.replace(**{"reversal.gain": 0.5})
     # Switched on with Reversal::released()'s other values.
     assert on.reversal.enabled and on.reversal.gain == 0.5
@@ -285,4 +289,30 @@ def test_extended_config_reversal_section() -> None:
     # The layer acts where the reference turns: sine-0.25 turns at t = 3 s.
     a = pneu.simulate("sine-0.25", controller=robust, duration=3.5, settle=0.5)
     b = pneu.simulate("sine-0.25", controller=on, duration=3.5, settle=0.5)
+    assert not np.array_equal(a.u, b.u)
+
+
+def test_extended_config_slip_release_section() -> None:
+    robust = pneu.ExtendedConfig.robust()
+    # diarc-robust clears the pushing dc1_hat at every breakaway.
+    s = robust.slip_release
+    assert s.enabled and s.stuck_speed == 0.002 and s.stuck_periods == 1
+    assert s.release_speed == 0.05 and s.release_gain == 0.0
+    assert pneu.ExtendedConfig(robust.inner, **robust.to_dict()) == robust
+    off = robust.replace(slip_release={"enabled": False})
+    assert not off.slip_release.enabled
+    assert pneu.ExtendedConfig(off.inner, **off.to_dict()) == off
+    # Writing a field switches it on with the other values of robust().
+    on = off.replace(**{"slip_release.release_gain": 0.5})
+    assert on.slip_release.enabled and on.slip_release.release_gain == 0.5
+    assert on.slip_release.release_speed == 0.05
+    with pytest.raises(ValueError, match="slip_release.release_gain"):
+        robust.replace(**{"slip_release.release_gain": 1.5})
+    with pytest.raises(ValueError, match="slip_release.stuck_periods"):
+        robust.replace(**{"slip_release.stuck_periods": 0.5})
+    with pytest.raises(ValueError, match="slip_release.release_speed"):
+        robust.replace(**{"slip_release.release_speed": 0.001})
+    # It acts where a piston breaks away: the first move of sine-0.25.
+    a = pneu.simulate("sine-0.25", controller=off, duration=1.0, settle=0.5)
+    b = pneu.simulate("sine-0.25", controller=robust, duration=1.0, settle=0.5)
     assert not np.array_equal(a.u, b.u)

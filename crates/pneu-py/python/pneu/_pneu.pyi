@@ -311,6 +311,13 @@ class _ReversalSection(ConfigSection):
     release_speed: float
     release_gain: float
 
+class _SlipReleaseSection(ConfigSection):
+    enabled: bool
+    stuck_speed: float
+    stuck_periods: float
+    release_speed: float
+    release_gain: float
+
 @final
 class ExtendedConfig(_Config):
     """The extended controller (diarc::extended): the inner law plus
@@ -342,6 +349,7 @@ class ExtendedConfig(_Config):
     governor: _GovernorSection
     #: dc1_hat reversed where the reference turns (diarc::extended section 7).
     reversal: _ReversalSection
+    slip_release: _SlipReleaseSection
     def __new__(cls, inner: Optional[DiarcConfig] = None, **fields: Any) -> Self: ...
     @staticmethod
     def paper() -> ExtendedConfig: ...
