@@ -147,12 +147,13 @@ fn commissioning_a_slow_valve_with_delay() {
     }
     // Against diarc-robust (tuned for a family that reaches down to 80 Hz,
     // but not on both axes with a delay): it limit-cycles here (measured
-    // 51-53 % at a limit, 13-16 s of limit cycle, with its valve governor;
+    // 22-24 % at a limit, 11-13 s of limit cycle, with its valve governor;
     // both valves at 80 Hz with a delay is the corner of the family where
     // the governor does not stop the cycle); commissioned from it,
-    // the gains keep the valve calm (0.6-1.4 % at a limit) with L2[sigma]
-    // 0.36 / 0.49 / 0.50 mm, within the paper's figures 0.48 / 0.49 / 0.52
-    // (with the plain law's robust() as the start: 0.96 / 1.04 / 0.99 mm).
+    // the gains keep the valve calm (0.3-0.7 % at a limit) with L2[sigma]
+    // 0.38 / 0.30 / 0.39 mm, within the paper's figures 0.48 / 0.49 / 0.52
+    // (from the previous diarc-robust: 0.36 / 0.49 / 0.50 mm; from the
+    // plain law's robust(): 0.96 / 1.04 / 0.99 mm).
     let figures = [0.48, 0.49, 0.52];
     for (((name, s_c, lim_c, cyc_c), (_, s_r, lim_r, cyc_r)), fig) in
         commissioned.iter().zip(&robust).zip(figures)
@@ -241,7 +242,7 @@ fn the_verification_on_the_rig_falls_back_to_the_start() {
     assert!(r.render().contains("the start's gains are written"));
 }
 
-/// Two held-out draws of the family `diarc-robust` is judged on (seed 303,
+/// Two held-out draws of the family the commissioning is judged on (seed 303,
 /// noise seed 8; docs/family.md), commissioned through their interface
 /// (identification noise seed 3): on draw 16 (valves 80 / 179 Hz, a period
 /// of delay) the tuned gains score better on the identified family than
@@ -250,7 +251,7 @@ fn the_verification_on_the_rig_falls_back_to_the_start() {
 /// tuned gains are better on the rig and kept. Either way the result is at
 /// least as good as `diarc-robust` in L2[sigma] and at-limit on every sine
 /// (within 10 % + 0.01 mm and one point; the at-limit's own spread over
-/// noise seeds is smaller, at most 0.7 points: see the last test).
+/// noise seeds reaches 2 points: see the last test).
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -312,15 +313,17 @@ fn commissioned_is_at_least_as_good_as_diarc_robust_on_held_out_draws() {
 /// seeds (8, the held-out seed of `tests/robust.rs`, and 9, 10) beside
 /// `diarc-robust` (docs/family.md, "The same draws under other noise
 /// seeds"). Per run: no limit cycle, the valve at a limit < 15 %. Per seed:
-/// the paper's L2 figures met on at least 17 draws (measured 17, 18, 18).
+/// the paper's L2 figures met on at least 18 draws (measured 19, 19, 19;
+/// with the previous `diarc-robust` as the start 17, 18, 18).
 /// Per draw and sine, "at least as good within seed noise": the median
 /// over the seeds of the commissioned L2[sigma] at most 1.1x
 /// `diarc-robust`'s median + 0.01 mm, and of its at-limit at most
 /// `diarc-robust`'s median + its spread over the seeds (max - min, at
-/// least 1 point). Measured: that spread is at most 0.7 points, so the
-/// 1-point floor applies; the largest excesses are draw 18's multisine
-/// (L2[sigma] 0.250 against 0.229 mm, 4.7 against 4.0 %) and draw 1's
-/// sine-0.25 (2.9 against 2.0 %, with 15 % less L2[sigma]).
+/// least 1 point). Measured: the largest excesses are draw 15's multisine
+/// (at a limit 2.4 against 2.0 %, with 43 % less L2[sigma]), draw 1's
+/// sine-0.25 (L2[sigma] 0.115 against 0.105 mm, 2.1 against 1.8 %) and
+/// draw 14's multisine (0.050 against 0.042 mm, with less time at a
+/// limit).
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -393,7 +396,7 @@ fn commissioned_on_all_twenty_held_out_draws_over_three_noise_seeds() {
             meets += usize::from(ok);
         }
         println!("seed {seed}: commissioned meets the paper's L2 figures on {meets}/20");
-        assert!(meets >= 17, "seed {seed}: {meets}/20");
+        assert!(meets >= 18, "seed {seed}: {meets}/20");
     }
     let median = |mut v: [f64; 3]| {
         v.sort_by(f64::total_cmp);

@@ -178,12 +178,11 @@
 //! sine apart), of the same kind as the bounded resets of sections 4 and 5;
 //! between them the law is unchanged.
 //!
-//! What it buys, and why `diarc-robust` does not have it yet:
-//! docs/family.md, "The fast compensation reversed at the turns" and "The
-//! reversal layer with a release at breakaway" ([`Reversal::released`]:
-//! with `diarc-robust`'s gains every paper figure on the three sines is met
-//! on the nominal rig, but one held-out draw limit-cycles under a second
-//! noise seed).
+//! What it buys: docs/family.md, "The fast compensation reversed at the
+//! turns" and "The reversal layer with a release at breakaway"
+//! ([`Reversal::released`], judged with the previous `diarc-robust`'s
+//! gains and not shipped). `diarc-robust` has [`Reversal::full`] with
+//! section 8's slip release in place of this release.
 //!
 //! ## 8. The fast compensation released at every breakaway (`slip_release`)
 //!
@@ -419,7 +418,9 @@ pub struct Reversal<T> {
 
 impl<T: RealField + Copy> Reversal<T> {
     /// The whole of dc1_hat reversed on every axis (gain 1, any speed),
-    /// skipped on a governed axis, kept at breakaway.
+    /// skipped on a governed axis, kept at breakaway: the layer of
+    /// `ExtendedConfig::robust()`, whose slip release (section 8) does the
+    /// release.
     pub fn full() -> Self {
         let never = T::max_value().unwrap_or_else(T::one);
         Self {
@@ -433,9 +434,9 @@ impl<T: RealField + Copy> Reversal<T> {
 
     /// [`full`] with 70 % of dc1_hat released at breakaway, once the piston
     /// moves at 20 mm/s in the new direction (twice the Stribeck speed of
-    /// the paper-like rig): the layer of the candidate judged with
-    /// `diarc-robust`'s gains in docs/family.md ("The reversal layer with
-    /// a release at breakaway").
+    /// the paper-like rig): the layer of the candidate judged with the
+    /// previous `diarc-robust`'s gains in docs/family.md ("The reversal
+    /// layer with a release at breakaway").
     ///
     /// [`full`]: Reversal::full
     pub fn released() -> Self {

@@ -312,7 +312,9 @@ def test_extended_config_slip_release_section() -> None:
         robust.replace(**{"slip_release.stuck_periods": 0.5})
     with pytest.raises(ValueError, match="slip_release.release_speed"):
         robust.replace(**{"slip_release.release_speed": 0.001})
-    # It acts where a piston breaks away: the first move of sine-0.25.
-    a = pneu.simulate("sine-0.25", controller=off, duration=1.0, settle=0.5)
-    b = pneu.simulate("sine-0.25", controller=robust, duration=1.0, settle=0.5)
+    # It acts where a piston breaks away: after sine-0.25's first turn
+    # (t = 1 s; the commands differ from t = 1.08 s on).
+    a = pneu.simulate("sine-0.25", controller=off, duration=2.0, settle=0.5)
+    b = pneu.simulate("sine-0.25", controller=robust, duration=2.0, settle=0.5)
+    assert np.array_equal(a.u[:1000], b.u[:1000])
     assert not np.array_equal(a.u, b.u)
