@@ -5,9 +5,10 @@
 //! [`Extended`] wraps a [`Controller`] built with two options of the inner
 //! law ([`ExtendedConfig::law`], a [`LawOptions`]; sections 1, 2), adds
 //! integral action around it (3), breakaway preloads (4), a second instance
-//! of the law for moves from rest (5), a valve governor (6) and a reversal
-//! of the fast compensation where the reference turns (7). Nothing
-//! changes the rig, the scenarios or the gains of docs/model.md §7.
+//! of the law for moves from rest (5), a valve governor (6), a reversal
+//! of the fast compensation where the reference turns (7) and its release
+//! at every breakaway (8). Nothing changes the rig, the scenarios or the
+//! gains of docs/model.md §7.
 //!
 //! ## Cause found
 //!
