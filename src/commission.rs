@@ -199,11 +199,12 @@ impl Default for CommissionOptions {
     /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
     /// 1, 0, 1 (limit cycle); the verification on the rig of
     /// [`VerifyOptions::default`]; the gains of `diarc-robust`
-    /// (`ExtendedConfig::robust()`, the law with desired compensation) from
-    /// its own gains, without its valve governor (the commissioning was
-    /// measured without it; with it, the 30-iteration commissioning of
-    /// `tests/commission.rs` limit-cycles on the 80 Hz + delay rig;
-    /// docs/family.md has what it gives over the family).
+    /// (`ExtendedConfig::robust()`, the law with desired compensation and
+    /// its layers, whose integral gain is not tuned) from its own gains,
+    /// without its valve governor (the commissioning was measured without
+    /// it; with it, the 30-iteration commissioning of `tests/commission.rs`
+    /// limit-cycled on the 80 Hz + delay rig, measured with the previous
+    /// `diarc-robust`; docs/family.md has what it gives over the family).
     fn default() -> Self {
         Self {
             identify: IdentifyOptions::default(),
