@@ -38,7 +38,9 @@ CALLS = {
                    'pneu.tune(rig="harsh", scenarios=["sine-0.25"], iterations=1, params=["k_r"])'),
     "tune": ("pneu.tune(iterations=40)",
              'pneu.tune(rig="harsh", scenarios=["sine-0.25"], iterations=1, params=["k_r"])'),
-    "robustness_map": ("pneu.robustness_map()",
+    # A 20 x 4 grid: the default one (about 1 s on a fast 2-core machine)
+    # can finish before the signal is sent.
+    "robustness_map": ("pneu.robustness_map([60.0 + 10.0 * i for i in range(20)], [0.5, 1.0, 1.5, 2.0])",
                        'pneu.robustness_map([150.0], [1.0], ["tuned"])'),
 }
 
@@ -53,7 +55,7 @@ def test_sigint_raises_keyboard_interrupt_quickly(name):
     )
     try:
         assert child.stdout.readline().strip() == "ready"
-        time.sleep(1.0)   # the long call is running (tune takes ~25 s, the map ~3 s)
+        time.sleep(1.0)   # the long call is running (tune takes ~25 s, the map 3.5-7 s)
         sent = time.monotonic()
         child.send_signal(signal.SIGINT)
         out, err = child.communicate(timeout=60)
