@@ -136,6 +136,22 @@ fn robust_gains_over_held_out_family_draws() {
     assert!(tuned_meets <= 3 && tuned_cycles >= 10);
 }
 
+/// `diarc-robust` on 20 draws of `family_seed` under `noise`: no diverged
+/// run, no limit cycle, no draw >= 15 % at a limit; the draws meeting the
+/// L2 figures.
+fn clean_family_meets(family_seed: u64, noise: u64) -> usize {
+    let (meets, cycling, busy, diverged) = family_run(
+        ControllerKind::DiarcRobust.into(),
+        "diarc-robust",
+        family_seed,
+        noise,
+    );
+    assert_eq!(diverged, 0);
+    assert_eq!(busy, 0, "noise seed {noise}");
+    assert!(cycling.is_empty(), "noise seed {noise}: {cycling:?}");
+    meets
+}
+
 /// A second held-out family seed, 313 (noise seeds 8, 9, 10), first run
 /// to judge the previous `diarc-robust`: that one met the L2 figures on 15
 /// of 20 draws under each seed, but draw 7 (118 / 154 Hz valves, a period
@@ -150,16 +166,8 @@ fn robust_gains_over_held_out_family_draws() {
 )]
 fn robust_gains_on_a_second_held_out_family_seed() {
     for noise in [8, 9, 10] {
-        let (meets, cycling, busy, diverged) = family_run(
-            ControllerKind::DiarcRobust.into(),
-            "diarc-robust",
-            313,
-            noise,
-        );
-        assert_eq!(diverged, 0);
-        assert_eq!(busy, 0, "noise seed {noise}");
+        let meets = clean_family_meets(313, noise);
         assert!(meets >= 18, "noise seed {noise}: {meets}/20");
-        assert!(cycling.is_empty(), "noise seed {noise}: {cycling:?}");
         let (old_meets, old_cycling, _, _) = family_run(previous(), "previous", 313, noise);
         assert_eq!(old_cycling, [7], "noise seed {noise}");
         assert!(meets >= old_meets + 3, "noise seed {noise}");
@@ -178,15 +186,7 @@ fn robust_gains_on_a_second_held_out_family_seed() {
 )]
 fn robust_gains_on_a_third_held_out_family_seed() {
     for noise in [8, 9, 10] {
-        let (meets, cycling, busy, diverged) = family_run(
-            ControllerKind::DiarcRobust.into(),
-            "diarc-robust",
-            323,
-            noise,
-        );
-        assert_eq!(diverged, 0);
-        assert_eq!(busy, 0, "noise seed {noise}");
-        assert!(cycling.is_empty(), "noise seed {noise}: {cycling:?}");
+        let meets = clean_family_meets(323, noise);
         assert!(meets >= 17, "noise seed {noise}: {meets}/20");
         let (old_meets, _, _, _) = family_run(previous(), "previous", 323, noise);
         assert!(meets >= old_meets, "noise seed {noise}");

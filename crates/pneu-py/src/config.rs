@@ -214,6 +214,16 @@ macro_rules! governor_scalar {
     };
 }
 
+macro_rules! slip_release_scalar {
+    ($name:literal, $doc:literal, $f:ident) => {
+        Field {
+            name: $name,
+            doc: $doc,
+            kind: Kind::Scalar(|c| slip_release(c).$f, |c, v| slip_release_mut(c).$f = v),
+        }
+    };
+}
+
 macro_rules! breakaway_scalar {
     ($name:literal, $doc:literal, $f:ident) => {
         Field {
@@ -372,11 +382,7 @@ impl Config for ExtCfg {
                     },
                 ),
             },
-            Field {
-                name: "slip_release.stuck_speed",
-                doc: "|measured velocity| below which an axis counts as stuck, m/s (> 0)",
-                kind: Kind::Scalar(|c| slip_release(c).stuck_speed, |c, v| slip_release_mut(c).stuck_speed = v),
-            },
+            slip_release_scalar!("slip_release.stuck_speed", "|measured velocity| below which an axis counts as stuck, m/s (> 0)", stuck_speed),
             Field {
                 name: "slip_release.stuck_periods",
                 doc: "periods an axis must have been stuck for its breakaway to count (a whole number >= 1)",
@@ -389,16 +395,8 @@ impl Config for ExtCfg {
                     },
                 ),
             },
-            Field {
-                name: "slip_release.release_speed",
-                doc: "|measured velocity| at which a stuck axis counts as broken away, m/s (>= stuck_speed)",
-                kind: Kind::Scalar(|c| slip_release(c).release_speed, |c, v| slip_release_mut(c).release_speed = v),
-            },
-            Field {
-                name: "slip_release.release_gain",
-                doc: "dc1_hat := release_gain dc1_hat at that breakaway when it pushes the way the axis slides (in [0, 1]; 1 keeps it)",
-                kind: Kind::Scalar(|c| slip_release(c).release_gain, |c, v| slip_release_mut(c).release_gain = v),
-            },
+            slip_release_scalar!("slip_release.release_speed", "|measured velocity| at which a stuck axis counts as broken away, m/s (>= stuck_speed)", release_speed),
+            slip_release_scalar!("slip_release.release_gain", "dc1_hat := release_gain dc1_hat at that breakaway when it pushes the way the axis slides (in [0, 1]; 1 keeps it)", release_gain),
         ]
     }
 
