@@ -1,8 +1,10 @@
 //! A whole 20 s scenario: sine-0.25 on the paper-like rig through
 //! `pneu::runner::run` (20 000 periods of measure + controller + rig step,
 //! every signal recorded, the metrics computed at the end), with DIARC and
-//! with the PID baseline; and the same closed loop bare (no recording, no
-//! metrics), to separate the runner's overhead from the physics and the law.
+//! with the PID baseline; the same run with the metrics only
+//! (`RunOptions::record` false: what the tuner, the maps and the family
+//! studies run); and the same closed loop bare (no recording, no metrics),
+//! to separate the runner's overhead from the physics and the law.
 //!
 //! `cargo bench --bench scenario`
 
@@ -59,6 +61,13 @@ fn scenario(c: &mut Criterion) {
             b.iter(|| run(black_box(&opts)))
         });
     }
+    let opts = RunOptions {
+        record: false,
+        ..options(ControllerKind::Diarc)
+    };
+    g.bench_function("sine-0.25/paper-like/diarc/metrics-only", |b| {
+        b.iter(|| run(black_box(&opts)))
+    });
     let opts = options(ControllerKind::Diarc);
     g.bench_function("sine-0.25/paper-like/diarc/bare-loop", |b| {
         b.iter(|| bare_loop(black_box(&opts)))

@@ -40,8 +40,16 @@ fn run_extended(
     let n = (sc.duration / ts).round() as usize;
     let mut reference =
         |_k: usize, t: f64| -> Result<_, std::convert::Infallible> { Ok(sc.reference.at(t)) };
-    let Ok((_, _, m)) =
-        run_loop::<_, 2, _>(&mut reference, sc, ctrl, rig, n, ts, pneu::metrics::SETTLE);
+    let Ok((_, _, m)) = run_loop::<_, 2, _>(
+        &mut reference,
+        sc,
+        ctrl,
+        rig,
+        n,
+        ts,
+        pneu::metrics::SETTLE,
+        false,
+    );
     m
 }
 

@@ -809,6 +809,8 @@ fn run(cli: SuiteArgs) -> Result<ExitCode, String> {
                 guard: cli.guard,
                 ts: cli.ts,
                 seed: cli.seed,
+                // The time series only when they are written out.
+                record: cli.csv.is_some(),
                 ..RunOptions::new(s.clone(), c.clone())
             });
         }

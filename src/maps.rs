@@ -304,6 +304,7 @@ pub fn robustness_map_with(o: &MapOptions, hooks: &Hooks) -> Result<MapResult, S
                     ts: o.ts,
                     seed: o.seed,
                     settle: o.settle,
+                    record: false,
                 });
                 keys.push((config, f, s));
             }

@@ -204,6 +204,11 @@ pub struct RunOptions {
     pub settle: f64,
     /// The sensor-fault guard around the controller.
     pub guard: GuardSetting,
+    /// Keep every signal in [`RunResult::record`] (true), or only the
+    /// metrics (false: the record stays empty; the tuner, the maps and the
+    /// family studies, which read only metrics, run this way). The metrics
+    /// are the same bits either way.
+    pub record: bool,
 }
 
 impl RunOptions {
@@ -220,6 +225,7 @@ impl RunOptions {
             seed: 1,
             settle,
             guard: GuardSetting::Off,
+            record: true,
         }
     }
 
@@ -316,8 +322,26 @@ fn run_n<const N: usize>(opts: &RunOptions) -> Result<RunResult, String> {
     let traj = &sc.reference;
     let mut reference = |_k: usize, t: f64| Ok::<_, std::convert::Infallible>(traj.at(t));
     let Ok((outcome, record, metrics)) = match opts.guard.wrap(ctrl, opts.ts)? {
-        Ok(guarded) => run_loop(&mut reference, sc, guarded, rig, n, opts.ts, opts.settle),
-        Err(plain) => run_loop(&mut reference, sc, plain, rig, n, opts.ts, opts.settle),
+        Ok(guarded) => run_loop(
+            &mut reference,
+            sc,
+            guarded,
+            rig,
+            n,
+            opts.ts,
+            opts.settle,
+            opts.record,
+        ),
+        Err(plain) => run_loop(
+            &mut reference,
+            sc,
+            plain,
+            rig,
+            n,
+            opts.ts,
+            opts.settle,
+            opts.record,
+        ),
     };
     Ok(RunResult {
         options: opts.clone(),
@@ -331,8 +355,9 @@ fn run_n<const N: usize>(opts: &RunOptions) -> Result<RunResult, String> {
 /// function that may fail with `E`), controller and rig: `n` periods of
 /// `ts` with the scenario's loads, truth changes, measurement delay and
 /// sensor faults (its reference is not used: `reference` is). Records every
-/// signal and computes the metrics over t >= `settle` (None if the run
-/// diverged).
+/// signal if `record` (else the returned record is empty) and computes the
+/// metrics over t >= `settle` (None if the run diverged).
+#[allow(clippy::too_many_arguments)]
 pub fn run_loop<E, const N: usize, C>(
     reference: &mut dyn FnMut(usize, f64) -> Result<Reference<f64>, E>,
     scenario: &Scenario,
@@ -341,6 +366,7 @@ pub fn run_loop<E, const N: usize, C>(
     n: usize,
     ts: f64,
     settle: f64,
+    record: bool,
 ) -> Result<(Outcome, Record, Option<Metrics>), E>
 where
     C: diarc::SyncController<f64, N> + Diagnosed<N>,
@@ -363,7 +389,7 @@ where
         delay: scenario.delay,
         faults: &scenario.faults,
     };
-    let mut observers = (Record::with_capacity(N, n), core);
+    let mut observers = (record.then(|| Record::with_capacity(N, n)), core);
     let outcome = engine::run(
         &plan,
         reference,
@@ -373,6 +399,7 @@ where
         &mut NoProbe,
     )?;
     let (record, mut core) = observers;
+    let record = record.unwrap_or_default();
     let outcome = Outcome::of_engine(outcome);
     let metrics = outcome.completed().then(|| {
         let mut m = metrics::from_summary(&core.summary(), settle);

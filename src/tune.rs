@@ -786,6 +786,7 @@ impl TuneRun {
             ts: self.ts,
             seed: self.seed,
             settle: self.settle,
+            record: false,
         }
     }
 

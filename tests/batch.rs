@@ -49,3 +49,39 @@ fn a_parallel_batch_equals_the_serial_runs_bit_for_bit() {
         assert_eq!(format!("{:?}", b.metrics), format!("{:?}", s.metrics));
     }
 }
+
+#[test]
+fn a_run_without_its_record_has_the_same_outcome_and_metrics_bit_for_bit() {
+    for (i, sc) in Scenario::all().into_iter().enumerate() {
+        for k in ControllerKind::suite() {
+            let mut sc = sc.clone();
+            sc.duration = 3.0;
+            sc.settle = 1.0;
+            let full = RunOptions {
+                seed: i as u64 + 3,
+                guard: if i % 2 == 0 {
+                    GuardSetting::Off
+                } else {
+                    GuardSetting::On
+                },
+                ..RunOptions::new(sc, *k)
+            };
+            let bare = RunOptions {
+                record: false,
+                ..full.clone()
+            };
+            let (a, b) = (run(&full), run(&bare));
+            assert_eq!(a.record.len(), 3000, "{}", full.scenario.name);
+            assert!(b.record.is_empty(), "{}", full.scenario.name);
+            assert_eq!(a.outcome, b.outcome);
+            assert!(a.metrics.is_some() || !a.outcome.completed());
+            assert_eq!(
+                format!("{:?}", a.metrics),
+                format!("{:?}", b.metrics),
+                "{} {}",
+                full.scenario.name,
+                full.controller.label()
+            );
+        }
+    }
+}

@@ -840,6 +840,7 @@ impl Prepared {
             seed: self.seed,
             settle: self.settle,
             guard: self.guard,
+            record: true,
         })
     }
 }
@@ -1023,6 +1024,7 @@ pub fn simulate(
             seed,
             settle,
             guard,
+            record: true,
         };
         let r = py.detach(|| runner::run(&opts));
         if let Outcome::Diverged { reason, .. } = &r.outcome {
@@ -1060,6 +1062,7 @@ pub fn simulate(
                     n,
                     ts,
                     settle,
+                    true,
                 )
             })
             .unwrap_or_else(|e| match e {})
@@ -1088,6 +1091,7 @@ pub fn simulate(
                 n,
                 ts,
                 settle,
+                true,
             )
         })?,
     };

@@ -130,6 +130,26 @@ where
     }
 }
 
+/// An observer that may be absent (None observes nothing): a run that
+/// keeps its time series only when asked.
+impl<T, const N: usize, C, O> Observer<T, N, C> for Option<O>
+where
+    T: RealField + Copy,
+    C: ?Sized,
+    O: Observer<T, N, C>,
+{
+    fn observe(&mut self, p: &Period<'_, T, N>, ctrl: &C) {
+        if let Some(o) = self {
+            o.observe(p, ctrl);
+        }
+    }
+    fn finish(&mut self, air: T) {
+        if let Some(o) = self {
+            o.finish(air);
+        }
+    }
+}
+
 /// The metrics core as an observer.
 impl<T: RealField + Copy, const N: usize, C: ?Sized> Observer<T, N, C>
     for crate::metrics::MetricsCore<'_, T, N>
