@@ -22,14 +22,18 @@
 //!    instead;
 //! 4. with an extended law, [`CommissionOptions::governor`] attached: the
 //!    tuned gains and the start's, both with it, judged on the same rigs;
-//!    the better is written ([`Governed`]);
+//!    the tuned gains are written if their objective is no higher and, on
+//!    every scenario, they synchronise no worse and keep the valve at a
+//!    limit no longer (the means over the rigs and seeds, within the
+//!    verification's tolerances), else the start's ([`Governed`]);
 //! 5. when the tuned gains won step 4, [`CommissionOptions::verify`]: both
 //!    run the machine's motions on the rig itself, through the same
 //!    interface ([`crate::verify`]: the measured positions, a stroke window
 //!    and an error bound), and the tuned gains are written only if they
-//!    synchronise no worse and keep the valve at a limit no longer there
-//!    (within a tolerance), and have the lower objective or are better in
-//!    both ([`crate::verify::prefer`]); otherwise the start's
+//!    synchronise no worse and keep the valve at a limit no longer there on
+//!    every motion (within a tolerance), and have the lower objective or
+//!    are better in both means ([`crate::verify::prefer`]); otherwise the
+//!    start's
 //!    ([`Verification`]). The family is a model of the rig; this step
 //!    asks the rig.
 //!
@@ -275,7 +279,9 @@ pub struct Governed {
     pub tuned_objective: f64,
     /// The objective of the start's gains with the governor.
     pub start_objective: f64,
-    /// The start's gains won (strictly lower objective): they are written.
+    /// The start's gains won (a strictly lower objective, or the tuned
+    /// gains synchronise worse or use the valve more on some scenario):
+    /// they are written.
     pub start_kept: bool,
     /// The gains written.
     pub config: DiarcConfig<f64, 2>,
@@ -377,7 +383,9 @@ pub fn commission_identified(
             });
             let (tuned_objective, tuned_runs) = evaluate(&tg, &report.config)?;
             let (start_objective, start_runs) = evaluate(&tg, &t.start)?;
-            let start_kept = start_objective < tuned_objective;
+            let tolerances = opts.verify.clone().unwrap_or_default();
+            let start_kept = !(tuned_objective <= start_objective
+                && no_worse_per_scenario(&tuned_runs, &start_runs, &tolerances));
             let (config, runs, other_runs) = if start_kept {
                 (t.start, start_runs, tuned_runs)
             } else {
@@ -407,6 +415,38 @@ pub fn commission_identified(
         governed,
         verification: None,
     })
+}
+
+/// Whether `tuned` synchronises no worse and uses the valve no more than
+/// `start` on every scenario of the family's runs, within the
+/// verification's tolerances ([`crate::verify::prefer`]'s, applied per
+/// scenario to the means over rigs and noise seeds): mean L2\[sigma\] at
+/// most `1 + sync_tolerance` times the start's, mean at-limit fraction at
+/// most `at_limit_tolerance` above it. A diverged tuned run fails it.
+fn no_worse_per_scenario(tuned: &[RunScore], start: &[RunScore], tol: &VerifyOptions) -> bool {
+    let means = |runs: &[RunScore], name: &str| -> Option<(f64, f64)> {
+        let mut n = 0.0;
+        let (mut s, mut l) = (0.0, 0.0);
+        for r in runs.iter().filter(|r| r.scenario == name) {
+            let m = r.metrics.as_ref()?;
+            s += m.l2_sigma;
+            l += m.valve.at_limit_fraction;
+            n += 1.0;
+        }
+        (n > 0.0).then_some((s / n, l / n))
+    };
+    let mut names: Vec<&str> = tuned.iter().map(|r| r.scenario.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    names
+        .iter()
+        .all(|name| match (means(tuned, name), means(start, name)) {
+            (None, _) => false,
+            (Some(_), None) => true,
+            (Some((s_t, l_t)), Some((s_s, l_s))) => {
+                s_t <= (1.0 + tol.sync_tolerance) * s_s && l_t <= l_s + tol.at_limit_tolerance
+            }
+        })
 }
 
 /// Step 5 of [`commission`] on `report` (for a caller that identified the
@@ -585,13 +625,18 @@ impl CommissionReport {
         if let (Some(g), Some(_)) = (&self.governor, &self.tune.extension) {
             let _ = writeln!(
                 out,
-                "valve governor attached after the tuning (diarc::extended section 6): engage above {:.0} % at a limit with >= {} reversals/s, release below {:.0} %, floor {}, down {} /s, up {} /s",
+                "valve governor attached after the tuning (diarc::extended section 6): engage above {:.0} % at a limit with >= {} reversals/s, release below {:.0} %, floor {}, down {} /s, up {} /s, {}",
                 100.0 * g.engage,
                 g.min_reversal_rate,
                 100.0 * g.release,
                 g.min_scale,
                 g.down_rate,
-                g.up_rate
+                g.up_rate,
+                if g.fast_rate {
+                    "on the pressure loop's robust gain and the fast compensation's rate"
+                } else {
+                    "on the pressure loop's robust gain"
+                }
             );
         }
         if let Some(g) = &self.governed {

@@ -259,24 +259,35 @@ impl Verified {
 /// verified on the rig: every run of the candidate completed, and either
 /// one of the reference's was stopped, or the candidate
 ///
-/// * synchronises no worse and uses the valve no more, within the
-///   tolerances: mean L2\[sigma\] at most `1 + sync_tolerance` times the
-///   reference's, mean at-limit fraction at most `at_limit_tolerance` above
-///   it;
-/// * and has the lower objective, or is strictly better in both means.
+/// * synchronises no worse and uses the valve no more on every motion,
+///   within the tolerances: L2\[sigma\] at most `1 + sync_tolerance`
+///   times the reference's on the same motion, at-limit fraction at most
+///   `at_limit_tolerance` above it;
+/// * and has the lower objective, or is strictly better in both means
+///   over the motions.
 ///
 /// A better objective alone is not enough (it also weighs accuracy and
 /// single-run peaks, which are chaotic under stick-slip): what replaces
-/// the reference must not synchronise worse or wear the valve more.
+/// the reference must not synchronise worse or wear the valve more, on any
+/// of the motions (a better mean can hide a motion that got worse).
 pub fn prefer(candidate: &Verified, reference: &Verified, opts: &VerifyOptions) -> bool {
     match (candidate.means(), reference.means()) {
         (None, _) => false,
         (Some(_), None) => true,
         (Some((s_c, l_c)), Some((s_r, l_r))) => {
-            let no_worse =
-                s_c <= (1.0 + opts.sync_tolerance) * s_r && l_c <= l_r + opts.at_limit_tolerance;
+            let each_no_worse = candidate.runs.len() == reference.runs.len()
+                && candidate.runs.iter().zip(&reference.runs).all(|(c, r)| {
+                    match (c.metrics.as_ref(), r.metrics.as_ref()) {
+                        (Some(c), Some(r)) => {
+                            c.l2_sigma <= (1.0 + opts.sync_tolerance) * r.l2_sigma
+                                && c.valve.at_limit_fraction
+                                    <= r.valve.at_limit_fraction + opts.at_limit_tolerance
+                        }
+                        _ => false,
+                    }
+                });
             let better = candidate.objective < reference.objective || (s_c < s_r && l_c < l_r);
-            no_worse && better
+            each_no_worse && better
         }
     }
 }
@@ -429,6 +440,75 @@ mod tests {
             ..d()
         })
         .starts_with("verify.scenarios"));
+    }
+
+    /// `prefer` asks every motion to be no worse, not only the means.
+    #[test]
+    fn prefer_asks_every_motion_to_be_no_worse() {
+        let mut sc = Scenario::preset("sine-0.25").unwrap();
+        sc.duration = 3.0;
+        sc.settle = 1.0;
+        let run = crate::runner::run(&crate::runner::RunOptions::new(
+            sc,
+            ControllerKind::DiarcRobust,
+        ));
+        let m = run.metrics.unwrap();
+        let with = |objective: f64, sigma: [f64; 2], at_limit: [f64; 2]| Verified {
+            label: "candidate".into(),
+            objective,
+            runs: (0..2)
+                .map(|i| {
+                    let mut x = m.clone();
+                    x.l2_sigma = sigma[i];
+                    x.valve.at_limit_fraction = at_limit[i];
+                    VerifyRun {
+                        scenario: format!("motion {i}"),
+                        stopped: None,
+                        metrics: Some(x),
+                        score: 0.0,
+                    }
+                })
+                .collect(),
+        };
+        let opts = VerifyOptions::default();
+        let reference = with(2.0, [0.20, 0.30], [0.05, 0.05]);
+        for (objective, sigma, at_limit, preferred, case) in [
+            (
+                1.0,
+                [0.24, 0.10],
+                [0.01, 0.01],
+                false,
+                "one motion 20 % worse",
+            ),
+            (
+                1.0,
+                [0.21, 0.25],
+                [0.01, 0.01],
+                true,
+                "within 10 % on every motion",
+            ),
+            (
+                1.0,
+                [0.18, 0.25],
+                [0.07, 0.01],
+                false,
+                "2 points more at a limit",
+            ),
+            (
+                3.0,
+                [0.19, 0.29],
+                [0.01, 0.01],
+                true,
+                "better in both means",
+            ),
+        ] {
+            let c = with(objective, sigma, at_limit);
+            assert_eq!(prefer(&c, &reference, &opts), preferred, "{case}");
+        }
+        // A stopped run never replaces the reference.
+        let mut stopped = with(1.0, [0.1, 0.1], [0.0, 0.0]);
+        stopped.runs[1].metrics = None;
+        assert!(!prefer(&stopped, &reference, &opts));
     }
 
     #[test]

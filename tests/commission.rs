@@ -94,10 +94,14 @@ fn commissioning_a_slow_valve_with_delay() {
         _ => panic!("an extended controller"),
     }
     // Step 5 ran on the rig (its measured positions): the tuned gains
-    // keep the valve calm there too, diarc-robust's gains without the
-    // governor limit-cycle (measured 22-24 % at a limit, L2[sigma]
-    // 0.94-1.17 mm against the tuned 0.3-0.7 % and 0.30-0.41 mm); the
-    // tuned ones are written.
+    // keep the valve calm there too; diarc-robust's gains with its
+    // governor are held near its engagement level (measured 6.1-6.3 % at
+    // a limit, L2[sigma] 0.33-0.43 mm, against the tuned 0.3-0.7 % and
+    // 0.30-0.41 mm; before the governor lowered the fast compensation's
+    // rate too, 22-24 % and 0.94-1.17 mm). The tuned gains synchronise no
+    // worse on each motion (within 10 %) and are better in both means, so
+    // they are written, although their objective on the rig is higher
+    // (8.1 against 6.8: they track less tightly, L2[e] 0.9-1.4 mm).
     let v = r.verification.as_ref().expect("the tuned gains won step 4");
     assert!(!v.start_kept && !r.start_kept());
     let (tuned, start) = (&v.candidates[0], &v.candidates[1]);
@@ -105,7 +109,6 @@ fn commissioning_a_slow_valve_with_delay() {
         (tuned.label.as_str(), start.label.as_str()),
         ("tuned", "start")
     );
-    assert!(tuned.objective < start.objective);
     for run in &tuned.runs {
         let m = run.metrics.as_ref().expect("completed on the rig");
         assert!(
@@ -114,12 +117,17 @@ fn commissioning_a_slow_valve_with_delay() {
             run.scenario
         );
     }
-    for run in &start.runs {
-        let m = run.metrics.as_ref().expect("completed on the rig");
+    for (t, s) in tuned.runs.iter().zip(&start.runs) {
+        let (mt, ms) = (
+            t.metrics.as_ref().expect("completed on the rig"),
+            s.metrics.as_ref().expect("completed on the rig"),
+        );
+        assert_eq!(t.scenario, s.scenario);
         assert!(
-            m.valve.at_limit_fraction > 0.15 && m.l2_sigma > 0.8,
+            ms.valve.at_limit_fraction > 3.0 * mt.valve.at_limit_fraction
+                && mt.l2_sigma <= 1.1 * ms.l2_sigma,
             "{}",
-            run.scenario
+            s.scenario
         );
     }
     // Identified: the dead time exactly, the valve within 15 %.
@@ -146,20 +154,21 @@ fn commissioning_a_slow_valve_with_delay() {
         );
     }
     // Against diarc-robust (tuned for a family that reaches down to 80 Hz,
-    // but not on both axes with a delay): it limit-cycles here (measured
-    // 22-24 % at a limit, 11-13 s of limit cycle, with its valve governor;
-    // both valves at 80 Hz with a delay is the corner of the family where
-    // the governor does not stop the cycle); commissioned from it,
-    // the gains keep the valve calm (0.3-0.7 % at a limit) with L2[sigma]
-    // 0.38 / 0.30 / 0.39 mm, within the paper's figures 0.48 / 0.49 / 0.52
-    // (from the previous diarc-robust: 0.36 / 0.49 / 0.50 mm; from the
-    // plain law's robust(): 0.96 / 1.04 / 0.99 mm).
+    // but not on both axes with a delay): its governor holds the valve at
+    // about 6 % at a limit here with 0.0-0.7 s of limit cycle a run
+    // (L2[sigma] 0.31-0.50 mm; before the governor lowered the fast
+    // compensation's rate, 22-24 % and 11-13 s); commissioned from it, the
+    // gains keep the valve calm (well under 1 % at a limit) with
+    // L2[sigma] within the paper's figures 0.48 / 0.49 / 0.52 (from the
+    // diarc-robust before: 0.38 / 0.30 / 0.39 mm; from the one before the
+    // layers: 0.36 / 0.49 / 0.50 mm; from the plain law's robust(): 0.96 /
+    // 1.04 / 0.99 mm).
     let figures = [0.48, 0.49, 0.52];
     for (((name, s_c, lim_c, cyc_c), (_, s_r, lim_r, cyc_r)), fig) in
         commissioned.iter().zip(&robust).zip(figures)
     {
         assert!(*lim_c < 0.5 * lim_r, "{name}: at-limit vs diarc-robust");
-        assert!(*cyc_c < 0.5 * cyc_r, "{name}: limit cycle vs diarc-robust");
+        assert!(*cyc_c <= 0.5 * cyc_r, "{name}: limit cycle vs diarc-robust");
         assert!(*s_c <= 1.25 * s_r, "{name}: L2[sigma] vs diarc-robust");
         assert!(*lim_c < 0.05, "{name}: at limit {lim_c}");
         assert!(

@@ -242,23 +242,38 @@ fn the_integral_study_start_file_is_the_previous_diarc_robust_with_k_i_8() {
 
 /// `diarc-robust` is the integral run's gains of the reversal study
 /// (`docs/data/reversal_study.json`: the tuning from the start file above,
-/// with the reversal layer) plus the slip release and the governor's floor
-/// at 0.1; nothing else differs.
+/// with the reversal layer) plus the slip release and a governor with its
+/// floor at 0.1 that also lowers the fast compensation's rate and engages
+/// on the time at a limit alone; nothing else differs. The one before it
+/// (`docs/data/robust_slip_release.json`) is the same with the study's
+/// governor but the floor.
 #[test]
-fn diarc_robust_is_the_reversal_study_with_the_slip_release() {
+fn diarc_robust_is_the_reversal_study_with_the_slip_release_and_the_governed_fast_rate() {
     let (_, study) = extended_file("docs/data/reversal_study.json");
     let robust = diarc::extended::ExtendedConfig::<f64, 2>::robust();
     let mut want = study;
     want.slip_release = Some(diarc::extended::SlipRelease::robust());
     if let Some(g) = want.governor.as_mut() {
         g.min_scale = 0.1;
+        g.fast_rate = true;
+        g.min_reversal_rate = 0.0;
     }
     assert_eq!(robust, want);
-    // The previous diarc-robust had the same law and governor but none of
-    // the three: no integral action, no reversal, no slip release.
+    let (name, before) = extended_file("docs/data/robust_slip_release.json");
+    assert_eq!(name, "diarc-robust-slip-release");
+    let mut back = robust;
+    if let Some(g) = back.governor.as_mut() {
+        g.fast_rate = false;
+        g.min_reversal_rate = 3.0;
+    }
+    assert_eq!(before, back);
+    // The one before those had the same law and governor but none of the
+    // three layers: no integral action, no reversal, no slip release. Its
+    // file predates `fast_rate`, which reads as false.
     let (_, prev) = extended_file("docs/data/robust_previous.json");
     assert!(prev.k_i.iter().all(|k| *k == 0.0));
     assert!(prev.reversal.is_none() && prev.slip_release.is_none());
+    assert!(prev.governor.is_some_and(|g| !g.fast_rate));
     assert_eq!(prev.law, robust.law);
 }
 

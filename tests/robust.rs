@@ -1,16 +1,19 @@
 //! `diarc-robust` (`ExtendedConfig::robust()`: the law with desired
-//! compensation, integral action, the valve governor, dc1_hat reversed at
-//! the reference's turns and released at every breakaway, gains tuned for
-//! a family of rigs around `paper_like()`), judged on what its tuning and
+//! compensation, integral action, the valve governor on the pressure loop's
+//! robust gain and the fast compensation's rate, dc1_hat reversed at the
+//! reference's turns and released at every breakaway, gains tuned for a
+//! family of rigs around `paper_like()`), judged on what its tuning and
 //! choices never saw: the nominal rig on noise seeds 1-10, and 20 rigs
-//! drawn from the family with seed 323 and noise seeds 8-10 (the tuning
-//! used draws of seed 101 and noise seed 1; the layers were chosen on 140
-//! development draws of seeds 202-909 under noise seeds 5-7 and on the
-//! nominal rig's noise seeds 11-20). Seeds 303 and 313, which judged
-//! earlier candidates, are run as well. The plain law's family gains
-//! (`DiarcConfig::robust()`) and the previous `diarc-robust`
-//! (`docs/data/robust_previous.json`) are counted beside it. Every table
-//! row has the valve's activity beside the errors.
+//! drawn from the family with seeds 363 and 373 and noise seeds 8-10 (the
+//! tuning used draws of seed 101 and noise seed 1; the layers and the
+//! governor were chosen on 140 development draws of seeds 202-909 under
+//! noise seeds 5-7, on the nominal rig's noise seeds 11-20 and on seeds
+//! 333-353, which judged a candidate that was not shipped). Seeds 303, 313
+//! and 323, which judged earlier candidates, are run as well. The plain law's
+//! family gains (`DiarcConfig::robust()`), the `diarc-robust` before the
+//! layers (`docs/data/robust_previous.json`) and the one before the
+//! governed fast rate (`docs/data/robust_slip_release.json`) are counted
+//! beside it. Every table row has the valve's activity beside the errors.
 //!
 //! Release only (about 1,000 closed-loop runs): `scripts/test.sh` runs
 //! `cargo test --release --test robust`.
@@ -28,6 +31,14 @@ use std::path::Path;
 /// action, the governor's floor at 0.3, no reversal or slip release).
 fn previous() -> ControllerSpec {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/data/robust_previous.json");
+    pneu::files::load_controller(&path).unwrap()
+}
+
+/// The `diarc-robust` before this one (integral action, reversal and slip
+/// release; the governor on the pressure loop's robust gain only, engaged
+/// with >= 3 reversals per second).
+fn slip_release() -> ControllerSpec {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/data/robust_slip_release.json");
     pneu::files::load_controller(&path).unwrap()
 }
 
@@ -120,11 +131,11 @@ fn robust_gains_over_held_out_family_draws() {
     );
     let (tuned_meets, tuned_cycles, _, _) =
         family_counts(ControllerSpec::diarc(DiarcConfig::tuned()), "tuned");
-    // Measured: diarc-robust meets the L2 figures on 16/20, with no limit
+    // Measured: diarc-robust meets the L2 figures on 17/20, with no limit
     // cycle and the valve at a limit < 15 % on every draw (worst run
-    // 13.0 %, draw 17's sine-0.25): the issue's bar (15/20, no limit
-    // cycle, < 15 %) is met. The previous diarc-robust: 16/20, worst run
-    // 7.7 %. The plain law's family gains (DiarcConfig::robust()): 10/20,
+    // 6.3 %; the one before the governed fast rate: 16/20, 13.0 %,
+    // draw 17's sine-0.25): the issue's bar (15/20, no limit cycle, < 15 %) is
+    // met. The one before the layers: 16/20, worst run 7.7 %. The plain law's family gains (DiarcConfig::robust()): 10/20,
     // 1 limit cycle, 3 busy; tuned() 2/20 and 12 draws that limit-cycle.
     assert_eq!(diverged, 0);
     assert!(meets >= 15, "diarc-robust meets on {meets}/20");
@@ -156,9 +167,10 @@ fn clean_family_meets(family_seed: u64, noise: u64) -> usize {
 /// to judge the previous `diarc-robust`: that one met the L2 figures on 15
 /// of 20 draws under each seed, but draw 7 (118 / 154 Hz valves, a period
 /// of delay) had a 22-28 Hz stick-slip limit cycle of 0.2-0.4 s on one
-/// sine under each seed. `diarc-robust` meets on 19, 19 and 18 draws and
-/// nothing limit-cycles (its slip release is what removes draw 7's cycle:
-/// docs/family.md, "The fast compensation released at every breakaway").
+/// sine under each seed. `diarc-robust` meets on 19 draws under each seed
+/// and nothing limit-cycles (its slip release is what removes draw 7's
+/// cycle: docs/family.md, "The fast compensation released at every
+/// breakaway"); worst run 6.1 % at a limit.
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -174,11 +186,12 @@ fn robust_gains_on_a_second_held_out_family_seed() {
     }
 }
 
-/// A third held-out family seed, 323, that no tuning, choice or earlier
-/// judgement saw (noise seeds 8, 9, 10): `diarc-robust` meets the L2
-/// figures on 18 of 20 draws under each seed (the previous one: 17, 17,
-/// 15), nothing limit-cycles and no draw keeps the valve at a limit in
-/// >= 15 % of the periods (worst run 11.4 %).
+/// A third held-out family seed, 323, which judged the `diarc-robust`
+/// before this one (noise seeds 8, 9, 10): `diarc-robust` meets the L2
+/// figures on 18 of 20 draws under each seed (as did that one; the one
+/// before the layers 17, 17, 15), nothing limit-cycles and no draw keeps
+/// the valve at a limit in >= 15 % of the periods (worst run 6.1 %;
+/// that one 11.4 %).
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -190,6 +203,34 @@ fn robust_gains_on_a_third_held_out_family_seed() {
         assert!(meets >= 17, "noise seed {noise}: {meets}/20");
         let (old_meets, _, _, _) = family_run(previous(), "previous", 323, noise);
         assert!(meets >= old_meets, "noise seed {noise}");
+    }
+}
+
+/// Two fresh held-out family seeds, 363 and 373, that no tuning, choice
+/// or earlier judgement saw (noise seeds 8, 9, 10): `diarc-robust` meets
+/// the L2 figures on 19 of 20 draws of each under every noise seed, nothing
+/// limit-cycles and no draw keeps the valve at a limit in >= 15 % of the
+/// periods (worst run 7.1 %). The `diarc-robust` before it meets on 20 and
+/// 19 (worst run 10.7 %). Seed 353, which judged a candidate that was not
+/// shipped (docs/family.md), shows what the governed fast rate removes:
+/// there the one before limit-cycles on draw 14's multisine for 0.4-0.5 s
+/// under every noise seed; `diarc-robust` does not (16 of 20 meet, that
+/// one 18).
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn robust_gains_on_two_fresh_held_out_family_seeds() {
+    for noise in [8, 9, 10] {
+        for fs in [363, 373] {
+            let meets = clean_family_meets(fs, noise);
+            assert!(meets >= 18, "{fs}, noise seed {noise}: {meets}/20");
+        }
+        let meets = clean_family_meets(353, noise);
+        assert!(meets >= 15, "353, noise seed {noise}: {meets}/20");
+        let (_, old_cycling, _, _) = family_run(slip_release(), "slip release", 353, noise);
+        assert_eq!(old_cycling, [14], "noise seed {noise}");
     }
 }
 
@@ -260,9 +301,9 @@ fn robust_gains_on_the_nominal_rig() {
         }
         // The peak figures the same way on every sine. Measured on
         // sine-0.25: max|e| 1.12 / 1.21 mm (worst 1.19 / 1.23) against
-        // 1.31 / 1.40, max|sigma| 0.81 (1.04) against 1.05 (the previous
-        // diarc-robust: 2.11 / 2.16 and 1.20, from the piston sticking
-        // at the turns; the reversal meets them).
+        // 1.31 / 1.40, max|sigma| 0.81 (1.04) against 1.05 (before the
+        // layers 2.11 / 2.16 and 1.20, from the piston sticking at the
+        // turns; the reversal meets them).
         if let (Some(e), Some(s)) = (p.max_e, p.max_sigma) {
             let maxe = [med(&|x| x.max_e[0]), med(&|x| x.max_e[1])];
             for (axis, v) in maxe.iter().enumerate() {
@@ -278,22 +319,23 @@ fn robust_gains_on_the_nominal_rig() {
             );
         }
         // Not met, asserted as measured: the smooth step's dwells end
-        // below 0.05 mm on 7 of 10 seeds (the issue: 9; the previous
-        // diarc-robust 0), its max|sigma| is 1.41 mm median (0.92; 2.27)
-        // and the disturbance's load-phase L2[sigma] 0.38 mm (0.3; 1.33).
+        // below 0.05 mm on 7 of 10 seeds (the issue: 9; the diarc-robust
+        // before the layers 0), its max|sigma| is 1.41 mm median (0.92;
+        // 2.27) and the disturbance's load-phase L2[sigma] 0.38 mm (0.3;
+        // 1.33). The governed fast rate leaves them as they were.
         if name == "smooth-step" {
             let ok = m
                 .iter()
                 .filter(|x| x.end_of_dwell.as_ref().is_some_and(|d| d.max_mm < 0.05))
                 .count();
             println!("{name:<12} end of dwell < 0.05 mm on {ok}/10");
-            assert!(ok >= 6, "{name}: end of dwell on {ok}/10");
+            assert!(ok >= 7, "{name}: end of dwell on {ok}/10");
             assert!(maxs.0 < 1.6, "{name}: max|sigma| {maxs:?}");
         }
         if name == "disturbance" {
             let lp = med(&|x| x.load_phase.as_ref().map_or(f64::NAN, |l| l.l2_sigma_mm));
             println!("{name:<12} load-phase L2[sigma] {lp:?}");
-            assert!(lp.0 < 0.45, "{name}: load phase {lp:?}");
+            assert!(lp.0 < 0.40, "{name}: load phase {lp:?}");
         }
     }
 }

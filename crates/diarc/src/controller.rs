@@ -234,6 +234,9 @@ pub struct Diarc<T: RealField + Copy, const N: usize> {
     pub(crate) robust1: SVector<T, N>,
     /// h2^2 / (4 eta2).
     pub(crate) robust2: SVector<T, N>,
+    /// The fast compensation's rate in use: gamma_c1, or a valve
+    /// governor's scale of it ([`crate::extended`], section 6).
+    pub(crate) fast_rate: SVector<T, N>,
     pub(crate) inv_area: T,
     pub(crate) inv_mass: T,
     /// The orifice law with its constants evaluated once (C1 costs a pow).
@@ -372,6 +375,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             k_r: cfg.k_p + robust1,
             robust1,
             robust2,
+            fast_rate: cfg.gamma_c1,
             inv_area: T::one() / cfg.model.cylinder.area,
             inv_mass: T::one() / cfg.model.mass,
             flow_law: cfg.model.gas.flow_law(),
@@ -528,7 +532,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             });
             windup.stalled = state.stall.stalled(aw, &m.xdot, &err.e_c, &force);
         }
-        let mut dc1_rate = projected_rates(&state.dc1, &err.r, &cfg.gamma_c1, &cfg.dc1_max);
+        let mut dc1_rate = projected_rates(&state.dc1, &err.r, &self.fast_rate, &cfg.dc1_max);
         for i in 0..N {
             if against(windup.stalled[i], dc1_rate[i]) {
                 dc1_rate[i] = T::zero();
@@ -808,6 +812,18 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> {
             self.diarc.cfg.eta2.get(i),
         ) {
             *g = *h2 * *h2 / (c::<T>(4.0) * *eta2) * scale;
+        }
+    }
+
+    /// Axis `i`'s fast compensation rate := `scale` gamma_c1 (the valve
+    /// governor of [`crate::extended`], section 6; 1 restores gamma_c1
+    /// bit for bit).
+    pub(crate) fn scale_fast_rate(&mut self, i: usize, scale: T) {
+        if let (Some(g), Some(gamma)) = (
+            self.diarc.fast_rate.get_mut(i),
+            self.diarc.cfg.gamma_c1.get(i),
+        ) {
+            *g = *gamma * scale;
         }
     }
 

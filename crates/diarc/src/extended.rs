@@ -137,18 +137,31 @@
 //! `h2^2 / (4 eta2)` (the largest term of the pressure feedback) at
 //! `down_rate`, down to `min_scale` times its configured value; below
 //! `release` it restores it at `up_rate`; otherwise it holds. The
-//! reversals tell a chattering valve from one that a fast move holds
-//! open at one limit: lowering the gain helps the first and only makes the
-//! second track worse. Fault periods are not counted. A scale of 1 is the
+//! reversals tell a valve chattering between its limits from one that a
+//! fast move holds open at one limit: lowering the gain helps the first
+//! and only makes the second track worse. But a valve can also chatter
+//! between one limit and the middle of its range, with about one reversal
+//! a second; `min_reversal_rate` 0 (diarc-robust's) engages on the time
+//! at a limit alone and catches it too. Fault periods are not counted. A scale of 1 is the
 //! configured gain bit for bit, so a loop whose valve stays off its limits
 //! runs exactly as without the governor.
 //!
-//! *Stability.* The scaled gain stays positive (`min_scale > 0`), so each
+//! With `fast_rate` the same scale also lowers the axis's fast
+//! compensation rate gamma_c1 (Eq. 24). The pressure-loop gain alone does
+//! not stop the chatter of the family's slow corner: with both valves near
+//! 80 Hz and a period of delay, dc1_hat, adapting at gamma_c1 ~ 4e4, is
+//! part of the loop that oscillates at ~20 Hz (halving gamma_c1 or K_sigma
+//! stops it, halving K_p, K_q, Lambda or eta2^-1 does not; docs/family.md,
+//! "The governor on the fast compensation's rate").
+//!
+//! *Stability.* The scaled gains stay positive (`min_scale > 0`), so each
 //! frozen scale is the DIARC law with a smaller robust gain: the Step-2
 //! term still dominates `h2 |e_p|` with `eta2 / scale` in place of `eta2`,
-//! a larger ultimate bound. The scale moves slowly (at most `down_rate`
-//! per second) against the pressure loop's time constant of a few
-//! milliseconds.
+//! a larger ultimate bound. A smaller gamma_c1 is still the projection
+//! law of Eq. 24 (any positive rate keeps dc1_hat in its bound and the
+//! Lyapunov argument; only the speed of the compensation changes). The
+//! scale moves slowly (at most `down_rate` per second) against the
+//! pressure loop's time constant of a few milliseconds.
 //!
 //! ## 7. The fast compensation at the reference's turns (`reversal`)
 //!
@@ -344,13 +357,20 @@ pub struct ValveGovernor<T> {
     /// last one) the average must also show to engage, 1/s (`>= 0`; 0: the
     /// time at a limit alone engages).
     pub min_reversal_rate: T,
+    /// Scale the axis's fast compensation rate gamma_c1 (Eq. 24) by the
+    /// same scale as well (false in files written before it existed).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub fast_rate: bool,
 }
 
 impl<T: RealField + Copy> ValveGovernor<T> {
     /// The values of `ExtendedConfig::robust()` (docs/family.md): a 0.5 s
-    /// average, engaged while above 10 % of the periods at a limit with at
-    /// least 3 reversals per second, released below 4 %, the gain lowered
-    /// at 0.5 /s to at most 0.1 of its value and recovering at 0.2 /s.
+    /// average, engaged while above 10 % of the periods at a limit (with or
+    /// without reversals: a valve that chatters between one limit and the
+    /// middle of its range reverses about once a second), released below
+    /// 4 %, the gains (the pressure loop's robust gain and the fast
+    /// compensation's rate) lowered at 0.5 /s to at most 0.1 of their
+    /// values and recovering at 0.2 /s.
     pub fn robust() -> Self {
         Self {
             window: c(0.5),
@@ -359,7 +379,8 @@ impl<T: RealField + Copy> ValveGovernor<T> {
             min_scale: c(0.1),
             down_rate: c(0.5),
             up_rate: c(0.2),
-            min_reversal_rate: c(3.0),
+            min_reversal_rate: T::zero(),
+            fast_rate: true,
         }
     }
 
@@ -873,6 +894,10 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
                 self.gain_scale[i] = next;
                 self.inner.scale_pressure_robust_gain(i, next);
                 self.mover.scale_pressure_robust_gain(i, next);
+                if g.fast_rate {
+                    self.inner.scale_fast_rate(i, next);
+                    self.mover.scale_fast_rate(i, next);
+                }
             }
         }
     }

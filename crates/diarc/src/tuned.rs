@@ -211,14 +211,16 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// CVaR 0.3) from the start file `docs/data/robust_integral_start.json`
     /// with the governor in the loop (docs/family.md, "Integral action
     /// with the governor inside the tuning"). The layers of sections 7 and
-    /// 8 and the governor's smallest scale (0.1) were chosen after the
-    /// gains, on 140 development draws (seeds 202, 404, 505, 606, 707,
-    /// 808, 909, noise seeds 5-7) and the nominal rig's noise seeds 11-20;
-    /// judged on the nominal rig's noise seeds 1-10 and on 20 draws of
-    /// seed 323 (noise seeds 8-10) that no tuning or choice saw
-    /// (`tests/robust.rs`, README, docs/family.md "The fast compensation
-    /// released at every breakaway"). Axes 3, 5, ... take axis 1's K_p
-    /// and eta1, axes 4, 6, ... axis 2's.
+    /// 8, the governor (its smallest scale 0.1, its action on the fast
+    /// compensation's rate, its engagement on the time at a limit alone)
+    /// were chosen after the gains, on 140 development draws (seeds 202,
+    /// 404, 505, 606, 707, 808, 909, noise seeds 5-7), the nominal rig's
+    /// noise seeds 11-20 and seeds 333-353; judged on the nominal rig's
+    /// noise seeds 1-10 and on 20 draws each of seeds 363 and 373 (noise
+    /// seeds 8-10) that no tuning or choice saw
+    /// (`tests/robust.rs`, README, docs/family.md "The governor on the
+    /// fast compensation's rate"). Axes 3, 5, ... take axis 1's K_p and
+    /// eta1, axes 4, 6, ... axis 2's.
     pub fn robust() -> Self {
         let v = |x: f64| SVector::<T, N>::repeat(c(x));
         let alt =

@@ -489,6 +489,17 @@ fn governor_is_inert_while_the_valve_is_off_its_limits() {
     assert!(a.activity().iter().all(|v| *v < 0.1), "{:?}", a.activity());
 }
 
+/// A measurement at rest with axis 0 at 0 and axis 1 at `x1`.
+fn axis_1_at(x1: f64) -> Measurement<f64, 2> {
+    Measurement {
+        x: Vector2::new(0.0, x1),
+        xdot: Vector2::zeros(),
+        pa: Vector2::new(4e5, 4e5),
+        pb: Vector2::new(4e5, 4e5),
+        p_supply: 7e5,
+    }
+}
+
 /// A chattering axis: a measurement that throws axis 1 50 mm to one side
 /// and then the other every 20 periods drives its command from one limit
 /// to the other (25 reversals per second). The governor engages and the
@@ -503,18 +514,11 @@ fn governor_lowers_the_gain_of_an_axis_at_its_limit_and_restores_it() {
     let g = cfg.governor.unwrap();
     let mut ctrl = Extended::new(cfg).unwrap();
     let r = diarc::Reference::hold(0.0);
-    let at = |x1: f64| Measurement {
-        x: Vector2::new(0.0, x1),
-        xdot: Vector2::zeros(),
-        pa: Vector2::new(4e5, 4e5),
-        pb: Vector2::new(4e5, 4e5),
-        p_supply: 7e5,
-    };
     let mut engaged_at = None;
     let mut at_limit = 0;
     for k in 0..2000 {
         let side = if (k / 20) % 2 == 0 { 0.05 } else { -0.05 };
-        let out = ctrl.update(&at(side), &r);
+        let out = ctrl.update(&axis_1_at(side), &r);
         at_limit += usize::from(out.u[1] <= 0.0 || out.u[1] >= 10.0);
         if engaged_at.is_none() && ctrl.gain_scale()[1] < 1.0 {
             engaged_at = Some(k);
@@ -541,12 +545,68 @@ fn governor_lowers_the_gain_of_an_axis_at_its_limit_and_restores_it() {
     assert_eq!(ctrl.gain_scale()[1], 1.0);
 }
 
+/// With `fast_rate` the governor's scale also multiplies the fast
+/// compensation's rate: on the chattering axis of the test above, every
+/// period's dc1_hat rate is `scale gamma_c1 r` exactly (or 0 where the
+/// projection holds it), while the other axis and the same controller
+/// without `fast_rate` adapt at gamma_c1. Until the scale first leaves 1
+/// both controllers give the same bits.
+#[test]
+fn governor_with_fast_rate_scales_the_fast_compensation_rate() {
+    let mut cfg = ExtendedConfig::<f64, 2>::robust();
+    cfg.inner = cfg.inner.uncoupled();
+    let g = cfg.governor.unwrap();
+    assert!(g.fast_rate);
+    let gamma = cfg.inner.gamma_c1;
+    let mut pressure_only = cfg;
+    if let Some(p) = pressure_only.governor.as_mut() {
+        p.fast_rate = false;
+    }
+    let mut a = Extended::new(cfg).unwrap();
+    let mut b = Extended::new(pressure_only).unwrap();
+    let r = diarc::Reference::hold(0.0);
+    let (mut checked, mut scaled) = (0, 0);
+    let mut identical = true;
+    for k in 0..2000 {
+        let side = if (k / 20) % 2 == 0 { 0.05 } else { -0.05 };
+        // The scale in force during this period is the one the last
+        // period's command left.
+        let scale = a.gain_scale()[1];
+        let oa = a.update(&axis_1_at(side), &r);
+        let ob = b.update(&axis_1_at(side), &r);
+        if scale == 1.0 && identical {
+            assert_eq!(oa.inner.u, ob.inner.u, "period {k}");
+        } else {
+            identical = false;
+        }
+        for (o, s) in [(&oa, scale), (&ob, 1.0)] {
+            let d = &o.inner.diagnostics;
+            if d.dc1_rate[1] != 0.0 {
+                assert_eq!(d.dc1_rate[1], s * gamma[1] * d.r[1], "period {k}");
+                checked += 1;
+                scaled += usize::from(s < 1.0);
+            }
+            if d.dc1_rate[0] != 0.0 {
+                assert_eq!(d.dc1_rate[0], gamma[0] * d.r[0], "period {k}");
+            }
+        }
+    }
+    assert_eq!(a.gain_scale()[1], g.min_scale);
+    assert!(!identical, "the scale engaged");
+    // (measured: 820 unprojected periods, 616 of them scaled)
+    assert!(checked > 600 && scaled > 400, "{checked} / {scaled}");
+}
+
 /// A command held at one limit (a move that needs the full opening) is
-/// not chatter: without reversals the governor does not engage.
+/// not chatter: with `min_reversal_rate` > 0 (3 /s here; diarc-robust's
+/// governor has 0) the governor does not engage without reversals.
 #[test]
 fn governor_leaves_a_valve_held_open_at_one_limit() {
     let mut cfg = ExtendedConfig::<f64, 2>::robust();
     cfg.inner = cfg.inner.uncoupled();
+    if let Some(g) = cfg.governor.as_mut() {
+        g.min_reversal_rate = 3.0;
+    }
     let mut ctrl = Extended::new(cfg).unwrap();
     let r = diarc::Reference::hold(0.0);
     let far = Measurement {

@@ -322,10 +322,15 @@ impl Config for ExtCfg {
             governor_scalar!("governor.window", "time constant of the at-limit average, s (> 0)", window),
             governor_scalar!("governor.engage", "at-limit average above which the gain is lowered (in (0, 1])", engage),
             governor_scalar!("governor.release", "at-limit average below which the gain recovers (in [0, engage])", release),
-            governor_scalar!("governor.min_scale", "smallest scale of the pressure-loop robust gain (in (0, 1])", min_scale),
+            governor_scalar!("governor.min_scale", "smallest scale of the governed gains (in (0, 1])", min_scale),
             governor_scalar!("governor.down_rate", "rate at which the scale falls while engaged, 1/s (>= 0)", down_rate),
             governor_scalar!("governor.up_rate", "rate at which the scale recovers, 1/s (>= 0)", up_rate),
             governor_scalar!("governor.min_reversal_rate", "reversals per second (the command at the limit opposite to the last one) needed as well to engage, 1/s (>= 0; 0: the time at a limit alone)", min_reversal_rate),
+            Field {
+                name: "governor.fast_rate",
+                doc: "the same scale also lowers the fast compensation's rate gamma_c1",
+                kind: Kind::Flag(|c| governor(c).fast_rate, |c, v| governor_mut(c).fast_rate = v),
+            },
             Field {
                 name: "reversal.enabled",
                 doc: "reversal layer on: dc1_hat := -gain dc1_hat where the reference velocity changes sign (setting any other reversal field switches it on)",

@@ -28,12 +28,14 @@ SMALL: Dict[str, Any] = {"draws": 1, "iterations": 2}
 
 @pytest.fixture(scope="module")
 def small() -> pneu.CommissionResult:
-    return pneu.commission(seed=1, **SMALL)
+    # Seed 2: the tuned gains win step 4 there, so step 5 runs on the rig
+    # (with seed 1 the start's gains win step 4 and nothing runs on it).
+    return pneu.commission(seed=2, **SMALL)
 
 
 @pytest.fixture(scope="module")
 def cli_small() -> Dict[str, Any]:
-    """`pneu commission --draws 1 --iterations 2 --json` (paper-like, seed 1;
+    """`pneu commission --draws 1 --iterations 2 --json` (paper-like, seed 2;
     every other option at its default)."""
     cargo = shutil.which("cargo")
     if cargo is None:
@@ -41,7 +43,7 @@ def cli_small() -> Dict[str, Any]:
             pytest.skip("cargo not found (PNEU_ALLOW_NO_CARGO set)")
         pytest.fail("cargo not found: the CLI parity test needs the Rust toolchain")
     out = subprocess.run(
-        [cargo, "run", "--release", "-q", "--", "commission", "--seed", "1",
+        [cargo, "run", "--release", "-q", "--", "commission", "--seed", "2",
          "--draws", str(SMALL["draws"]), "--iterations", str(SMALL["iterations"]), "--json"],
         cwd=ROOT, capture_output=True, text=True, timeout=900,
     )
@@ -58,7 +60,8 @@ def test_the_commissioned_config_simulates(small: pneu.CommissionResult) -> None
     assert small.config.reversal.enabled and small.config.slip_release.enabled
     # diarc-robust's valve governor, attached after the tuning.
     assert small.config.governor.enabled
-    assert small.config.governor.min_reversal_rate == 3.0
+    assert small.config.governor.min_reversal_rate == 0.0
+    assert small.config.governor.fast_rate
     assert "valve governor attached" in small.report
     assert isinstance(small.start_kept, bool)
     assert "with the governor, on the same rigs" in small.report
@@ -138,7 +141,7 @@ def test_results_equal_the_cli(small: pneu.CommissionResult, cli_small: Dict[str
     mine = small.to_dict()
     theirs = dict(cli_small)
     # The command adds the simulated rig's name and noise seed.
-    assert theirs.pop("rig") == "paper-like" and theirs.pop("seed") == 1
+    assert theirs.pop("rig") == "paper-like" and theirs.pop("seed") == 2
     # Wall time is the only number that differs.
     mine["tune"].pop("wall_s")
     theirs["tune"].pop("wall_s")
@@ -181,7 +184,8 @@ def test_a_miswired_rig_is_refused() -> None:
 
 
 def test_verify_false_skips_the_run_on_the_rig() -> None:
-    r = pneu.commission(seed=1, verify=False, **SMALL)
+    r = pneu.commission(seed=2, verify=False, **SMALL)
+    assert not r.to_dict()["governed"]["start_kept"]  # step 5 would have run
     assert r.verification is None
     assert "== verification on the rig" not in r.report
     assert r.to_dict()["verification"] is None

@@ -249,7 +249,12 @@ def test_extended_config_fields_validation_and_runs():
 def test_extended_config_governor_section() -> None:
     robust = pneu.ExtendedConfig.robust()
     assert robust.governor.enabled
-    assert robust.governor.min_scale == 0.1 and robust.governor.min_reversal_rate == 3.0
+    assert robust.governor.min_scale == 0.1 and robust.governor.min_reversal_rate == 0.0
+    # diarc-robust's governor lowers the fast compensation's rate as well.
+    assert robust.governor.fast_rate
+    pressure_only = robust.replace(**{"governor.fast_rate": False})
+    assert not pressure_only.governor.fast_rate and pressure_only != robust
+    assert pneu.ExtendedConfig(pressure_only.inner, **pressure_only.to_dict()) == pressure_only
     # to_dict() has the extension's fields; the inner law is passed apart.
     # Sections that are off (breakaway here) stay off.
     assert pneu.ExtendedConfig(robust.inner, **robust.to_dict()) == robust

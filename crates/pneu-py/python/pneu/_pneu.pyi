@@ -302,6 +302,7 @@ class _GovernorSection(ConfigSection):
     down_rate: float
     up_rate: float
     min_reversal_rate: float
+    fast_rate: bool
 
 class _ReversalSection(ConfigSection):
     enabled: bool
