@@ -642,10 +642,15 @@ impl CommissionReport {
         if let Some(g) = &self.governed {
             let _ = writeln!(
                 out,
-                "with the governor, on the same rigs: objective {:.5} for the tuned gains, {:.5} for the start's: the {} gains are written",
+                "with the governor, on the same rigs: objective {:.5} for the tuned gains, {:.5} for the start's: the {} gains are written{}",
                 g.tuned_objective,
                 g.start_objective,
-                if g.start_kept { "start's" } else { "tuned" }
+                if g.start_kept { "start's" } else { "tuned" },
+                if g.start_kept && g.tuned_objective <= g.start_objective {
+                    " (the tuned gains synchronise worse or keep the valve at a limit longer on a scenario)"
+                } else {
+                    ""
+                }
             );
         }
         if let Some(v) = &self.verification {
