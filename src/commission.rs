@@ -189,6 +189,10 @@ pub struct CommissionOptions {
     /// are then judged with it on the tuning's rigs and the better is
     /// written ([`CommissionReport::governed`]).
     pub governor: Option<ValveGovernor<f64>>,
+    /// The configuration the tuned gains must beat in steps 4 and 5, and
+    /// the one written when they do not (None: the start's gains in the
+    /// tuned law with the governor).
+    pub incumbent: Option<ExtendedConfig<f64, 2>>,
     /// Step 5: when the tuned gains won step 4, run them and the start's on
     /// the rig itself and write the one [`crate::verify::prefer`] picks
     /// ([`Verification`]); None: no run on the rig after the
@@ -202,13 +206,18 @@ impl Default for CommissionOptions {
     /// Identification defaults; 3 standard errors, at least 10 %; 4 draws
     /// of seed 1; CVaR 0.3; 60 iterations; weights 1, 1, 5, 0.05 (air),
     /// 1, 0, 1 (limit cycle); the verification on the rig of
-    /// [`VerifyOptions::default`]; the gains of `diarc-robust`
-    /// (`ExtendedConfig::robust()`, the law with desired compensation and
-    /// its layers, whose integral gain is not tuned) from its own gains,
-    /// without its valve governor (the commissioning was measured without
-    /// it; with it, the 30-iteration commissioning of `tests/commission.rs`
-    /// limit-cycled on the 80 Hz + delay rig, measured with the previous
-    /// `diarc-robust`; docs/family.md has what it gives over the family).
+    /// [`VerifyOptions::default`]; the gains of `diarc-robust`'s law
+    /// tuned from [`ExtendedConfig::commissioning_start`] (the previous
+    /// `diarc-robust`: the estimator never held, beta 0.26, K_sigma
+    /// 7.3e3 N/m), without the valve governor (the commissioning was
+    /// measured without it; with it, the 30-iteration commissioning of
+    /// `tests/commission.rs` limit-cycled on the 80 Hz + delay rig,
+    /// measured with an earlier `diarc-robust`), then judged with
+    /// `diarc-robust`'s governor against `diarc-robust` itself, the
+    /// incumbent. Tuned from `diarc-robust`'s own gains and law, whose K_sigma
+    /// relies on the governor that the tuning leaves out, the commissioned
+    /// configurations of `tests/commission.rs` met the paper's figures on
+    /// 18 of the 20 held-out draws instead of 20 (docs/family.md).
     fn default() -> Self {
         Self {
             identify: IdentifyOptions::default(),
@@ -222,12 +231,10 @@ impl Default for CommissionOptions {
                 air: 0.05,
                 ..Weights::default()
             },
-            start: Some(ExtendedConfig::robust().inner),
-            extension: Some(ExtendedConfig {
-                governor: None,
-                ..ExtendedConfig::robust()
-            }),
+            start: Some(ExtendedConfig::commissioning_start().inner),
+            extension: Some(ExtendedConfig::commissioning_start()),
             governor: ExtendedConfig::<f64, 2>::robust().governor,
+            incumbent: Some(ExtendedConfig::robust()),
             verify: Some(VerifyOptions::default()),
             seed: 1,
         }
@@ -249,9 +256,13 @@ pub struct CommissionReport {
     /// The valve governor attached after the tuning
     /// ([`CommissionOptions::governor`]).
     pub governor: Option<ValveGovernor<f64>>,
-    /// With a governor: the tuned gains and the start's (`diarc-robust`'s
-    /// by default), both with the governor, judged again on the tuning's
-    /// rigs; the better one is written ([`CommissionReport::controller`]).
+    /// The configuration the tuned gains had to beat
+    /// ([`CommissionOptions::incumbent`]).
+    pub incumbent: Option<ExtendedConfig<f64, 2>>,
+    /// With a governor: the tuned gains with it and the incumbent (or the
+    /// start's gains with it; `diarc-robust` by default), judged again on
+    /// the tuning's rigs; the better one is written
+    /// ([`CommissionReport::controller`]).
     pub governed: Option<Governed>,
     /// Step 5: the tuned gains and the start's on the rig itself (None:
     /// not run: no verification asked for, or step 4 kept the start's).
@@ -382,12 +393,20 @@ pub fn commission_identified(
                 ..e
             });
             let (tuned_objective, tuned_runs) = evaluate(&tg, &report.config)?;
-            let (start_objective, start_runs) = evaluate(&tg, &t.start)?;
+            let (start_objective, start_runs) = match &opts.incumbent {
+                Some(inc) => {
+                    let mut ti = t.clone();
+                    ti.extension = Some(*inc);
+                    evaluate(&ti, &inc.inner)?
+                }
+                None => evaluate(&tg, &t.start)?,
+            };
+            let start_gains = opts.incumbent.map_or(t.start, |inc| inc.inner);
             let tolerances = opts.verify.clone().unwrap_or_default();
             let start_kept = !(tuned_objective <= start_objective
                 && no_worse_per_scenario(&tuned_runs, &start_runs, &tolerances));
             let (config, runs, other_runs) = if start_kept {
-                (t.start, start_runs, tuned_runs)
+                (start_gains, start_runs, tuned_runs)
             } else {
                 (report.config, tuned_runs, start_runs)
             };
@@ -412,6 +431,7 @@ pub fn commission_identified(
         rigs,
         tune: report,
         governor: opts.governor,
+        incumbent: opts.incumbent,
         governed,
         verification: None,
     })
@@ -477,9 +497,13 @@ pub fn verify_commissioned<IO: AxisIo<2> + ?Sized>(
             ..e
         }))
     };
+    let start = match report.incumbent {
+        Some(inc) => ControllerConfig::Extended(Box::new(inc)),
+        None => with_gains(report.tune.options.start),
+    };
     let candidates = [
         ("tuned".to_string(), with_gains(g.config)),
-        ("start".to_string(), with_gains(report.tune.options.start)),
+        ("start".to_string(), start),
     ];
     let nulls: Vec<f64> = report
         .identified
@@ -543,6 +567,9 @@ impl CommissionReport {
     /// [`Governed`] chose with the governor attached, or the start's if
     /// the [`Verification`] on the rig kept them.
     pub fn controller(&self) -> ControllerConfig<2> {
+        if let (Some(inc), true) = (self.incumbent, self.start_kept()) {
+            return ControllerConfig::Extended(Box::new(inc));
+        }
         match (self.tune.controller(), &self.governed) {
             (ControllerConfig::Extended(e), Some(g)) => {
                 ControllerConfig::Extended(Box::new(ExtendedConfig {
@@ -625,7 +652,7 @@ impl CommissionReport {
         if let (Some(g), Some(_)) = (&self.governor, &self.tune.extension) {
             let _ = writeln!(
                 out,
-                "valve governor attached after the tuning (diarc::extended section 6): engage above {:.0} % at a limit with >= {} reversals/s, release below {:.0} %, floor {}, down {} /s, up {} /s, {}",
+                "valve governor attached after the tuning (diarc::extended section 6): engage above {:.0} % at a limit with >= {} reversals/s, release below {:.0} %, floor {}, down {} /s, up {} /s, {}{}",
                 100.0 * g.engage,
                 g.min_reversal_rate,
                 100.0 * g.release,
@@ -636,7 +663,18 @@ impl CommissionReport {
                     "on the pressure loop's robust gain and the fast compensation's rate"
                 } else {
                     "on the pressure loop's robust gain"
-                }
+                },
+                g.sync.map_or(String::new(), |s| format!(
+                    "; K_sigma from {:.0} % at a limit, floor {}",
+                    100.0 * s.engage,
+                    s.min_scale
+                ))
+            );
+        }
+        if self.incumbent.is_some() {
+            let _ = writeln!(
+                out,
+                "the tuned gains are judged against the incumbent configuration (diarc-robust by default; \"start's\" below): it is written unless they win"
             );
         }
         if let Some(g) = &self.governed {

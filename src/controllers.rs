@@ -5,9 +5,9 @@
 //! always `DiarcConfig::tuned()` (the 150 Hz valve's gains), whatever rig it
 //! runs on; `diarc-tuned-harsh` is `DiarcConfig::tuned_harsh()` (100 Hz);
 //! `diarc-robust` is `ExtendedConfig::robust()` (the law with desired
-//! compensation, integral action, the valve governor and dc1_hat reversed
-//! at turns and released at breakaway; gains for a family around
-//! paper-like).
+//! compensation, the estimator held at rest, integral action, the valve
+//! governor and dc1_hat reversed at turns and released at breakaway; gains
+//! for a family around paper-like).
 
 use crate::record::Diagnosed;
 use clap::ValueEnum;
@@ -31,10 +31,10 @@ pub enum ControllerKind {
     /// harsh rig (`DiarcConfig::tuned_harsh()`).
     DiarcTunedHarsh,
     /// DIARC with desired compensation, the gains tuned for a family of
-    /// rigs around the paper-like rig, integral action, a valve governor
-    /// and the fast compensation reversed at turns and released at
-    /// breakaway (`ExtendedConfig::robust()`): a smooth default for a rig
-    /// that is not the nominal one.
+    /// rigs around the paper-like rig, the estimator held at rest, integral
+    /// action, a valve governor and the fast compensation reversed at turns
+    /// and released at breakaway (`ExtendedConfig::robust()`): a smooth
+    /// default for a rig that is not the nominal one.
     DiarcRobust,
     /// DIARC with the paper's gains without cross-coupling (beta = 0,
     /// K_sigma = 0).

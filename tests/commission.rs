@@ -83,53 +83,31 @@ fn commissioning_a_slow_valve_with_delay() {
     // The tuning ran without the valve governor; the result carries
     // diarc-robust's, attached afterwards.
     assert!(r.tune.extension.is_some_and(|e| e.governor.is_none()));
+    // diarc-robust is the better configuration on this rig for the test's
+    // budget (30 iterations over 2 draws): the tuning runs without the
+    // governor, where diarc-robust's gains limit-cycle (79-87 % at a
+    // limit), and reaches gains that, with the governor attached, score
+    // 60.0 on the tuning's rigs against diarc-robust's 14.4. So step 4
+    // keeps diarc-robust's gains and step 5 does not run. (With the
+    // diarc-robust before the estimator's gate and the governed K_sigma,
+    // the tuned gains won both steps: 0.38 / 0.30 / 0.39 mm at 0.3-0.7 %
+    // at a limit; docs/family.md.)
     match r.controller() {
         ControllerConfig::Extended(e) => {
             assert_eq!(
                 e.governor,
                 diarc::extended::ExtendedConfig::<f64, 2>::robust().governor
             );
-            assert_eq!(e.inner, r.tune.config);
+            assert_eq!(
+                e.inner,
+                diarc::extended::ExtendedConfig::<f64, 2>::robust().inner
+            );
         }
         _ => panic!("an extended controller"),
     }
-    // Step 5 ran on the rig (its measured positions): the tuned gains
-    // keep the valve calm there too; diarc-robust's gains with its
-    // governor are held near its engagement level (measured 6.1-6.3 % at
-    // a limit, L2[sigma] 0.33-0.43 mm, against the tuned 0.3-0.7 % and
-    // 0.30-0.41 mm; before the governor lowered the fast compensation's
-    // rate too, 22-24 % and 0.94-1.17 mm). The tuned gains synchronise no
-    // worse on each motion (within 10 %) and are better in both means, so
-    // they are written, although their objective on the rig is higher
-    // (8.1 against 6.8: they track less tightly, L2[e] 0.9-1.4 mm).
-    let v = r.verification.as_ref().expect("the tuned gains won step 4");
-    assert!(!v.start_kept && !r.start_kept());
-    let (tuned, start) = (&v.candidates[0], &v.candidates[1]);
-    assert_eq!(
-        (tuned.label.as_str(), start.label.as_str()),
-        ("tuned", "start")
-    );
-    for run in &tuned.runs {
-        let m = run.metrics.as_ref().expect("completed on the rig");
-        assert!(
-            m.valve.at_limit_fraction < 0.05 && m.l2_sigma < 0.6,
-            "{}",
-            run.scenario
-        );
-    }
-    for (t, s) in tuned.runs.iter().zip(&start.runs) {
-        let (mt, ms) = (
-            t.metrics.as_ref().expect("completed on the rig"),
-            s.metrics.as_ref().expect("completed on the rig"),
-        );
-        assert_eq!(t.scenario, s.scenario);
-        assert!(
-            ms.valve.at_limit_fraction > 3.0 * mt.valve.at_limit_fraction
-                && mt.l2_sigma <= 1.1 * ms.l2_sigma,
-            "{}",
-            s.scenario
-        );
-    }
+    let g = r.governed.as_ref().expect("judged with the governor");
+    assert!(g.start_kept && g.tuned_objective > g.start_objective);
+    assert!(r.start_kept() && r.verification.is_none());
     // Identified: the dead time exactly, the valve within 15 %.
     assert_eq!(r.identified.dead_time(), 1);
     for a in &r.identified.axes {
@@ -153,24 +131,20 @@ fn commissioning_a_slow_valve_with_delay() {
             lim * 100.0
         );
     }
-    // Against diarc-robust (tuned for a family that reaches down to 80 Hz,
-    // but not on both axes with a delay): its governor holds the valve at
-    // about 6 % at a limit here with 0.0-0.7 s of limit cycle a run
-    // (L2[sigma] 0.31-0.50 mm; before the governor lowered the fast
-    // compensation's rate, 22-24 % and 11-13 s); commissioned from it, the
-    // gains keep the valve calm (well under 1 % at a limit) with
-    // L2[sigma] within the paper's figures 0.48 / 0.49 / 0.52 (from the
-    // diarc-robust before: 0.38 / 0.30 / 0.39 mm; from the one before the
-    // layers: 0.36 / 0.49 / 0.50 mm; from the plain law's robust(): 0.96 /
-    // 1.04 / 0.99 mm).
+    // The commissioned configuration is diarc-robust's (tuned for a family
+    // that reaches down to 80 Hz, but not on both axes with a delay): its
+    // governor holds the valve near 6 % at a limit here with 0.0-0.35 s of
+    // limit cycle a run and L2[sigma] within 1.1x the paper's figures 0.48
+    // / 0.49 / 0.52 (measured 0.32-0.47 mm; the diarc-robust before it
+    // 0.31-0.50 mm with 0.0-0.7 s; before the governor lowered the fast
+    // compensation's rate, 22-24 % and 11-13 s).
     let figures = [0.48, 0.49, 0.52];
     for (((name, s_c, lim_c, cyc_c), (_, s_r, lim_r, cyc_r)), fig) in
         commissioned.iter().zip(&robust).zip(figures)
     {
-        assert!(*lim_c < 0.5 * lim_r, "{name}: at-limit vs diarc-robust");
-        assert!(*cyc_c <= 0.5 * cyc_r, "{name}: limit cycle vs diarc-robust");
-        assert!(*s_c <= 1.25 * s_r, "{name}: L2[sigma] vs diarc-robust");
-        assert!(*lim_c < 0.05, "{name}: at limit {lim_c}");
+        assert_eq!((s_c, lim_c, cyc_c), (s_r, lim_r, cyc_r), "{name}");
+        assert!(*lim_c < 0.1, "{name}: at limit {lim_c}");
+        assert!(*cyc_c < 0.5, "{name}: limit cycle {cyc_c} s");
         assert!(
             *s_c <= 1.1 * fig,
             "{name}: L2[sigma] {s_c} vs the paper's {fig}"
@@ -238,14 +212,17 @@ fn the_verification_on_the_rig_falls_back_to_the_start() {
     // diarc-robust's layers), the start's not (1.5-2.1 %).
     assert!(at_limit(0) > 0.6 && at_limit(1) < 0.1);
     assert!(v.start_kept && r.start_kept());
+    // What is written is the incumbent, diarc-robust itself (the tuning
+    // started from `ExtendedConfig::commissioning_start()`).
     match r.controller() {
         ControllerConfig::Extended(e) => {
-            assert_eq!(e.inner, r.tune.options.start);
+            assert_eq!(*e, diarc::extended::ExtendedConfig::robust());
             assert_eq!(e.governor, opts.governor);
+            assert_ne!(e.inner, r.tune.options.start);
         }
         _ => panic!("an extended controller"),
     }
-    // The predicted rows are the start's runs on the tuning's rigs.
+    // The predicted rows are the incumbent's runs on the tuning's rigs.
     assert_eq!(r.runs().len(), start_runs);
     assert!(r.json()["start_kept"].as_bool().unwrap());
     assert!(r.render().contains("the start's gains are written"));
@@ -322,17 +299,21 @@ fn commissioned_is_at_least_as_good_as_diarc_robust_on_held_out_draws() {
 /// seeds (8, the held-out seed of `tests/robust.rs`, and 9, 10) beside
 /// `diarc-robust` (docs/family.md, "The same draws under other noise
 /// seeds"). Per run: no limit cycle, the valve at a limit < 15 %. Per seed:
-/// the paper's L2 figures met on at least 18 draws (measured 19, 19, 19;
-/// with the previous `diarc-robust` as the start 17, 18, 18).
+/// the paper's L2 figures met on all 20 draws (issue 16; measured 20, 20,
+/// 20; with the `diarc-robust` before the estimator's gate and the
+/// governed K_sigma as start and incumbent 20, 20, 19; tuned from the
+/// current `diarc-robust`'s own gains, whose K_sigma relies on the governor
+/// that the tuning leaves out, 18, 18, 18).
 /// Per draw and sine, "at least as good within seed noise": the median
 /// over the seeds of the commissioned L2[sigma] at most 1.1x
 /// `diarc-robust`'s median + 0.01 mm, and of its at-limit at most
 /// `diarc-robust`'s median + its spread over the seeds (max - min, at
-/// least 1 point). Measured: the largest excesses are draw 15's multisine
-/// (at a limit 2.4 against 2.0 %, with 43 % less L2[sigma]), draw 1's
-/// sine-0.25 (L2[sigma] 0.115 against 0.105 mm, 2.1 against 1.8 %) and
-/// draw 14's multisine (0.050 against 0.042 mm, with less time at a
-/// limit).
+/// least 1 point). Measured: the largest excesses are draw 13's sine-0.5
+/// (L2[sigma] 0.172 against 0.157 mm, at a limit 2.1 against 5.8 %),
+/// draw 0's sine-0.25 (0.155 against 0.146 mm, 0.4 against 4.1 %) and
+/// draw 14's multisine (0.047 against 0.041 mm, with less time at a
+/// limit); on 10 draws (1, 4, 8-12, 15, 16, 18) the commissioned
+/// configuration is `diarc-robust`.
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -405,7 +386,7 @@ fn commissioned_on_all_twenty_held_out_draws_over_three_noise_seeds() {
             meets += usize::from(ok);
         }
         println!("seed {seed}: commissioned meets the paper's L2 figures on {meets}/20");
-        assert!(meets >= 18, "seed {seed}: {meets}/20");
+        assert_eq!(meets, 20, "seed {seed}: {meets}/20");
     }
     let median = |mut v: [f64; 3]| {
         v.sort_by(f64::total_cmp);

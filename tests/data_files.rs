@@ -240,17 +240,29 @@ fn the_integral_study_start_file_is_the_previous_diarc_robust_with_k_i_8() {
     assert_eq!(start, want);
 }
 
-/// `diarc-robust` is the integral run's gains of the reversal study
-/// (`docs/data/reversal_study.json`: the tuning from the start file above,
-/// with the reversal layer) plus the slip release and a governor with its
-/// floor at 0.1 that also lowers the fast compensation's rate and engages
-/// on the time at a limit alone; nothing else differs. The one before it
+/// `diarc-robust` is the previous one (`docs/data/robust_governed_rate.json`)
+/// with beta 0.05, K_sigma 13 000 N/m, the theta1 estimator held below
+/// 2 mm/s and K_sigma under the governor (docs/family.md, "The estimator
+/// held at rest and K_sigma under the governor"). That one is the
+/// reversal study (`docs/data/reversal_study.json`) with the slip release
+/// and the governor's floor 0.1, its action on the fast compensation's
+/// rate and its engagement on the time at a limit alone; the one before
 /// (`docs/data/robust_slip_release.json`) is the same with the study's
 /// governor but the floor.
 #[test]
-fn diarc_robust_is_the_reversal_study_with_the_slip_release_and_the_governed_fast_rate() {
-    let (_, study) = extended_file("docs/data/reversal_study.json");
+fn diarc_robust_is_the_governed_rate_with_the_estimator_held_at_rest_and_k_sigma_governed() {
     let robust = diarc::extended::ExtendedConfig::<f64, 2>::robust();
+    let (name, governed_rate) = extended_file("docs/data/robust_governed_rate.json");
+    assert_eq!(name, "diarc-robust-governed-rate");
+    let mut want = governed_rate;
+    want.inner.beta = nalgebra::SVector::repeat(0.05);
+    want.inner.k_sigma = nalgebra::SVector::repeat(13000.0);
+    want.law.estimation_min_speed = 0.002;
+    if let Some(g) = want.governor.as_mut() {
+        g.sync = Some(diarc::extended::SyncGovernor::robust());
+    }
+    assert_eq!(robust, want);
+    let (_, study) = extended_file("docs/data/reversal_study.json");
     let mut want = study;
     want.slip_release = Some(diarc::extended::SlipRelease::robust());
     if let Some(g) = want.governor.as_mut() {
@@ -258,10 +270,10 @@ fn diarc_robust_is_the_reversal_study_with_the_slip_release_and_the_governed_fas
         g.fast_rate = true;
         g.min_reversal_rate = 0.0;
     }
-    assert_eq!(robust, want);
+    assert_eq!(governed_rate, want);
     let (name, before) = extended_file("docs/data/robust_slip_release.json");
     assert_eq!(name, "diarc-robust-slip-release");
-    let mut back = robust;
+    let mut back = governed_rate;
     if let Some(g) = back.governor.as_mut() {
         g.fast_rate = false;
         g.min_reversal_rate = 3.0;
@@ -273,8 +285,10 @@ fn diarc_robust_is_the_reversal_study_with_the_slip_release_and_the_governed_fas
     let (_, prev) = extended_file("docs/data/robust_previous.json");
     assert!(prev.k_i.iter().all(|k| *k == 0.0));
     assert!(prev.reversal.is_none() && prev.slip_release.is_none());
-    assert!(prev.governor.is_some_and(|g| !g.fast_rate));
-    assert_eq!(prev.law, robust.law);
+    assert!(prev
+        .governor
+        .is_some_and(|g| !g.fast_rate && g.sync.is_none()));
+    assert_eq!(prev.law, governed_rate.law);
 }
 
 #[test]

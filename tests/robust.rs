@@ -1,19 +1,23 @@
 //! `diarc-robust` (`ExtendedConfig::robust()`: the law with desired
-//! compensation, integral action, the valve governor on the pressure loop's
-//! robust gain and the fast compensation's rate, dc1_hat reversed at the
-//! reference's turns and released at every breakaway, gains tuned for a
-//! family of rigs around `paper_like()`), judged on what its tuning and
-//! choices never saw: the nominal rig on noise seeds 1-10, and 20 rigs
-//! drawn from the family with seeds 363 and 373 and noise seeds 8-10 (the
-//! tuning used draws of seed 101 and noise seed 1; the layers and the
-//! governor were chosen on 140 development draws of seeds 202-909 under
-//! noise seeds 5-7, on the nominal rig's noise seeds 11-20 and on seeds
-//! 333-353, which judged a candidate that was not shipped). Seeds 303, 313
-//! and 323, which judged earlier candidates, are run as well. The plain law's
-//! family gains (`DiarcConfig::robust()`), the `diarc-robust` before the
-//! layers (`docs/data/robust_previous.json`) and the one before the
-//! governed fast rate (`docs/data/robust_slip_release.json`) are counted
-//! beside it. Every table row has the valve's activity beside the errors.
+//! compensation, the theta1 estimator held below 2 mm/s, integral action,
+//! the valve governor on the pressure loop's robust gain, the fast
+//! compensation's rate and (from its own threshold) K_sigma, dc1_hat
+//! reversed at the reference's turns and released at every breakaway,
+//! gains tuned for a family of rigs around `paper_like()`), judged on what
+//! its tuning and choices never saw: the nominal rig on noise seeds 1-10,
+//! and 20 rigs drawn from the family with seeds 383 and 393 and noise
+//! seeds 8-10 (the tuning used draws of seed 101 and noise seed 1; the
+//! layers, the governor, the estimator's gate, beta and K_sigma were
+//! chosen on the development draws of seeds 202-909 and 333-353 under
+//! noise seeds 5-7 and on the nominal rig's noise seeds 11-60). Seeds 303,
+//! 313, 323, 363 and 373, which judged earlier candidates, are run as
+//! well. The plain law's family gains (`DiarcConfig::robust()`), the
+//! `diarc-robust` before the layers (`docs/data/robust_previous.json`),
+//! the one before the governed fast rate
+//! (`docs/data/robust_slip_release.json`) and the one before the
+//! estimator's gate and the governed K_sigma
+//! (`docs/data/robust_governed_rate.json`) are counted beside it. Every
+//! table row has the valve's activity beside the errors.
 //!
 //! Release only (about 1,000 closed-loop runs): `scripts/test.sh` runs
 //! `cargo test --release --test robust`.
@@ -39,6 +43,14 @@ fn previous() -> ControllerSpec {
 /// with >= 3 reversals per second).
 fn slip_release() -> ControllerSpec {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/data/robust_slip_release.json");
+    pneu::files::load_controller(&path).unwrap()
+}
+
+/// The `diarc-robust` before this one (the governed fast rate; beta 0.26,
+/// K_sigma 7 300 N/m, the theta1 estimator never held, K_sigma not
+/// governed).
+fn governed_rate() -> ControllerSpec {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/data/robust_governed_rate.json");
     pneu::files::load_controller(&path).unwrap()
 }
 
@@ -131,10 +143,11 @@ fn robust_gains_over_held_out_family_draws() {
     );
     let (tuned_meets, tuned_cycles, _, _) =
         family_counts(ControllerSpec::diarc(DiarcConfig::tuned()), "tuned");
-    // Measured: diarc-robust meets the L2 figures on 17/20, with no limit
-    // cycle and the valve at a limit < 15 % on every draw (worst run
-    // 6.3 %; the one before the governed fast rate: 16/20, 13.0 %,
-    // draw 17's sine-0.25): the issue's bar (15/20, no limit cycle, < 15 %) is
+    // Measured: diarc-robust meets the L2 figures on 18/20, with no limit
+    // cycle and the valve at a limit < 15 % on every draw (the one before
+    // the estimator's gate and the governed K_sigma: 17/20, worst run
+    // 6.3 %; the one before the governed fast rate: 16/20, 13.0 %, draw
+    // 17's sine-0.25): the issue's bar (15/20, no limit cycle, < 15 %) is
     // met. The one before the layers: 16/20, worst run 7.7 %. The plain law's family gains (DiarcConfig::robust()): 10/20,
     // 1 limit cycle, 3 busy; tuned() 2/20 and 12 draws that limit-cycle.
     assert_eq!(diverged, 0);
@@ -167,8 +180,8 @@ fn clean_family_meets(family_seed: u64, noise: u64) -> usize {
 /// to judge the previous `diarc-robust`: that one met the L2 figures on 15
 /// of 20 draws under each seed, but draw 7 (118 / 154 Hz valves, a period
 /// of delay) had a 22-28 Hz stick-slip limit cycle of 0.2-0.4 s on one
-/// sine under each seed. `diarc-robust` meets on 19 draws under each seed
-/// and nothing limit-cycles (its slip release is what removes draw 7's
+/// sine under each seed. `diarc-robust` meets on 18 draws under each seed
+/// (the one of the governed fast rate 19) and nothing limit-cycles (its slip release is what removes draw 7's
 /// cycle: docs/family.md, "The fast compensation released at every
 /// breakaway"); worst run 6.1 % at a limit.
 #[test]
@@ -206,16 +219,14 @@ fn robust_gains_on_a_third_held_out_family_seed() {
     }
 }
 
-/// Two fresh held-out family seeds, 363 and 373, that no tuning, choice
-/// or earlier judgement saw (noise seeds 8, 9, 10): `diarc-robust` meets
-/// the L2 figures on 19 of 20 draws of each under every noise seed, nothing
-/// limit-cycles and no draw keeps the valve at a limit in >= 15 % of the
-/// periods (worst run 7.1 %). The `diarc-robust` before it meets on 20 and
-/// 19 (worst run 10.7 %). Seed 353, which judged a candidate that was not
-/// shipped (docs/family.md), shows what the governed fast rate removes:
-/// there the one before limit-cycles on draw 14's multisine for 0.4-0.5 s
-/// under every noise seed; `diarc-robust` does not (16 of 20 meet, that
-/// one 18).
+/// Seeds 363 and 373, which judged the `diarc-robust` of the governed
+/// fast rate (noise seeds 8, 9, 10): `diarc-robust` meets the L2 figures
+/// on 19 of 20 draws of each under every noise seed (as did that one),
+/// nothing limit-cycles and no draw keeps the valve at a limit in >= 15 %
+/// of the periods (worst run 7.1 %). Seed 353 shows what the governed
+/// fast rate removed: there the one before it limit-cycles on draw 14's
+/// multisine for 0.4-0.5 s under every noise seed; `diarc-robust` does
+/// not.
 #[test]
 #[cfg_attr(
     debug_assertions,
@@ -231,6 +242,28 @@ fn robust_gains_on_two_fresh_held_out_family_seeds() {
         assert!(meets >= 15, "353, noise seed {noise}: {meets}/20");
         let (_, old_cycling, _, _) = family_run(slip_release(), "slip release", 353, noise);
         assert_eq!(old_cycling, [14], "noise seed {noise}");
+    }
+}
+
+/// Two fresh held-out family seeds, 383 and 393, that no tuning, choice or
+/// earlier judgement saw (noise seeds 8, 9, 10): `diarc-robust` meets the
+/// L2 figures on 17 and 19 of 20 draws under every noise seed, nothing
+/// limit-cycles and no draw keeps the valve at a limit in >= 15 % of the
+/// periods. The one before it (`robust_governed_rate.json`) meets on 16
+/// and 17-18.
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "release only: scripts/test.sh runs it with --release"
+)]
+fn robust_gains_on_the_fresh_held_out_family_seeds_383_and_393() {
+    for noise in [8, 9, 10] {
+        let a = clean_family_meets(383, noise);
+        let b = clean_family_meets(393, noise);
+        assert!(a >= 17 && b >= 19, "noise seed {noise}: {a}/20, {b}/20");
+        let (old_a, _, _, _) = family_run(governed_rate(), "governed rate", 383, noise);
+        let (old_b, _, _, _) = family_run(governed_rate(), "governed rate", 393, noise);
+        assert!(a >= old_a && b >= old_b, "noise seed {noise}");
     }
 }
 
@@ -282,8 +315,8 @@ fn robust_gains_on_the_nominal_rig() {
             100.0 * lim.0, 100.0 * lim.1, air.0, air.1, p.l2_e, p.l2_sigma, p.max_sigma
         );
         // The smooth valve (issue 16): air <= 8 g/s and at a limit < 10 %
-        // of the periods on every run of every scenario (measured 2.1-3.9
-        // g/s and 0.6-2.3 %; the paper's gains: 24 g/s and 96 %).
+        // of the periods on every run of every scenario (measured 2.2-4.0
+        // g/s and 0.6-2.6 %; the paper's gains: 24 g/s and 96 %).
         assert!(air.1 <= 8.0, "{name}: air {}", air.1);
         assert!(lim.1 < 0.10, "{name}: at limit {}", lim.1);
         // The paper's L2 figures on the sines: the median over the seeds
@@ -300,8 +333,8 @@ fn robust_gains_on_the_nominal_rig() {
             assert!(l2s.0 <= s && l2s.1 <= 1.25 * s, "{name}: L2[sigma]");
         }
         // The peak figures the same way on every sine. Measured on
-        // sine-0.25: max|e| 1.12 / 1.21 mm (worst 1.19 / 1.23) against
-        // 1.31 / 1.40, max|sigma| 0.81 (1.04) against 1.05 (before the
+        // sine-0.25: max|e| 1.09 / 1.20 mm (worst 1.20 / 1.24) against
+        // 1.31 / 1.40, max|sigma| 0.74 (0.85) against 1.05 (before the
         // layers 2.11 / 2.16 and 1.20, from the piston sticking at the
         // turns; the reversal meets them).
         if let (Some(e), Some(s)) = (p.max_e, p.max_sigma) {
@@ -318,24 +351,28 @@ fn robust_gains_on_the_nominal_rig() {
                 "{name}: max|sigma| {maxs:?}"
             );
         }
-        // Not met, asserted as measured: the smooth step's dwells end
-        // below 0.05 mm on 7 of 10 seeds (the issue: 9; the diarc-robust
-        // before the layers 0), its max|sigma| is 1.41 mm median (0.92;
-        // 2.27) and the disturbance's load-phase L2[sigma] 0.38 mm (0.3;
-        // 1.33). The governed fast rate leaves them as they were.
+        // The smooth step and the load phase (issue 16): every dwell ends
+        // with |sigma| < 0.05 mm on at least 9 of 10 seeds, max|sigma| at
+        // most 0.92 mm (median), the load phase's L2[sigma] at most 0.3 mm
+        // (median). Measured: 9 / 10, 0.53 mm (worst 0.62) and 0.27 mm.
+        // The diarc-robust before the estimator's gate and the governed
+        // K_sigma: 7 / 10, 1.41 mm and 0.38 mm (the theta1 estimator
+        // drifted at its rate limit through every dwell, so that each move
+        // started with A_f_hat 30-70 N off on the two axes in opposite
+        // directions and the axes broke away 10 ms apart; docs/family.md).
         if name == "smooth-step" {
             let ok = m
                 .iter()
                 .filter(|x| x.end_of_dwell.as_ref().is_some_and(|d| d.max_mm < 0.05))
                 .count();
             println!("{name:<12} end of dwell < 0.05 mm on {ok}/10");
-            assert!(ok >= 7, "{name}: end of dwell on {ok}/10");
-            assert!(maxs.0 < 1.6, "{name}: max|sigma| {maxs:?}");
+            assert!(ok >= 9, "{name}: end of dwell on {ok}/10");
+            assert!(maxs.0 <= 0.92, "{name}: max|sigma| {maxs:?}");
         }
         if name == "disturbance" {
             let lp = med(&|x| x.load_phase.as_ref().map_or(f64::NAN, |l| l.l2_sigma_mm));
             println!("{name:<12} load-phase L2[sigma] {lp:?}");
-            assert!(lp.0 < 0.40, "{name}: load phase {lp:?}");
+            assert!(lp.0 <= 0.3, "{name}: load phase {lp:?}");
         }
     }
 }

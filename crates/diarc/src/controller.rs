@@ -237,6 +237,9 @@ pub struct Diarc<T: RealField + Copy, const N: usize> {
     /// The fast compensation's rate in use: gamma_c1, or a valve
     /// governor's scale of it ([`crate::extended`], section 6).
     pub(crate) fast_rate: SVector<T, N>,
+    /// The synchronization gain in use: K_sigma, or a valve governor's
+    /// scale of it ([`crate::extended`], section 6).
+    pub(crate) sync_gain: SVector<T, N>,
     pub(crate) inv_area: T,
     pub(crate) inv_mass: T,
     /// The orifice law with its constants evaluated once (C1 costs a pow).
@@ -376,6 +379,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             robust1,
             robust2,
             fast_rate: cfg.gamma_c1,
+            sync_gain: cfg.k_sigma,
             inv_area: T::one() / cfg.model.cylinder.area,
             inv_mass: T::one() / cfg.model.mass,
             flow_law: cfg.model.gas.flow_law(),
@@ -824,6 +828,18 @@ impl<T: RealField + Copy, const N: usize> Controller<T, N> {
             self.diarc.cfg.gamma_c1.get(i),
         ) {
             *g = *gamma * scale;
+        }
+    }
+
+    /// Axis `i`'s synchronization gain := `scale` K_sigma (the valve
+    /// governor of [`crate::extended`], section 6; 1 restores K_sigma bit
+    /// for bit).
+    pub(crate) fn scale_sync_gain(&mut self, i: usize, scale: T) {
+        if let (Some(g), Some(k)) = (
+            self.diarc.sync_gain.get_mut(i),
+            self.diarc.cfg.k_sigma.get(i),
+        ) {
+            *g = *k * scale;
         }
     }
 

@@ -52,7 +52,11 @@
 //! `M xdd - A pL = -b xd - A_f S_f(xd) + theta1_3` is wrong: a sticking
 //! piston's friction is anything within the static band, and `S_f` of the
 //! velocity noise is +-0.5. Holding an estimate is always inside the DIARC
-//! argument (the projection and the bounds are untouched).
+//! argument (the projection and the bounds are untouched). diarc-robust
+//! holds below 2 mm/s: without the gate A_f_hat drifts at its rate limit
+//! through every dwell of the smooth step, differently on each axis, and
+//! the axes then break away 10 ms apart (max|sigma| 1.41 mm against 0.53
+//! with it; docs/family.md).
 //!
 //! ## 3. Integral action with anti-windup (`k_i`, `k_i_rest`, `shift_max`,
 //! `hold_band`, `hold_release`, `release_on_start`)
@@ -154,12 +158,22 @@
 //! stops it, halving K_p, K_q, Lambda or eta2^-1 does not; docs/family.md,
 //! "The governor on the fast compensation's rate").
 //!
+//! With `sync` the governor also lowers the axis's synchronization gain
+//! K_sigma, on its own, lower threshold ([`SyncGovernor::engage`]; 5 % in
+//! diarc-robust) and to its own floor, at the same rates and with the same
+//! release. A K_sigma large enough for a load step on one axis (1.3e4 N/m)
+//! brings the slow corner's ~20 Hz cycle back with the valve at a limit in
+//! only ~6 % of the periods, below the 10 % at which lowering the other
+//! gains is worth its cost on the rest of the family (docs/family.md, "The
+//! estimator held at rest and K_sigma under the governor").
+//!
 //! *Stability.* The scaled gains stay positive (`min_scale > 0`), so each
 //! frozen scale is the DIARC law with a smaller robust gain: the Step-2
 //! term still dominates `h2 |e_p|` with `eta2 / scale` in place of `eta2`,
 //! a larger ultimate bound. A smaller gamma_c1 is still the projection
 //! law of Eq. 24 (any positive rate keeps dc1_hat in its bound and the
-//! Lyapunov argument; only the speed of the compensation changes). The
+//! Lyapunov argument; only the speed of the compensation changes), and a
+//! smaller positive K_sigma is the law with that coupling gain. The
 //! scale moves slowly (at most `down_rate` per second) against the
 //! pressure loop's time constant of a few milliseconds.
 //!
@@ -361,6 +375,38 @@ pub struct ValveGovernor<T> {
     /// same scale as well (false in files written before it existed).
     #[cfg_attr(feature = "serde", serde(default))]
     pub fast_rate: bool,
+    /// The synchronization gain K_sigma governed as well, on its own
+    /// threshold ([`SyncGovernor`]; `None`: not governed, the default of
+    /// files written before it existed).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub sync: Option<SyncGovernor<T>>,
+}
+
+/// The valve governor's hold on the synchronization gain K_sigma (module
+/// docs, section 6): while the axis's at-limit average is above `engage`,
+/// K_sigma falls at the governor's `down_rate` to `min_scale` times its
+/// configured value; below the governor's `release` it recovers at
+/// `up_rate`.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+pub struct SyncGovernor<T> {
+    /// At-limit average above which K_sigma is lowered (in (0, 1]).
+    pub engage: T,
+    /// Smallest scale of K_sigma (in (0, 1]).
+    pub min_scale: T,
+}
+
+impl<T: RealField + Copy> SyncGovernor<T> {
+    /// The values of `ExtendedConfig::robust()` (docs/family.md, "The
+    /// synchronization gain under the governor"): K_sigma lowered above 5 %
+    /// of the periods at a limit, to half its value at most.
+    pub fn robust() -> Self {
+        Self {
+            engage: c(0.05),
+            min_scale: c(0.5),
+        }
+    }
 }
 
 impl<T: RealField + Copy> ValveGovernor<T> {
@@ -381,6 +427,32 @@ impl<T: RealField + Copy> ValveGovernor<T> {
             up_rate: c(0.2),
             min_reversal_rate: T::zero(),
             fast_rate: true,
+            sync: Some(SyncGovernor::robust()),
+        }
+    }
+
+    /// One period of a governed scale: down at `down_rate` while
+    /// `engaged`, up at `up_rate` while `released`, else held; within
+    /// [`floor`, 1].
+    fn step_scale(&self, old: T, engaged: bool, released: bool, floor: T, ts: T) -> T {
+        let next = if engaged {
+            old - self.down_rate * ts
+        } else if released {
+            old + self.up_rate * ts
+        } else {
+            old
+        };
+        clamp(next, floor, T::one())
+    }
+
+    /// Only the hold on K_sigma ([`ValveGovernor::sync`]): the same
+    /// governor with `engage` 1, so that the pressure loop's robust gain
+    /// and the fast compensation's rate are never lowered (an average of
+    /// an indicator in [0, 1] never exceeds 1).
+    pub fn sync_only(self) -> Self {
+        Self {
+            engage: T::one(),
+            ..self
         }
     }
 
@@ -399,6 +471,16 @@ impl<T: RealField + Copy> ValveGovernor<T> {
         check::finite(self.min_scale, "min_scale")?;
         if !(self.min_scale > T::zero() && self.min_scale <= T::one()) {
             return Err(Error::OutOfRange("min_scale"));
+        }
+        if let Some(s) = &self.sync {
+            check::finite(s.engage, "sync.engage")?;
+            if !(s.engage > T::zero() && s.engage <= T::one()) {
+                return Err(Error::OutOfRange("sync.engage"));
+            }
+            check::finite(s.min_scale, "sync.min_scale")?;
+            if !(s.min_scale > T::zero() && s.min_scale <= T::one()) {
+                return Err(Error::OutOfRange("sync.min_scale"));
+            }
         }
         for (v, name) in [
             (self.down_rate, "down_rate"),
@@ -756,6 +838,8 @@ pub struct Extended<T: RealField + Copy, const N: usize> {
     last_limit: [i8; N],
     /// The governor's scale of the pressure-loop robust gain per axis.
     gain_scale: SVector<T, N>,
+    /// The governor's scale of K_sigma per axis.
+    sync_scale: SVector<T, N>,
     /// Sign of the last non-zero reference velocity since the reference
     /// last rested (0: none).
     heading: T,
@@ -790,6 +874,7 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             reversals: SVector::zeros(),
             last_limit: [0; N],
             gain_scale: SVector::repeat(T::one()),
+            sync_scale: SVector::repeat(T::one()),
             heading: T::zero(),
             reversed_pending: [false; N],
             slip_stuck: [0; N],
@@ -844,6 +929,12 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
         &self.gain_scale
     }
 
+    /// The governor's scale of each axis's synchronization gain K_sigma
+    /// (section 6; 1 without [`ValveGovernor::sync`]).
+    pub fn sync_scale(&self) -> &SVector<T, N> {
+        &self.sync_scale
+    }
+
     /// The governor's average of the at-limit indicator per axis (section
     /// 6; 0 without a governor).
     pub fn activity(&self) -> &SVector<T, N> {
@@ -881,15 +972,20 @@ impl<T: RealField + Copy, const N: usize> Extended<T, N> {
             let ravg = self.reversals[i];
             self.reversals[i] = ravg + (rev - ravg) * a;
             let chatter = self.reversals[i] >= g.min_reversal_rate * ts;
+            let released = self.activity[i] < g.release;
             let old = self.gain_scale[i];
-            let next = if self.activity[i] > g.engage && chatter {
-                old - g.down_rate * ts
-            } else if self.activity[i] < g.release {
-                old + g.up_rate * ts
-            } else {
-                old
-            };
-            let next = clamp(next, g.min_scale, T::one());
+            let engaged = self.activity[i] > g.engage && chatter;
+            let next = g.step_scale(old, engaged, released, g.min_scale, ts);
+            if let Some(sg) = &g.sync {
+                let old = self.sync_scale[i];
+                let engaged = self.activity[i] > sg.engage;
+                let next = g.step_scale(old, engaged, released, sg.min_scale, ts);
+                if next != old {
+                    self.sync_scale[i] = next;
+                    self.inner.scale_sync_gain(i, next);
+                    self.mover.scale_sync_gain(i, next);
+                }
+            }
             if next != old {
                 self.gain_scale[i] = next;
                 self.inner.scale_pressure_robust_gain(i, next);

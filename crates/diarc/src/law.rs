@@ -152,7 +152,9 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             &shapes.compensation,
             theta1,
         ) + accel
-            - c.k_sigma.component_mul(&c.coupling.back(&errors.sigma)))
+            - self
+                .sync_gain
+                .component_mul(&c.coupling.back(&errors.sigma)))
             * inv_a;
         let terms = LoadPressureTerms {
             model,
@@ -226,7 +228,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         .add_scalar(reference.xdddot)
             * m;
         let a_pdot = -phi_dot_theta - phi_theta_dot + accel
-            - c.k_sigma.component_mul(&g_ed)
+            - self.sync_gain.component_mul(&g_ed)
             - dc1_rate
             - self
                 .k_r

@@ -186,9 +186,10 @@ impl<T: RealField + Copy, const N: usize> DiarcConfig<T, N> {
 
 impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// `diarc-robust`: the DIARC law with desired compensation (section 1
-    /// of [`crate::extended`]), integral action on the reference shift
-    /// while the reference moves (`k_i` 7 1/s), the valve governor
-    /// (section 6), dc1_hat reversed at the reference's turns (section 7)
+    /// of [`crate::extended`]), the theta1 estimator held below 2 mm/s
+    /// (section 2), integral action on the reference shift while the
+    /// reference moves (`k_i` 7 1/s), the valve governor (section 6, also
+    /// on K_sigma from 5 % at a limit), dc1_hat reversed at the reference's turns (section 7)
     /// and released at every breakaway (section 8), with gains tuned for
     /// the family of rigs around the paper-like rig (issue 16's family:
     /// valve 80-250 Hz, damping 0.5-0.9, measurement delay 0-1 period,
@@ -199,11 +200,13 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// (the plain law) does not: the Coulomb friction estimate A_f is
     /// learned again and its feed-forward `A_f S_f(xd_d)` follows the
     /// reference (smooth, no relay at a reversal; A_f bounded by 125 N,
-    /// starting at 80 N), and K_sigma is about 7e3 N/m: the
-    /// synchronization term `K_sigma T^T sigma` only acts against the
-    /// feedback `K_r r` (a few hundred N s/m times r ~ Lambda e) from
-    /// about 1e4 N/m up, so the paper's 45 N/m (and `robust()`'s 60) leave
-    /// the axes uncoupled in effect when their friction differs.
+    /// starting at 80 N) and held while the pistons rest (otherwise it
+    /// drifts at its rate limit through a dwell and the axes break away
+    /// apart), and K_sigma is 1.3e4 N/m: the synchronization term
+    /// `K_sigma T^T sigma` only acts against the feedback `K_r r` (a few
+    /// hundred N s/m times r ~ Lambda e) from about 1e4 N/m up, so the
+    /// paper's 45 N/m (and `robust()`'s 60) leave the axes uncoupled in
+    /// effect when their friction differs.
     ///
     /// The gains (with `k_i`) were found by `pneu tune --extended` (11
     /// parameters, 150 iterations, on `paper_like()` plus 8 draws of
@@ -212,23 +215,24 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
     /// with the governor in the loop (docs/family.md, "Integral action
     /// with the governor inside the tuning"). The layers of sections 7 and
     /// 8, the governor (its smallest scale 0.1, its action on the fast
-    /// compensation's rate, its engagement on the time at a limit alone)
-    /// were chosen after the gains, on 140 development draws (seeds 202,
-    /// 404, 505, 606, 707, 808, 909, noise seeds 5-7), the nominal rig's
-    /// noise seeds 11-20 and seeds 333-353; judged on the nominal rig's
-    /// noise seeds 1-10 and on 20 draws each of seeds 363 and 373 (noise
-    /// seeds 8-10) that no tuning or choice saw
-    /// (`tests/robust.rs`, README, docs/family.md "The governor on the
-    /// fast compensation's rate"). Axes 3, 5, ... take axis 1's K_p and
-    /// eta1, axes 4, 6, ... axis 2's.
+    /// compensation's rate and on K_sigma, its engagement on the time at a
+    /// limit alone), the estimator's gate, beta (0.05) and K_sigma were
+    /// chosen after the gains, on the development draws (seeds 202, 404,
+    /// 505, 606, 707, 808, 909 and 333-353, noise seeds 5-7) and the
+    /// nominal rig's noise seeds 11-60; judged on the nominal rig's noise
+    /// seeds 1-10 and on 20 draws each of seeds 383 and 393 (noise seeds
+    /// 8-10) that no tuning or choice saw (`tests/robust.rs`, README,
+    /// docs/family.md "The estimator held at rest and K_sigma under the
+    /// governor"). Axes 3, 5, ... take axis 1's K_p and eta1, axes 4, 6,
+    /// ... axis 2's.
     pub fn robust() -> Self {
         let v = |x: f64| SVector::<T, N>::repeat(c(x));
         let alt =
             |a: f64, b: f64| SVector::<T, N>::from_fn(|i, _| c(if i % 2 == 0 { a } else { b }));
         let mut inner = DiarcConfig::paper();
-        inner.beta = v(0.2618281368890317);
+        inner.beta = v(0.05);
         inner.lambda = v(42.305942689546384);
-        inner.k_sigma = v(7298.948816839838);
+        inner.k_sigma = v(13000.0);
         inner.k_p = alt(16.270697987849932, 7.943813125325054);
         inner.k_q = v(42.95312186406222);
         inner.eta1 = alt(7.375221400434663, 20.14146071612843);
@@ -242,7 +246,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             inner,
             law: LawOptions {
                 compensation_velocity: CompensationVelocity::Desired,
-                estimation_min_speed: T::zero(),
+                estimation_min_speed: c(0.002),
             },
             k_i: v(6.960177495272494),
             governor: Some(ValveGovernor::robust()),
@@ -250,5 +254,23 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             slip_release: Some(SlipRelease::robust()),
             ..Self::paper()
         }
+    }
+
+    /// Where `pneu commission` starts its tuning: `diarc-robust`'s law and
+    /// gains as they were before the estimator's gate and the governed
+    /// K_sigma (beta 0.26, K_sigma 7.3e3 N/m, the theta1 estimator never
+    /// held; `docs/data/robust_governed_rate.json`), without the valve
+    /// governor. The tuning runs without a governor, and from these gains
+    /// it finds calmer, better synchronised gains on the family's slow
+    /// corner than from [`ExtendedConfig::robust`]'s, whose K_sigma relies
+    /// on the governor (docs/family.md, "The estimator held at rest and
+    /// K_sigma under the governor").
+    pub fn commissioning_start() -> Self {
+        let mut cfg = Self::robust();
+        cfg.inner.beta = SVector::repeat(c(0.2618281368890317));
+        cfg.inner.k_sigma = SVector::repeat(c(7298.948816839838));
+        cfg.law.estimation_min_speed = T::zero();
+        cfg.governor = None;
+        cfg
     }
 }

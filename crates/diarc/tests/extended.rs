@@ -464,11 +464,16 @@ fn governor_validate_names_the_field() {
 
 /// While the valve stays off its limits the governor never acts: the
 /// commands are those of the same configuration without it, bit for bit
-/// (diarc-robust on the paper-like rig, 0.25 Hz sine, 5 s).
+/// (diarc-robust on the paper-like rig, 0.25 Hz sine, 5 s). The hold on
+/// K_sigma, engaged from 5 % at a limit, is left out here: the sine's
+/// turns reach that (`governor_lowers_k_sigma_from_its_own_threshold`).
 #[test]
 fn governor_is_inert_while_the_valve_is_off_its_limits() {
     let sine = Sine::new(0.125, 0.25);
-    let with = ExtendedConfig::<f64, 2>::robust();
+    let mut with = ExtendedConfig::<f64, 2>::robust();
+    if let Some(g) = with.governor.as_mut() {
+        g.sync = None;
+    }
     let without = ExtendedConfig {
         governor: None,
         ..with
@@ -595,6 +600,90 @@ fn governor_with_fast_rate_scales_the_fast_compensation_rate() {
     assert!(!identical, "the scale engaged");
     // (measured: 820 unprojected periods, 616 of them scaled)
     assert!(checked > 600 && scaled > 400, "{checked} / {scaled}");
+}
+
+/// The hold on K_sigma (`ValveGovernor::sync`) follows the same at-limit
+/// average from its own, lower threshold: on the chattering axis its scale
+/// falls at `down_rate` to its own `min_scale`, never faster. Until it
+/// first leaves 1 the commands are those of the
+/// same controller without it, bit for bit; after, the two differ in
+/// p_Ld's synchronization term by exactly `(1 - scale) K_sigma (T^T
+/// sigma) / A` (both see the same measurements, so nothing else differs).
+#[test]
+fn governor_lowers_k_sigma_from_its_own_threshold() {
+    let cfg = ExtendedConfig::<f64, 2>::robust();
+    let g = cfg.governor.unwrap();
+    let sync = g.sync.expect("diarc-robust governs K_sigma");
+    assert!(sync.engage < g.engage);
+    let mut unsynced = cfg;
+    if let Some(p) = unsynced.governor.as_mut() {
+        p.sync = None;
+    }
+    let k_sigma = cfg.inner.k_sigma[1];
+    let area = cfg.inner.model.cylinder.area;
+    let mut a = Extended::new(cfg).unwrap();
+    let mut b = Extended::new(unsynced).unwrap();
+    let r = diarc::Reference::hold(0.0);
+    let (mut identical, mut checked, mut fastest) = (true, 0, 0.0_f64);
+    for k in 0..3000 {
+        let side = if (k / 20) % 2 == 0 { 0.05 } else { -0.05 };
+        let scale = a.sync_scale()[1];
+        let oa = a.update(&axis_1_at(side), &r);
+        let ob = b.update(&axis_1_at(side), &r);
+        if scale == 1.0 && identical {
+            assert_eq!(oa.inner.u, ob.inner.u, "period {k}");
+        } else {
+            identical = false;
+            let (da, db) = (&oa.inner.diagnostics, &ob.inner.diagnostics);
+            let back = da.sigma[1] - da.sigma[0];
+            let want = (1.0 - scale) * k_sigma * back / area;
+            let got = da.p_ld_terms.model[1] - db.p_ld_terms.model[1];
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs(),
+                "period {k}: {got} {want}"
+            );
+            checked += 1;
+        }
+        fastest = fastest.max(scale - a.sync_scale()[1]);
+        assert_eq!(*b.sync_scale(), Vector2::new(1.0, 1.0));
+    }
+    assert!(checked > 1000, "{checked}");
+    assert!((fastest - g.down_rate * 1e-3).abs() < 1e-12, "{fastest}");
+    assert_eq!(a.sync_scale()[1], sync.min_scale);
+}
+
+#[test]
+fn sync_governor_validate_names_the_field() {
+    use diarc::extended::SyncGovernor;
+    for (s, err) in [
+        (
+            SyncGovernor {
+                engage: 0.0,
+                min_scale: 0.5,
+            },
+            Error::OutOfRange("sync.engage"),
+        ),
+        (
+            SyncGovernor {
+                engage: 0.05,
+                min_scale: 1.5,
+            },
+            Error::OutOfRange("sync.min_scale"),
+        ),
+        (
+            SyncGovernor {
+                engage: f64::NAN,
+                min_scale: 0.5,
+            },
+            Error::NonFinite("sync.engage"),
+        ),
+    ] {
+        let mut c = ExtendedConfig::<f64, 2>::robust();
+        if let Some(g) = c.governor.as_mut() {
+            g.sync = Some(s);
+        }
+        assert_eq!(c.validate(), Err(err));
+    }
 }
 
 /// A command held at one limit (a move that needs the full opening) is

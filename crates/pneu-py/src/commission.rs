@@ -164,7 +164,9 @@ impl PyCommissionResult {
 
 /// Where the tuner starts, and the law it tunes: None, "robust" or
 /// "diarc-robust" (the default of `CommissionOptions`: `diarc-robust`'s
-/// law and gains), an `ExtendedConfig` (its law, from its gains), a
+/// law from `ExtendedConfig::commissioning_start()`, judged against
+/// `diarc-robust` itself), an `ExtendedConfig` (its law, from its gains,
+/// judged against it), a
 /// `DiarcConfig` or another preset name (the plain law from those gains) or
 /// "valve" (the plain law from the start for the identified valve).
 /// An `ExtendedConfig`'s valve governor is attached to the result after
@@ -173,15 +175,16 @@ type Start = (
     Option<diarc::DiarcConfig<f64, 2>>,
     Option<diarc::extended::ExtendedConfig<f64, 2>>,
     Option<diarc::extended::ValveGovernor<f64>>,
+    Option<diarc::extended::ExtendedConfig<f64, 2>>,
 );
 
 fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
     let d = CommissionOptions::default();
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
-        return Ok((d.start, d.extension, d.governor));
+        return Ok((d.start, d.extension, d.governor, d.incumbent));
     };
     if let Ok(c) = obj.cast::<PyDiarcConfig>() {
-        return Ok((Some(c.borrow().inner), None, None));
+        return Ok((Some(c.borrow().inner), None, None, None));
     }
     if let Ok(c) = obj.cast::<PyExtendedConfig>() {
         let e = c.borrow().inner;
@@ -189,14 +192,14 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
             governor: None,
             ..e
         };
-        return Ok((Some(e.inner), Some(tuned), e.governor));
+        return Ok((Some(e.inner), Some(tuned), e.governor, Some(e)));
     }
     if let Ok(s) = obj.extract::<String>() {
         return match s.as_str() {
-            "valve" => Ok((None, None, None)),
-            "robust" | "diarc-robust" => Ok((d.start, d.extension, d.governor)),
+            "valve" => Ok((None, None, None, None)),
+            "robust" | "diarc-robust" => Ok((d.start, d.extension, d.governor, d.incumbent)),
             _ => diarc_preset(&s)
-                .map(|c| (Some(c), None, None))
+                .map(|c| (Some(c), None, None, None))
                 .map_err(|e| value_error(format!("start: {e}"))),
         };
     }
@@ -221,9 +224,11 @@ fn extract_start(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Start> {
 /// * The family: `widen`, `floor` (0..=0.5), `draws`, `family_seed`.
 /// * The tuning: `aggregate` ("mean", "worst" or "cvar:ALPHA"), `weights`
 ///   (as `pneu.tune`; missing keys keep the commissioning defaults: air
-///   0.05), `iterations`, `start` (None or "robust": the gains of
-///   `diarc-robust`, `ExtendedConfig.robust()`, tuned inside its law with
-///   desired compensation; an `ExtendedConfig`: its law from its gains; a
+///   0.05), `iterations`, `start` (None or "robust": `diarc-robust`'s law
+///   with desired compensation, tuned from the gains it had before its
+///   estimator's gate and governed K_sigma, and judged against
+///   `diarc-robust` itself, which is written when the tuned gains do not
+///   win; an `ExtendedConfig`: its law from its gains, judged against it; a
 ///   `DiarcConfig` or another preset name: the paper's plain law from
 ///   those gains; "valve": the plain law from the start for the identified
 ///   rig's slowest valve), `tune_seed` (the initial simplex).
@@ -294,6 +299,7 @@ pub fn commission<'py>(
         start: start.0,
         extension: start.1,
         governor: start.2,
+        incumbent: start.3,
         verify: verify.then(VerifyOptions::default),
         seed: int(tune_seed, "tune_seed")?,
     };

@@ -332,6 +332,34 @@ impl Config for ExtCfg {
                 kind: Kind::Flag(|c| governor(c).fast_rate, |c, v| governor_mut(c).fast_rate = v),
             },
             Field {
+                name: "governor.sync_engage",
+                doc: "at-limit average above which the synchronization gain K_sigma is lowered as well, at the same rates (in (0, 1]; 0: K_sigma not governed)",
+                kind: Kind::Scalar(
+                    |c| governor(c).sync.map_or(0.0, |s| s.engage),
+                    |c, v| {
+                        let g = governor_mut(c);
+                        if v == 0.0 {
+                            g.sync = None;
+                        } else {
+                            g.sync.get_or_insert_with(diarc::extended::SyncGovernor::robust).engage = v;
+                        }
+                    },
+                ),
+            },
+            Field {
+                name: "governor.sync_min_scale",
+                doc: "smallest scale of K_sigma under the governor (in (0, 1]; setting it governs K_sigma)",
+                kind: Kind::Scalar(
+                    |c| governor(c).sync.map_or(1.0, |s| s.min_scale),
+                    |c, v| {
+                        governor_mut(c)
+                            .sync
+                            .get_or_insert_with(diarc::extended::SyncGovernor::robust)
+                            .min_scale = v;
+                    },
+                ),
+            },
+            Field {
                 name: "reversal.enabled",
                 doc: "reversal layer on: dc1_hat := -gain dc1_hat where the reference velocity changes sign (setting any other reversal field switches it on)",
                 kind: Kind::Flag(

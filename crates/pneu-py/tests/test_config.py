@@ -254,6 +254,14 @@ def test_extended_config_governor_section() -> None:
     assert robust.governor.fast_rate
     pressure_only = robust.replace(**{"governor.fast_rate": False})
     assert not pressure_only.governor.fast_rate and pressure_only != robust
+    # ... and, from 5 % at a limit, K_sigma to half its value at most.
+    assert robust.governor.sync_engage == 0.05 and robust.governor.sync_min_scale == 0.5
+    unsynced = robust.replace(**{"governor.sync_engage": 0.0})
+    assert unsynced.governor.sync_engage == 0.0 and unsynced.governor.sync_min_scale == 1.0
+    assert unsynced != robust
+    assert unsynced.replace(**{"governor.sync_min_scale": 0.5}).governor.sync_engage == 0.05
+    with pytest.raises(ValueError, match="sync"):
+        robust.replace(**{"governor.sync_engage": 1.5})
     assert pneu.ExtendedConfig(pressure_only.inner, **pressure_only.to_dict()) == pressure_only
     # to_dict() has the extension's fields; the inner law is passed apart.
     # Sections that are off (breakaway here) stay off.
@@ -317,9 +325,10 @@ def test_extended_config_slip_release_section() -> None:
         robust.replace(**{"slip_release.stuck_periods": 0.5})
     with pytest.raises(ValueError, match="slip_release.release_speed"):
         robust.replace(**{"slip_release.release_speed": 0.001})
-    # It acts where a piston breaks away: after sine-0.25's first turn
-    # (t = 1 s; the commands differ from t = 1.08 s on).
+    # It acts where a piston breaks away: with the estimator held at rest,
+    # already at the start of sine-0.25 (the commands differ from
+    # t = 0.021 s on; before the estimator's gate, from the first turn).
     a = pneu.simulate("sine-0.25", controller=off, duration=2.0, settle=0.5)
     b = pneu.simulate("sine-0.25", controller=robust, duration=2.0, settle=0.5)
-    assert np.array_equal(a.u[:1000], b.u[:1000])
-    assert not np.array_equal(a.u, b.u)
+    assert np.array_equal(a.u[:21], b.u[:21])
+    assert not np.array_equal(a.u[:30], b.u[:30])

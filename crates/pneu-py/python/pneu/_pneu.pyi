@@ -303,6 +303,8 @@ class _GovernorSection(ConfigSection):
     up_rate: float
     min_reversal_rate: float
     fast_rate: bool
+    sync_engage: float
+    sync_min_scale: float
 
 class _ReversalSection(ConfigSection):
     enabled: bool
