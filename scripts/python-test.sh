@@ -9,7 +9,9 @@
 #    and the newest of them are tested. With none of those, python3 alone
 #    (the script says so). PYTHON=/path/to/python tests that one only.
 # 2. A build environment (target/py-venv-build) with maturin builds the
-#    wheel once: `maturin build --release` of crates/pneu-py. The extension
+#    wheel once: `maturin build` of crates/pneu-py, with the `dist` profile
+#    that crates/pneu-py/pyproject.toml names (fat LTO, what `pip install`
+#    builds too; not `--release`, which would override it). The extension
 #    uses CPython's stable ABI (pyo3 `abi3-py39`), so the one wheel
 #    (`pneu-<version>-cp39-abi3-<platform>.whl`) serves every CPython >= 3.9.
 # 3. For every interpreter: a fresh virtual environment (PNEU_PY_VENV, default
@@ -121,10 +123,10 @@ BPY="$(make_venv "${NEWEST#* }" "$VENV_BASE-build" | tail -1)"
 "$BPY" -m pip install --quiet "maturin>=1.9.4,<2"
 "$BPY" -m maturin --version
 
-say "maturin build --release (one abi3 wheel)"
+say "maturin build, profile dist (one abi3 wheel)"
 rm -rf "$WHEELS"
 # pip's PEP 517 path and `maturin build` share the workspace's target dir.
-"$BPY" -m maturin build --release --manifest-path "$ROOT/crates/pneu-py/Cargo.toml" \
+"$BPY" -m maturin build --manifest-path "$ROOT/crates/pneu-py/Cargo.toml" \
   --interpreter "$BPY" --out "$WHEELS" ${PNEU_MATURIN_FLAGS:-}
 shopt -s nullglob
 wheels=("$WHEELS"/pneu-*.whl)

@@ -155,6 +155,8 @@ pub struct Rls<T, const P: usize> {
     unsaturated_below: T,
     /// delta (relative covariance floor)
     floor: T,
+    /// `1 + alpha Ts`, the covariance's growth over one sample.
+    growth: T,
     theta: SVector<T, P>,
     gamma: SMatrix<T, P, P>,
     rate: SVector<T, P>,
@@ -176,6 +178,7 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
             cfg,
             rate_limit_norm,
             unsaturated_below,
+            growth: T::one() + cfg.forgetting * cfg.ts,
             floor,
             theta: cfg.theta0,
             gamma: SMatrix::from_diagonal(&cfg.gamma0),
@@ -338,7 +341,7 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
         let gamma = if covariance_frozen {
             self.gamma
         } else {
-            let a = one + cfg.forgetting * ts;
+            let a = self.growth;
             let c = if g.iter().all(|v| v.is_zero()) {
                 zero
             } else {
@@ -396,7 +399,13 @@ impl<T: RealField + Copy, const P: usize> Rls<T, P> {
     /// `trace` is trace(Gamma).
     fn max_decrease(&self, g: &SVector<T, P>, a: T, trace: T) -> T {
         let zero = T::zero();
-        let shifted = self.gamma - SMatrix::<T, P, P>::identity() * (self.floor * trace);
+        // Gamma - delta tr(Gamma) I on the diagonal only: off it the
+        // subtraction is of +0 (the shift is finite and >= 0), the identity.
+        let mut shifted = self.gamma;
+        let shift = self.floor * trace;
+        for j in 0..P {
+            shifted[(j, j)] = self.gamma[(j, j)] - shift;
+        }
         // g^T S^-1 g from the LDL^T factorisation of S = shifted (no square
         // roots; S is positive definite iff every pivot d_j is positive):
         // L y = g, g^T S^-1 g = sum_j y_j^2 / d_j.
