@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# scripts/python-test.sh - build ONE wheel of the `pneu` Python package and
-# test that same wheel on the oldest and the newest CPython found.
+# scripts/python-test.sh - build the two abi3 wheels of the `pneu` Python
+# package and test them on the oldest and the newest CPython found.
 #
 #   scripts/python-test.sh [extra pytest arguments]
 #
@@ -8,22 +8,32 @@
 #    under pyenv ($PYENV_ROOT/versions/3.X.*, default ~/.pyenv); the oldest
 #    and the newest of them are tested. With none of those, python3 alone
 #    (the script says so). PYTHON=/path/to/python tests that one only.
-# 2. A build environment (target/py-venv-build) with maturin builds the
+# 2. A build environment (target/py-venv-build) with maturin builds each
 #    wheel once: `maturin build` of crates/pneu-py, with the `dist` profile
 #    that crates/pneu-py/pyproject.toml names (fat LTO, what `pip install`
-#    builds too; not `--release`, which would override it). The extension
-#    uses CPython's stable ABI (pyo3 `abi3-py39`), so the one wheel
-#    (`pneu-<version>-cp39-abi3-<platform>.whl`) serves every CPython >= 3.9.
-# 3. For every interpreter: a fresh virtual environment (PNEU_PY_VENV, default
-#    target/py-venv, gets the suffix -3.X), pip installs the wheel, pytest,
-#    matplotlib, dask[distributed], tqdm, pandas, xarray, control, pyarrow and scipy, then runs
-#    the tests from outside the source tree (so they import the installed
-#    package). PNEU_PY_OLDEST=skip builds the oldest's environment and imports
-#    the wheel but skips its pytest.
+#    builds too; not `--release`, which would override it), and a stable-ABI
+#    feature (crates/pneu-py/Cargo.toml):
+#      --features abi3-py39  -> pneu-<version>-cp39-abi3-<platform>.whl, one
+#                               wheel for every CPython >= 3.9;
+#      --features abi3-py310 -> pneu-<version>-cp310-abi3-<platform>.whl, for
+#                               CPython >= 3.10, whose methods use vectorcall
+#                               (less call overhead); pip prefers it where
+#                               both are offered. Built when the newest
+#                               interpreter is >= 3.10.
+# 3. Fresh virtual environments (PNEU_PY_VENV, default target/py-venv, gets
+#    the suffix -3.X, or -3.X-cp39 for the cp39 wheel on an interpreter the
+#    cp310 wheel also serves): pip installs a wheel, pytest, matplotlib,
+#    dask[distributed], tqdm, pandas, xarray, control, pyarrow and scipy,
+#    then runs the tests from outside the source tree (so they import the
+#    installed package). Tested: the cp39 wheel on the oldest and on the
+#    newest interpreter, the cp310 wheel on the newest (its environment,
+#    target/py-venv-3.X, is the one the benches and the static checks use).
+#    PNEU_PY_OLDEST=skip builds the oldest's environment and imports the
+#    wheel but skips its pytest.
 # 4. Builds the Rust CLI (`cargo build --release --bin pneu`) first: the parity
 #    tests run `cargo run --release -q -- --scenario sine-0.25 ...` and
 #    compare its JSON with pneu.simulate().
-# 5. After the tests, in the newest interpreter's environment, the static
+# 5. After the tests, in the newest interpreter's cp310 environment, the static
 #    checks (crates/pneu-py/tools/typecheck.sh): mypy --strict on the Python
 #    snippets of README.md and crates/pneu-py/README.md and on the bench
 #    scripts, python -m mypy.stubtest pneu._pneu (allowlist
@@ -123,21 +133,36 @@ BPY="$(make_venv "${NEWEST#* }" "$VENV_BASE-build" | tail -1)"
 "$BPY" -m pip install --quiet "maturin>=1.9.4,<2"
 "$BPY" -m maturin --version
 
-say "maturin build, profile dist (one abi3 wheel)"
+# One wheel per stable-ABI feature, each in its own directory; prints its path.
+build_wheel() {
+  local feature="$1" tag="$2" out="$WHEELS/$1"
+  "$BPY" -m maturin build --manifest-path "$ROOT/crates/pneu-py/Cargo.toml" \
+    --interpreter "$BPY" --features "$feature" --out "$out" ${PNEU_MATURIN_FLAGS:-} >&2
+  local found
+  shopt -s nullglob
+  found=("$out"/pneu-*.whl)
+  shopt -u nullglob
+  [ "${#found[@]}" -eq 1 ] || die "expected one wheel in $out, found ${#found[@]}"
+  case "$(basename "${found[0]}")" in
+    *-"$tag"-abi3-*) ;;
+    *) die "$(basename "${found[0]}") is not a $tag-abi3 wheel" ;;
+  esac
+  ls -l "${found[0]}" >&2
+  echo "${found[0]}"
+}
+
 rm -rf "$WHEELS"
 # pip's PEP 517 path and `maturin build` share the workspace's target dir.
-"$BPY" -m maturin build --manifest-path "$ROOT/crates/pneu-py/Cargo.toml" \
-  --interpreter "$BPY" --out "$WHEELS" ${PNEU_MATURIN_FLAGS:-}
-shopt -s nullglob
-wheels=("$WHEELS"/pneu-*.whl)
-shopt -u nullglob
-[ "${#wheels[@]}" -eq 1 ] || die "expected one wheel in $WHEELS, found ${#wheels[@]}"
-WHEEL="${wheels[0]}"
-case "$(basename "$WHEEL")" in
-  *-abi3-*) ;;
-  *) die "$(basename "$WHEEL") is not an abi3 wheel" ;;
-esac
-ls -l "$WHEEL"
+say "maturin build --features abi3-py39, profile dist (cp39-abi3: CPython >= 3.9)"
+WHEEL39="$(build_wheel abi3-py39 cp39)"
+WHEEL310=""
+newest_minor="${NEWEST%% *}"; newest_minor="${newest_minor#3.}"
+if [ "$newest_minor" -ge 10 ]; then
+  say "maturin build --features abi3-py310, profile dist (cp310-abi3: CPython >= 3.10, vectorcall)"
+  WHEEL310="$(build_wheel abi3-py310 cp310)"
+else
+  echo "python-test.sh: the newest CPython is ${NEWEST%% *}: no cp310-abi3 wheel"
+fi
 t1=$(now)
 
 say "the Rust CLI (for the parity tests)"
@@ -148,13 +173,26 @@ t2=$(now)
 # package, not the source tree.
 WORK="$(mktemp -d)"
 trap 'rm -rf "$WORK"' EXIT
-summary=""
+# What is tested: "3.X python wheel venv", one line each.
+RUNS=()
 for entry in "${TEST_PYTHONS[@]}"; do
-  ver="${entry%% *}"; python="${entry#* }"
+  ver="${entry%% *}"
+  if [ "$entry" = "$NEWEST" ] && [ -n "$WHEEL310" ]; then
+    RUNS+=("$entry $WHEEL39 $VENV_BASE-$ver-cp39")
+    RUNS+=("$entry $WHEEL310 $VENV_BASE-$ver")
+  else
+    RUNS+=("$entry $WHEEL39 $VENV_BASE-$ver")
+  fi
+done
+summary=""
+for run in "${RUNS[@]}"; do
+  read -r ver python wheel venv <<< "$run"
+  entry="$ver $python"
+  wname="$(basename "$wheel")"
   ta=$(now)
-  say "CPython $ver ($python): fresh environment, the wheel, the test tools"
-  PY="$(make_venv "$python" "$VENV_BASE-$ver" | tail -1)"
-  "$PY" -m pip install --quiet --progress-bar off ${PNEU_PIP_FLAGS:-} "$WHEEL" \
+  say "CPython $ver ($python): fresh environment, $wname, the test tools"
+  PY="$(make_venv "$python" "$venv" | tail -1)"
+  "$PY" -m pip install --quiet --progress-bar off ${PNEU_PIP_FLAGS:-} "$wheel" \
     pytest matplotlib "dask[distributed]" tqdm pandas xarray control pyarrow scipy
   "$PY" -c 'import numpy, matplotlib, pytest, distributed, tqdm, pandas, xarray, control; print("numpy", numpy.__version__, "matplotlib", matplotlib.__version__, "pytest", pytest.__version__, "distributed", distributed.__version__, "tqdm", tqdm.__version__, "pandas", pandas.__version__, "xarray", xarray.__version__, "control", control.__version__)'
   (cd "$WORK" && "$PY" -c 'import pneu, sys; print("pneu", pneu.__version__, "from", pneu.__file__, "on", sys.version.split()[0]); sys.exit(0 if "site-packages" in pneu.__file__ else 1)') \
@@ -163,13 +201,13 @@ for entry in "${TEST_PYTHONS[@]}"; do
   if [ "$entry" = "$OLDEST" ] && [ "$entry" != "$NEWEST" ] && [ "${PNEU_PY_OLDEST:-}" = "skip" ]; then
     echo "PNEU_PY_OLDEST=skip: pytest skipped on CPython $ver (the wheel imports)"
   else
-    say "pytest on CPython $ver"
+    say "pytest on CPython $ver, $wname"
     (cd "$WORK" && MPLBACKEND=Agg "$PY" -m pytest -p no:cacheprovider -q \
       --rootdir "$ROOT/crates/pneu-py" -c "$ROOT/crates/pneu-py/pyproject.toml" \
       "$ROOT/crates/pneu-py/tests" "$@")
   fi
   tc=$(now)
-  summary+="CPython $ver: environment $((tb - ta))s, tests $((tc - tb))s; "
+  summary+="CPython $ver ${wname#pneu-*-}: environment $((tb - ta))s, tests $((tc - tb))s; "
   LAST_PY="$PY"
 done
 
