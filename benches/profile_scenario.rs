@@ -5,9 +5,12 @@
 //! ```text
 //! cargo bench --no-run --bench profile_scenario
 //! valgrind --tool=callgrind --callgrind-out-file=cg.out \
-//!     target/release/deps/profile_scenario-<hash> [diarc|pid|bare]
+//!     target/release/deps/profile_scenario-<hash> [diarc|pid|metrics|bare]
 //! callgrind_annotate --inclusive=yes cg.out
 //! ```
+//!
+//! `metrics` is the DIARC run without the record (`RunOptions::record`
+//! false: what the tuner and the maps run).
 //!
 //! Under `cargo bench` it runs once (about 0.1 s) unless a filter is given
 //! that does not name it.
@@ -36,7 +39,7 @@ fn main() {
         .map(String::as_str)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    let modes = ["diarc", "pid", "bare", "ctrl64", "ctrl32"];
+    let modes = ["diarc", "pid", "metrics", "bare", "ctrl64", "ctrl32"];
     let mode = words
         .iter()
         .copied()
@@ -80,7 +83,10 @@ fn main() {
             } else {
                 ControllerKind::Diarc
             };
-            let r = run(&RunOptions::new(sc, kind));
+            let r = run(&RunOptions {
+                record: mode != "metrics",
+                ..RunOptions::new(sc, kind)
+            });
             r.outcome.describe()
         }
     };

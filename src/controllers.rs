@@ -231,8 +231,45 @@ impl<const N: usize> Diagnosed<N> for AnyController<N> {
     }
 }
 
+/// A controller of the suite that keeps no diagnostics: each period runs
+/// the law's `SyncController::step`, which the compiler reduces to the
+/// commands (the diagnostics are not built), the same bits as
+/// [`AnyController`]'s period. The runs that only score (no record) use
+/// it: the tuner, the maps, the family studies.
+#[derive(Clone, Debug)]
+pub struct CommandsOnly<const N: usize>(pub AnyController<N>);
+
+impl<const N: usize> SyncController<f64, N> for CommandsOnly<N> {
+    fn step(&mut self, m: &Measurement<f64, N>, r: &Reference<f64>) -> SVector<f64, N> {
+        match &mut self.0 {
+            AnyController::Diarc(c, _) => c.step(m, r),
+            AnyController::Pid(c) => c.step(m, r),
+            AnyController::Extended(c, _) => c.step(m, r),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.0.reset();
+    }
+}
+
+impl<const N: usize> Diagnosed<N> for CommandsOnly<N> {
+    fn last_diagnostics(&self) -> Option<&Diagnostics<f64, N>> {
+        None
+    }
+}
+
 /// A controller behind the sensor-fault guard (`diarc::guard`).
 pub type GuardedController<const N: usize> = diarc::guard::Guarded<AnyController<N>, f64, N>;
+
+impl<const N: usize> Diagnosed<N> for diarc::guard::Guarded<CommandsOnly<N>, f64, N> {
+    fn last_diagnostics(&self) -> Option<&Diagnostics<f64, N>> {
+        None
+    }
+    fn guard(&self) -> Option<diarc::guard::GuardDiagnostics<N>> {
+        Some(self.diagnostics())
+    }
+}
 
 impl<const N: usize> Diagnosed<N> for GuardedController<N> {
     fn last_diagnostics(&self) -> Option<&Diagnostics<f64, N>> {
@@ -269,11 +306,12 @@ impl GuardSetting {
     }
 
     /// Wrap a controller (None for `Off`); the error names the field.
-    pub fn wrap<const N: usize>(
+    #[allow(clippy::type_complexity)]
+    pub fn wrap<C: SyncController<f64, N>, const N: usize>(
         &self,
-        ctrl: AnyController<N>,
+        ctrl: C,
         ts: f64,
-    ) -> Result<Result<GuardedController<N>, AnyController<N>>, String> {
+    ) -> Result<Result<diarc::guard::Guarded<C, f64, N>, C>, String> {
         let mut cfg = match self {
             GuardSetting::Off => return Ok(Err(ctrl)),
             GuardSetting::On => diarc::guard::GuardConfig::paper(),

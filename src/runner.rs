@@ -5,7 +5,7 @@
 //! computes the metrics with the engine's metrics core while the run goes.
 
 pub use crate::controllers::ControllerKind;
-use crate::controllers::{ControllerConfig, GuardSetting};
+use crate::controllers::{CommandsOnly, ControllerConfig, GuardSetting};
 use crate::metrics::{self, Metrics};
 use crate::record::Diagnosed;
 use crate::record::Record;
@@ -321,33 +321,40 @@ fn run_n<const N: usize>(opts: &RunOptions) -> Result<RunResult, String> {
     let n = (sc.duration / opts.ts).round() as usize;
     let traj = &sc.reference;
     let mut reference = |_k: usize, t: f64| Ok::<_, std::convert::Infallible>(traj.at(t));
-    let Ok((outcome, record, metrics)) = match opts.guard.wrap(ctrl, opts.ts)? {
-        Ok(guarded) => run_loop(
-            &mut reference,
-            sc,
-            guarded,
-            rig,
-            n,
-            opts.ts,
-            opts.settle,
-            opts.record,
-        ),
-        Err(plain) => run_loop(
-            &mut reference,
-            sc,
-            plain,
-            rig,
-            n,
-            opts.ts,
-            opts.settle,
-            opts.record,
-        ),
+    let Ok((outcome, record, metrics)) = if opts.record {
+        guarded_loop(&mut reference, opts, ctrl, rig, n)?
+    } else {
+        // Nothing reads the diagnostics: the law computes the commands only.
+        guarded_loop(&mut reference, opts, CommandsOnly(ctrl), rig, n)?
     };
     Ok(RunResult {
         options: opts.clone(),
         outcome,
         metrics,
         record,
+    })
+}
+
+type LoopResult = (Outcome, Record, Option<Metrics>);
+
+/// `run_loop` for the controller `ctrl`, behind the guard `opts.guard`
+/// asks for.
+fn guarded_loop<E, C, const N: usize>(
+    reference: &mut dyn FnMut(usize, f64) -> Result<Reference<f64>, E>,
+    opts: &RunOptions,
+    ctrl: C,
+    rig: Rig<f64, N>,
+    n: usize,
+) -> Result<Result<LoopResult, E>, String>
+where
+    C: diarc::SyncController<f64, N> + Diagnosed<N>,
+    diarc::guard::Guarded<C, f64, N>: Diagnosed<N>,
+{
+    let sc = &opts.scenario;
+    let (ts, settle, record) = (opts.ts, opts.settle, opts.record);
+    Ok(match opts.guard.wrap(ctrl, ts)? {
+        Ok(guarded) => run_loop(reference, sc, guarded, rig, n, ts, settle, record),
+        Err(plain) => run_loop(reference, sc, plain, rig, n, ts, settle, record),
     })
 }
 

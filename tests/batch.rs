@@ -50,6 +50,8 @@ fn a_parallel_batch_equals_the_serial_runs_bit_for_bit() {
     }
 }
 
+/// Without the record the runner's controller computes the commands only
+/// (`CommandsOnly`: the law's `step`, no diagnostics): the same bits.
 #[test]
 fn a_run_without_its_record_has_the_same_outcome_and_metrics_bit_for_bit() {
     for (i, sc) in Scenario::all().into_iter().enumerate() {

@@ -522,6 +522,30 @@ impl<T: RealField + Copy> SpoolStep<T> {
 /// Buckets of [`FastMap`]'s segment index.
 const MAP_BUCKETS: usize = 64;
 
+/// `MAX_POINTS - 1`: a mask that keeps an index inside a valve table.
+const INDEX_MASK: usize = MAX_POINTS - 1;
+const _: () = assert!(MAX_POINTS.is_power_of_two());
+
+/// The bucket of `scaled`, an offset times the bucket table's 1 / width
+/// (finite and in `[0, MAP_BUCKETS]`: [`FastMap::area`] clamps the offset
+/// first): `scaled` rounded to the nearest integer, clamped into the table.
+/// [`FastMap::bucket_start`] is built with a bucket and a half of margin
+/// below each bucket's edge, so the rounding up by up to half a bucket
+/// keeps the start at or before the right segment; the lookup's result
+/// does not depend on the start.
+///
+/// It is computed in f32 by one addition: `scaled + 2^23` lies in
+/// `[2^23, 2^24)`, where f32's spacing is 1, so the sum is rounded to an
+/// integer whose mantissa bits are `round(scaled)`. That replaces a
+/// saturating float-to-integer conversion (15 instructions on x86-64) by
+/// four; on the M4F both are a few instructions (`vadd`, `vmov`).
+#[inline(always)]
+fn bucket_index<T: RealField + Copy>(scaled: T) -> usize {
+    const SHIFT: f32 = 8_388_608.0;
+    let x = nalgebra::try_convert::<T, f32>(scaled).unwrap_or(0.0) + SHIFT;
+    ((x.to_bits() & 0x007F_FFFF) as usize).min(MAP_BUCKETS - 1)
+}
+
 /// The valve map of one axis (already scaled by its gain) with the
 /// slope of every segment precomputed: a lookup without a division (the
 /// rig looks the map up four times per sub-step). The same map as
@@ -541,7 +565,8 @@ struct FastMap<T> {
     centre: T,
     /// 1 / bucket width.
     inv_bucket: T,
-    /// Per bucket b: a segment index at most that of any offset in it.
+    /// Per bucket b: a segment index at most that of any offset in it, in
+    /// `1..=len - 1`.
     bucket_start: [u8; MAP_BUCKETS],
 }
 
@@ -571,9 +596,11 @@ impl<T: RealField + Copy> FastMap<T> {
         let width = narrowest.max(offsets[last] / (MAP_BUCKETS - 1) as f64);
         if width.is_finite() && width > 0.0 {
             f.inv_bucket = c(1.0 / width);
-            // The segment index (as `area` counts it) at the bucket's lower
-            // edge less half a bucket: never past that of an offset whose
-            // product with `inv_bucket` rounds into the bucket.
+            // The segment index (as `area` counts it) a bucket and a half
+            // below the bucket's lower edge b * width: never past that of
+            // an offset that `bucket_index` puts into bucket b (rounded to
+            // nearest, such an offset is at least (b - 1/2) * width, less
+            // the rounding of the product and of f32).
             for (b, start) in f.bucket_start.iter_mut().enumerate() {
                 let edge = (b as f64 - 1.5) * width;
                 let below = offsets[1..last].iter().filter(|&&p| p < edge).count();
@@ -587,18 +614,18 @@ impl<T: RealField + Copy> FastMap<T> {
     /// (or the last), found from the bucket of `o`.
     #[inline]
     fn area(&self, offset: T) -> T {
-        let last = self.len - 1;
+        // `len` is in 2..=MAX_POINTS (validated), so the mask changes no
+        // index; it lets the compiler drop the bounds checks below.
+        let last = (self.len - 1) & INDEX_MASK;
         let o = clamp(offset.abs(), T::zero(), self.offsets[last]);
-        // The bucket in f32 (a hardware conversion on the M4F too; its
-        // rounding is far below the half bucket `bucket_start` allows).
-        // `as` saturates (NaN -> 0); the index is clamped into the table.
-        let scaled = nalgebra::try_convert::<T, f32>(o * self.inv_bucket).unwrap_or(0.0);
-        let bucket = (scaled as usize).min(MAP_BUCKETS - 1);
-        let mut k = usize::from(self.bucket_start[bucket]).max(1).min(last);
+        let bucket = bucket_index(o * self.inv_bucket);
+        // In 1..=last by construction.
+        let mut k = usize::from(self.bucket_start[bucket]);
         while k < last && o > self.offsets[k] {
             k += 1;
         }
-        self.areas[k - 1] + self.slopes[k] * (o - self.offsets[k - 1])
+        let (below, k) = (k.wrapping_sub(1) & INDEX_MASK, k & INDEX_MASK);
+        self.areas[below] + self.slopes[k] * (o - self.offsets[below])
     }
 
     /// `ValveMap::port_areas` (with leakage) or `open_port_areas`.
