@@ -538,7 +538,8 @@ const _: () = assert!(MAX_POINTS.is_power_of_two());
 /// `[2^23, 2^24)`, where f32's spacing is 1, so the sum is rounded to an
 /// integer whose mantissa bits are `round(scaled)`. That replaces a
 /// saturating float-to-integer conversion (15 instructions on x86-64) by
-/// four; on the M4F both are a few instructions (`vadd`, `vmov`).
+/// five (add, move, mask, compare, select); on the M4F both are a few
+/// instructions (`vadd`, `vmov`).
 #[inline(always)]
 fn bucket_index<T: RealField + Copy>(scaled: T) -> usize {
     const SHIFT: f32 = 8_388_608.0;
