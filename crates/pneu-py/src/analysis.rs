@@ -353,7 +353,7 @@ pub(crate) fn extract_weights(obj: Option<&Bound<'_, PyAny>>, base: Weights) -> 
             let k: String = k
                 .extract()
                 .map_err(|_| type_error("weights: keys must be str"))?;
-            let x = float(&v, &format!("weights[{k:?}]"))?;
+            let x = float(&v, format_args!("weights[{k:?}]"))?;
             if !(x.is_finite() && x >= 0.0) {
                 return Err(value_error(format!(
                     "weights[{k:?}] must be finite and >= 0, got {x}"

@@ -228,7 +228,7 @@ fn check_pressure_units(m: &pneu_model::Measurement<f64, 2>) -> PyResult<()> {
 pub fn extract_reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference<f64>> {
     if let Ok(t) = obj.cast::<PyTuple>() {
         if t.len() == 4 {
-            let g = |i: usize| -> PyResult<f64> { float(&t.get_item(i)?, "reference") };
+            let g = |i: usize| -> PyResult<f64> { float(&*t.get_borrowed_item(i)?, "reference") };
             return Ok(Reference {
                 x: g(0)?,
                 xdot: g(1)?,
@@ -249,7 +249,7 @@ pub fn extract_reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference<f64>> {
                     "reference: the dict needs the keys x, xdot, xddot, xdddot; `{k}` is missing"
                 ))
             })?;
-            v[i] = float(&item, &format!("reference.{k}"))?;
+            v[i] = float(&item, format_args!("reference.{k}"))?;
         }
         return Ok(Reference {
             x: v[0],
@@ -261,7 +261,7 @@ pub fn extract_reference(obj: &Bound<'_, PyAny>) -> PyResult<Reference<f64>> {
     if obj.try_iter().is_err() && obj.hasattr("xdddot")? {
         let mut v = [0.0; 4];
         for (i, k) in names.iter().enumerate() {
-            v[i] = float(&obj.getattr(k)?, &format!("reference.{k}"))?;
+            v[i] = float(&obj.getattr(k)?, format_args!("reference.{k}"))?;
         }
         return Ok(Reference {
             x: v[0],

@@ -1,6 +1,8 @@
 //! Conversions between Python values and the fixed-size Rust types, with
 //! error messages that name the argument or field.
 
+use core::fmt::Display;
+
 use numpy::{PyArray1, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -43,8 +45,9 @@ pub fn is_number(obj: &Bound<'_, PyAny>) -> bool {
     obj.try_iter().is_err() && obj.hasattr("__float__").unwrap_or(false)
 }
 
-/// A float (ints and NumPy scalars too; not bool or str).
-pub fn float(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+/// A float (ints and NumPy scalars too; not bool or str). `name` (a `&str`
+/// or `format_args!`) is formatted only into an error.
+pub fn float(obj: &Bound<'_, PyAny>, name: impl Display) -> PyResult<f64> {
     // Fast path: a Python float (or a subclass such as numpy.float64), the
     // common case in a control loop; one type check.
     if let Ok(f) = obj.cast::<PyFloat>() {
@@ -69,7 +72,7 @@ pub fn float(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
 }
 
 /// Any 1-D sequence of floats (list, tuple, NumPy array).
-pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+pub fn float_vec(obj: &Bound<'_, PyAny>, name: impl Display + Copy) -> PyResult<Vec<f64>> {
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
         if a.ndim() != 1 {
             return Err(value_error(format!(
@@ -97,7 +100,7 @@ pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let mut out = Vec::new();
     for (i, item) in seq.enumerate() {
         let item = item?;
-        out.push(float(&item, &format!("{name}[{i}]"))?);
+        out.push(float(&item, format_args!("{name}[{i}]"))?);
     }
     Ok(out)
 }
@@ -105,7 +108,7 @@ pub fn float_vec(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
 /// Exactly `N` floats; a single float is repeated `N` times if `broadcast`.
 pub fn floats<const N: usize>(
     obj: &Bound<'_, PyAny>,
-    name: &str,
+    name: impl Display + Copy,
     broadcast: bool,
     what: &str,
 ) -> PyResult<[f64; N]> {
@@ -122,7 +125,7 @@ pub fn floats<const N: usize>(
         if t.len() == N {
             let mut out = [0.0; N];
             for (i, o) in out.iter_mut().enumerate() {
-                *o = float(&t.get_item(i)?, &format!("{name}[{i}]"))?;
+                *o = float(&*t.get_borrowed_item(i)?, format_args!("{name}[{i}]"))?;
             }
             return Ok(out);
         }
@@ -140,7 +143,7 @@ pub fn floats<const N: usize>(
 }
 
 /// Two values, one per axis (a single float is used for both).
-pub fn axes(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
+pub fn axes(obj: &Bound<'_, PyAny>, name: impl Display + Copy) -> PyResult<[f64; 2]> {
     floats::<2>(obj, name, true, "one per axis")
 }
 

@@ -139,7 +139,7 @@ pub fn extract_measurement(
                 type_name(obj)
             ))
         })?;
-        axes(&v, &format!("measurement.{k}"))
+        axes(&v, format_args!("measurement.{k}"))
     };
     let x = need("x")?;
     let xdot = need("xdot")?;

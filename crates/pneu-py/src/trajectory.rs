@@ -28,7 +28,7 @@ fn sine_from(obj: &Bound<'_, PyAny>) -> PyResult<Sine<f64>> {
     if let Ok(d) = obj.cast::<PyDict>() {
         let get = |k: &str, def: Option<f64>| -> PyResult<f64> {
             match d.get_item(k)? {
-                Some(v) => float(&v, &format!("multisine component {k}")),
+                Some(v) => float(&v, format_args!("multisine component {k}")),
                 None => def
                     .ok_or_else(|| value_error(format!("multisine: a component dict needs `{k}`"))),
             }

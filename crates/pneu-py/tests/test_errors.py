@@ -94,6 +94,26 @@ def test_wrong_shapes():
     assert ctrl.step(m, 0.0).shape == (2,)
 
 
+def test_element_names_in_errors():
+    # The names are formatted only when a call fails (the fast paths build
+    # no strings); they still say which element was wrong.
+    rig = pneu.Rig()
+    ctrl = pneu.Controller()
+    m = rig.measure()
+    with pytest.raises(TypeError, match=r"commands\[1\]: expected a float, got str"):
+        rig.step((5.0, "a"))
+    with pytest.raises(TypeError, match=r"commands\[1\]: expected a float, got str"):
+        rig.step([5.0, "a"])
+    bad_x = {"x": (0.0, "a"), "xdot": (0, 0), "pa": (3e5, 3e5), "pb": (3e5, 3e5)}
+    with pytest.raises(TypeError, match=r"measurement\.x\[1\]: expected a float, got str"):
+        ctrl.step(bad_x, 0.0)
+    bad_ref = {"x": 0.0, "xdot": "a", "xddot": 0.0, "xdddot": 0.0}
+    with pytest.raises(TypeError, match=r"reference\.xdot: expected a float, got str"):
+        ctrl.step(m, bad_ref)
+    assert ctrl.steps == 0
+    assert rig.steps == 0
+
+
 def test_bad_references_for_simulate():
     with pytest.raises(ValueError, match=r"shape \(n,\) .* or \(n, 4\)"):
         pneu.simulate(np.zeros((10, 3)))
