@@ -1,7 +1,8 @@
 //! One controller period: DIARC (Steps 1-3, the fast compensation and both
 //! RLS estimators with their regressor filters, i.e. `Controller::update`)
 //! for f64 and f32, N = 2 and N = 4, the extended controller
-//! (`diarc::extended`) and the PID baseline.
+//! (`diarc::extended`), DIARC with its 3-parameter estimator held, and the
+//! PID baseline.
 //!
 //! Inputs are recorded closed-loop trajectories (2000 periods of sine-0.25
 //! on `Rig::paper_like()`), replayed in order from the controller's initial
@@ -19,7 +20,7 @@ use common::{Cursor, Recording};
 use criterion::{criterion_group, criterion_main, Criterion};
 use diarc::extended::Extended;
 use diarc::pid::{Pid, PidConfig};
-use diarc::{Controller, Reference, SyncController, ValveDirection};
+use diarc::{Controller, DiarcConfig, LawOptions, Reference, SyncController, ValveDirection};
 use nalgebra::RealField;
 use pneu_model::Measurement;
 
@@ -70,6 +71,25 @@ fn bench_diarc_step<T: RealField + Copy, const N: usize>(
 ) {
     let fresh = Controller::<T, N>::paper().expect("paper configuration is valid");
     bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.step(m, r));
+}
+
+/// `Controller::update` with the theta1 estimator (the 3-parameter RLS of
+/// each axis) held: `LawOptions::estimation_min_speed` at a speed no axis
+/// reaches. The regressor filters and the theta2 estimator run as in
+/// `diarc`, so the difference to `diarc` is what the two 3-parameter
+/// updates cost (docs/cost.md, "The law without its estimators").
+fn bench_diarc_theta1_held<T: RealField + Copy, const N: usize>(
+    c: &mut Criterion,
+    id: &str,
+    rec: &Recording<T, N>,
+) {
+    let opts = LawOptions {
+        estimation_min_speed: nalgebra::convert(1e30),
+        ..LawOptions::paper()
+    };
+    let fresh = Controller::<T, N>::with_options(DiarcConfig::paper(), opts)
+        .expect("paper configuration with a high estimation speed is valid");
+    bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.update(m, r));
 }
 
 /// `Extended::update` (`diarc::extended` with `ExtendedConfig::paper_like()`:
@@ -153,6 +173,8 @@ fn controller_period(c: &mut Criterion) {
     bench_diarc_step(c, "controller_period/diarc_step/f32/N2", &rec2_32);
     bench_extended(c, "controller_period/extended/f64/N2", &rec2);
     bench_extended(c, "controller_period/extended/f32/N2", &rec2_32);
+    bench_diarc_theta1_held(c, "controller_period/diarc_theta1_held/f64/N2", &rec2);
+    bench_diarc_theta1_held(c, "controller_period/diarc_theta1_held/f32/N2", &rec2_32);
 
     let pid2 = common::record_pid::<f64, 2>();
     let pid2_32 = common::to_f32(&pid2);
