@@ -1,8 +1,9 @@
 //! One controller period: DIARC (Steps 1-3, the fast compensation and both
 //! RLS estimators with their regressor filters, i.e. `Controller::update`)
 //! for f64 and f32, N = 2 and N = 4, the extended controller
-//! (`diarc::extended`), DIARC with its 3-parameter estimator held, and the
-//! PID baseline.
+//! (`diarc::extended`), DIARC with its 3-parameter estimator held, DIARC
+//! with its estimator updates spread over the axes
+//! (`LawOptions::estimation_stride` = N), and the PID baseline.
 //!
 //! Inputs are recorded closed-loop trajectories (2000 periods of sine-0.25
 //! on `Rig::paper_like()`), replayed in order from the controller's initial
@@ -73,23 +74,40 @@ fn bench_diarc_step<T: RealField + Copy, const N: usize>(
     bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.step(m, r));
 }
 
-/// `Controller::update` with the theta1 estimator (the 3-parameter RLS of
-/// each axis) held: `LawOptions::estimation_min_speed` at a speed no axis
-/// reaches. The regressor filters and the theta2 estimator run as in
-/// `diarc`, so the difference to `diarc` is what the two 3-parameter
-/// updates cost (docs/cost.md, "The law without its estimators").
-fn bench_diarc_theta1_held<T: RealField + Copy, const N: usize>(
+/// `Controller::update` with `opts` beyond the paper's law.
+fn bench_diarc_with<T: RealField + Copy, const N: usize>(
     c: &mut Criterion,
     id: &str,
     rec: &Recording<T, N>,
+    opts: LawOptions<T>,
 ) {
-    let opts = LawOptions {
+    let fresh = Controller::<T, N>::with_options(DiarcConfig::paper(), opts)
+        .expect("paper configuration with these options is valid");
+    bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.update(m, r));
+}
+
+/// The theta1 estimator (the 3-parameter RLS of each axis) held:
+/// `LawOptions::estimation_min_speed` at a speed no axis reaches. The
+/// regressor filters and the theta2 estimator run as in `diarc`, so the
+/// difference to `diarc` is what the two 3-parameter updates cost
+/// (docs/cost.md, "The law without its estimators").
+fn theta1_held<T: RealField + Copy>() -> LawOptions<T> {
+    LawOptions {
         estimation_min_speed: nalgebra::convert(1e30),
         ..LawOptions::paper()
-    };
-    let fresh = Controller::<T, N>::with_options(DiarcConfig::paper(), opts)
-        .expect("paper configuration with a high estimation speed is valid");
-    bench_replay(c, id, rec, fresh, |ctrl, m, r| ctrl.update(m, r));
+    }
+}
+
+/// The axes' estimator updates spread over `stride` periods
+/// (`LawOptions::estimation_stride`): with `stride` = N one axis's RLS
+/// updates per period (every period the same work), with a larger stride
+/// some periods update none; the regressor filters of every axis run
+/// every period.
+fn strided<T: RealField + Copy>(stride: u32) -> LawOptions<T> {
+    LawOptions {
+        estimation_stride: stride,
+        ..LawOptions::paper()
+    }
 }
 
 /// `Extended::update` (`diarc::extended` with `ExtendedConfig::paper_like()`:
@@ -173,8 +191,42 @@ fn controller_period(c: &mut Criterion) {
     bench_diarc_step(c, "controller_period/diarc_step/f32/N2", &rec2_32);
     bench_extended(c, "controller_period/extended/f64/N2", &rec2);
     bench_extended(c, "controller_period/extended/f32/N2", &rec2_32);
-    bench_diarc_theta1_held(c, "controller_period/diarc_theta1_held/f64/N2", &rec2);
-    bench_diarc_theta1_held(c, "controller_period/diarc_theta1_held/f32/N2", &rec2_32);
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_theta1_held/f64/N2",
+        &rec2,
+        theta1_held(),
+    );
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_theta1_held/f32/N2",
+        &rec2_32,
+        theta1_held(),
+    );
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_stride2/f64/N2",
+        &rec2,
+        strided(2),
+    );
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_stride2/f32/N2",
+        &rec2_32,
+        strided(2),
+    );
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_stride4/f64/N4",
+        &rec4,
+        strided(4),
+    );
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_stride4/f32/N4",
+        &rec4_32,
+        strided(4),
+    );
 
     let pid2 = common::record_pid::<f64, 2>();
     let pid2_32 = common::to_f32(&pid2);

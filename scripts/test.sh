@@ -61,6 +61,9 @@ fi
 step "commissioning: identify, family, robust tune (release build)"
 cargo test --release --test commission --test robust --test reversal
 
+step "estimator updates spread over the axes: closed-loop judgement (release build)"
+cargo test --release --test stride
+
 if [ -x scripts/ffi-header.sh ]; then
   step "C header of crates/diarc-ffi (cbindgen, must match the committed one)"
   bash scripts/ffi-header.sh

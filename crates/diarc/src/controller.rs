@@ -267,6 +267,9 @@ pub struct DiarcState<T: RealField + Copy, const N: usize> {
     latched: bool,
     stall: StallMonitor<N>,
     supervisor: SyncSupervisor<T>,
+    /// Which axes' estimators update this period: the valid periods so
+    /// far modulo [`LawOptions::estimation_stride`].
+    estimation_phase: u32,
 }
 
 impl<T: RealField + Copy, const N: usize> DiarcState<T, N> {
@@ -363,6 +366,14 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         opts.validate()?;
         let (c1, c2) = cfg.estimator_configs();
         let est = |config, error| Error::Estimator { config, error };
+        // With a stride k each estimator updates every k-th period: its
+        // Euler step is k Ts.
+        let (mut c1, mut c2) = (c1, c2);
+        if opts.estimation_stride > 1 {
+            let k: T = c(f64::from(opts.estimation_stride));
+            c1.ts *= k;
+            c2.ts *= k;
+        }
         let rls1 = Rls::new(c1).map_err(|e| est("theta1", e))?;
         let rls2 = Rls::new(c2).map_err(|e| est("theta2", e))?;
         let filter = RegressorFilter::new(cfg.filter, cfg.ts).map_err(|e| est("filter", e))?;
@@ -429,6 +440,7 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
             latched: false,
             stall: StallMonitor::new(),
             supervisor: SyncSupervisor::from_valid(self.cfg.supervisor),
+            estimation_phase: 0,
         }
     }
 
@@ -614,14 +626,19 @@ impl<T: RealField + Copy, const N: usize> Diarc<T, N> {
         state.dc1 = euler_steps(&state.dc1, &dc1_rate, cfg.ts, &cfg.dc1_max);
         state.dc2 = euler_steps(&state.dc2, &dc2_rate, cfg.ts, &cfg.dc2_max);
         let a = model.cylinder.area;
+        let stride = self.opts.estimation_stride;
+        let phase = state.estimation_phase;
+        state.estimation_phase = if phase + 1 >= stride { 0 } else { phase + 1 };
         let estimation: [EstimationReport<T>; N] =
             core::array::from_fn(|i| match (state.estimators.get_mut(i), inputs.get(i)) {
-                (Some(e), Some(inp)) => e.update_gated(
+                (Some(e), Some(inp)) => e.update_scheduled(
                     &self.filter,
                     model.mass,
                     a,
                     inp,
                     self.opts.estimation_min_speed,
+                    // stride >= 1 (validated): no division by zero
+                    stride <= 1 || (i as u32) % stride == phase,
                 ),
                 _ => EstimationReport::held(),
             });

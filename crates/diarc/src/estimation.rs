@@ -156,6 +156,22 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         input: &EstimatorInput<T>,
         min_speed: T,
     ) -> EstimationReport<T> {
+        self.update_scheduled(filter, mass, area, input, min_speed, true)
+    }
+
+    /// [`AxisEstimator::update_gated`] on a period where the estimators
+    /// update (`adapt`), or only the filters, with both estimates held
+    /// (rates 0, `eps1` and `eps2` None), on a period where they do not
+    /// ([`crate::LawOptions::estimation_stride`]).
+    pub fn update_scheduled(
+        &mut self,
+        filter: &RegressorFilter<T>,
+        mass: T,
+        area: T,
+        input: &EstimatorInput<T>,
+        min_speed: T,
+        adapt: bool,
+    ) -> EstimationReport<T> {
         if !input.is_finite() {
             self.hold();
             return EstimationReport::held();
@@ -184,6 +200,16 @@ impl<T: RealField + Copy> AxisEstimator<T> {
         let y1 = mass * self.x.d2() - area * self.p_load.value();
         let phi2 = Vector1::new(self.one.value());
         let y2 = self.p_load.d1() - self.flow.value();
+        if !adapt {
+            self.hold();
+            return EstimationReport {
+                phi1,
+                y1,
+                y2,
+                eps1: None,
+                eps2: None,
+            };
+        }
         let moving = input.xdot.abs() >= min_speed && self.x.d1().abs() >= min_speed;
         let eps1 = if moving {
             self.theta1

@@ -706,6 +706,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             law: LawOptions {
                 compensation_velocity: CompensationVelocity::Desired,
                 estimation_min_speed: c(0.01),
+                ..LawOptions::paper()
             },
             k_i: SVector::repeat(c(10.0)),
             k_i_rest: SVector::repeat(c(40.0)),

@@ -273,7 +273,7 @@ pub use controller::{
 pub use coupling::Coupling;
 pub use error::Error;
 pub use fault::{FaultKind, FaultPolicy, MeasurementFault, MeasurementLimits, Resume, Signal};
-pub use options::{CompensationVelocity, LawOptions};
+pub use options::{CompensationVelocity, LawOptions, MAX_ESTIMATION_STRIDE};
 pub use pid::{Pid, PidConfig, PidTerms};
 pub use supervisor::{SupervisorConfig, SupervisorMode, SupervisorStatus, SyncSupervisor};
 pub use terms::{

@@ -43,21 +43,47 @@ pub struct LawOptions<T> {
     /// Speed below which the theta1 estimator holds, m/s (`>= 0`; paper: 0,
     /// always adapting). See [`crate::estimation::AxisEstimator::update_gated`].
     pub estimation_min_speed: T,
+    /// Periods over which the axes' estimator updates are spread
+    /// (`1..=64`; paper: 1, every axis's estimators every period). With a
+    /// stride `k`, axis `i`'s two RLS estimators update on the periods
+    /// `n` with `n mod k = i mod k` only, each discretised at `k Ts`
+    /// (`Ts` the sample period); in the other periods its estimates hold
+    /// (rates 0) while its regressor filters still run at `Ts`. With
+    /// `k = N` exactly one axis adapts per period, which cuts the
+    /// estimators' share of every period, the worst one included, to
+    /// about `1/N` (docs/cost.md, "Estimator updates spread over the
+    /// axes").
+    #[cfg_attr(feature = "serde", serde(default = "paper_stride"))]
+    pub estimation_stride: u32,
+}
+
+/// The largest [`LawOptions::estimation_stride`].
+pub const MAX_ESTIMATION_STRIDE: u32 = 64;
+
+#[cfg(feature = "serde")]
+fn paper_stride() -> u32 {
+    1
 }
 
 impl<T: RealField + Copy> LawOptions<T> {
     /// The paper's law: [`CompensationVelocity::Measured`], the estimator
-    /// never held (`estimation_min_speed` 0).
+    /// never held (`estimation_min_speed` 0), every axis's estimators
+    /// updated every period (`estimation_stride` 1).
     pub fn paper() -> Self {
         Self {
             compensation_velocity: CompensationVelocity::Measured,
             estimation_min_speed: T::zero(),
+            estimation_stride: 1,
         }
     }
 
     /// Check the fields; the error names the offending one.
     pub fn validate(&self) -> Result<(), Error> {
-        check::non_negative(self.estimation_min_speed, "estimation_min_speed")
+        check::non_negative(self.estimation_min_speed, "estimation_min_speed")?;
+        if !(1..=MAX_ESTIMATION_STRIDE).contains(&self.estimation_stride) {
+            return Err(Error::OutOfRange("estimation_stride"));
+        }
+        Ok(())
     }
 }
 

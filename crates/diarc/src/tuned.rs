@@ -247,6 +247,7 @@ impl<T: RealField + Copy, const N: usize> ExtendedConfig<T, N> {
             law: LawOptions {
                 compensation_velocity: CompensationVelocity::Desired,
                 estimation_min_speed: c(0.002),
+                ..LawOptions::paper()
             },
             k_i: v(6.960177495272494),
             governor: Some(ValveGovernor::robust()),

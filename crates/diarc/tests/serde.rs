@@ -52,6 +52,14 @@ fn file_layout_uses_the_field_names() {
     let v = serde_json::to_value(ExtendedConfig::<f64, 2>::paper_like()).unwrap();
     assert_eq!(v["law"]["compensation_velocity"], "desired");
     assert_eq!(v["law"]["estimation_min_speed"], 0.01);
+    assert_eq!(v["law"]["estimation_stride"], 1);
+    // A file written before the stride existed reads as the paper's 1.
+    let old: LawOptions<f64> = serde_json::from_value(serde_json::json!({
+        "compensation_velocity": "desired",
+        "estimation_min_speed": 0.01
+    }))
+    .unwrap();
+    assert_eq!(old.estimation_stride, 1);
     assert_eq!(v["inner"]["k_p"], serde_json::json!([30.0, 40.0]));
     assert_eq!(
         v["inner"]["coupling"],
