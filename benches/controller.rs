@@ -217,6 +217,18 @@ fn controller_period(c: &mut Criterion) {
     );
     bench_diarc_with(
         c,
+        "controller_period/diarc_stride8/f64/N2",
+        &rec2,
+        strided(8),
+    );
+    bench_diarc_with(
+        c,
+        "controller_period/diarc_stride8/f32/N2",
+        &rec2_32,
+        strided(8),
+    );
+    bench_diarc_with(
+        c,
         "controller_period/diarc_stride4/f64/N4",
         &rec4,
         strided(4),

@@ -18,7 +18,8 @@
 //! Modes `ctrl64` / `ctrl32` profile the controller alone: the 2000
 //! recorded periods of the `controller` bench replayed through
 //! `Controller::update` (f64 / f32), from a fresh controller each time,
-//! 10 times or as often as a numeric argument says.
+//! 10 times or as often as a numeric argument says; a word `strideK`
+//! replays it with `LawOptions::estimation_stride` = K.
 
 use std::time::Instant;
 
@@ -45,10 +46,15 @@ fn main() {
         .copied()
         .find(|w| modes.contains(w))
         .unwrap_or("diarc");
+    let stride_of = |w: &str| w.strip_prefix("stride").and_then(|k| k.parse::<u32>().ok());
+    let stride = words.iter().find_map(|w| stride_of(w)).unwrap_or(1);
     // `cargo bench -- FILTER`: FILTER reaches every bench binary.
-    let filtered_out = words
-        .iter()
-        .any(|w| !modes.contains(w) && !NAME.contains(w) && w.parse::<usize>().is_err());
+    let filtered_out = words.iter().any(|w| {
+        !modes.contains(w)
+            && !NAME.contains(w)
+            && w.parse::<usize>().is_err()
+            && stride_of(w).is_none()
+    });
     if filtered_out {
         return;
     }
@@ -59,8 +65,12 @@ fn main() {
     let sc = Scenario::preset("sine-0.25").expect("sine-0.25 is a preset");
     let start = Instant::now();
     let summary = match mode {
-        "ctrl64" => replay(&common::record_diarc::<f64, 2>(), repeats),
-        "ctrl32" => replay(&common::to_f32(&common::record_diarc::<f64, 2>()), repeats),
+        "ctrl64" => replay(&common::record_diarc::<f64, 2>(), repeats, stride),
+        "ctrl32" => replay(
+            &common::to_f32(&common::record_diarc::<f64, 2>()),
+            repeats,
+            stride,
+        ),
         "bare" => {
             // The engine's closed loop without the record and the metrics.
             let opts = RunOptions::new(sc.clone(), ControllerKind::Diarc);
@@ -97,12 +107,22 @@ fn main() {
     );
 }
 
-/// Replays `rec` `repeats` times through a fresh `Controller::update`; the
-/// sum of the commands keeps the work observable.
-fn replay<T: nalgebra::RealField + Copy>(rec: &common::Recording<T, 2>, repeats: usize) -> String {
+/// Replays `rec` `repeats` times through a fresh `Controller::update` (its
+/// estimator updates spread over `stride` periods); the sum of the
+/// commands keeps the work observable.
+fn replay<T: nalgebra::RealField + Copy>(
+    rec: &common::Recording<T, 2>,
+    repeats: usize,
+    stride: u32,
+) -> String {
+    let opts = diarc::LawOptions {
+        estimation_stride: stride,
+        ..diarc::LawOptions::paper()
+    };
     let mut sum = T::zero();
     for _ in 0..repeats {
-        let mut ctrl = Controller::<T, 2>::paper().expect("paper configuration is valid");
+        let mut ctrl = Controller::<T, 2>::with_options(diarc::DiarcConfig::paper(), opts)
+            .expect("paper configuration with a valid stride");
         for k in 0..rec.len() {
             let out = ctrl.update(
                 std::hint::black_box(&rec.measurements[k]),

@@ -135,8 +135,9 @@ compare_lines() {   # $1: the line prefix (a grep pattern), $2: label
 }
 compare_lines 'metrics f32:' "DIARC"
 compare_lines 'metrics f32 extended:' "extended controller"
+compare_lines 'metrics f32 stride2:' "DIARC with estimation_stride 2"
 compare_lines 'metrics f32 10khz:' "DIARC at 10 kHz"
-say "firmware and host metrics agree bit for bit (DIARC, the extended controller, DIARC at 10 kHz)"
+say "firmware and host metrics agree bit for bit (DIARC, the extended controller, DIARC with estimation_stride 2, DIARC at 10 kHz)"
 
 # ---- 5. instruction counts --------------------------------------------------------
 grep '^instructions\|^calibration\|^footprint\|^stack' "$OUT/firmware.out"
@@ -152,6 +153,9 @@ if [ "$ext_avg" -gt "$BUDGET" ]; then
     die "extended controller: $ext_avg instructions per period on average, budget $BUDGET"
 fi
 say "extended controller: $ext_avg instructions per period on average (budget $BUDGET)"
+s2_line="$(grep '^instructions controller stride2:' "$OUT/firmware.out" || true)"
+[ -n "$s2_line" ] || die "no stride-2 controller instruction count"
+say "DIARC with estimation_stride 2: ${s2_line#instructions controller stride2: }"
 ctrl10="$(sed -n 's/^instructions controller 10khz: avg=\([0-9]*\)\..*/\1/p' "$OUT/firmware.out")"
 [ -n "$ctrl10" ] || die "no 10 kHz controller instruction count"
 # 0.1 ms at 168 MHz = 16,800 cycles. Instructions are not cycles: with the

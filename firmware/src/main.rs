@@ -1,8 +1,10 @@
 //! # pneu firmware: the closed loop on a Cortex-M4 (QEMU `mps2-an386`)
 //!
 //! Runs [`pneu_sim::run_paper_sine`] (and then
-//! [`pneu_sim::run_extended_sine`], the extended controller, in the same
-//! loop) in f32 (DIARC with the paper's gains
+//! [`pneu_sim::run_extended_sine`], the extended controller, and
+//! [`pneu_sim::run_paper_sine_with`] with the estimator updates spread over
+//! the axes, `estimation_stride` 2, in the same loop; then the 10 kHz loop)
+//! in f32 (DIARC with the paper's gains
 //! against the on-chip simulated rig `Rig::<f32, 2>::paper_like()`, 0.25 Hz
 //! sine, [`LoopSetup::FIRMWARE`]), prints the metrics line in the same format
 //! as the host example `crates/pneu-sim/examples/host_f32.rs`, and counts the
@@ -32,8 +34,8 @@ use cortex_m::peripheral::{syst::SystClkSource, SYST};
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio};
 use pneu_sim::{
-    run_extended_sine, run_paper_sine, write_footprint, write_metrics, write_metrics_tagged,
-    LoopSetup, Probe, Section,
+    run_extended_sine, run_paper_sine, run_paper_sine_with, write_footprint, write_metrics,
+    write_metrics_tagged, LoopSetup, Probe, Section,
 };
 
 /// One tick of the 25 MHz SysTick at 1 ns per instruction.
@@ -158,6 +160,13 @@ fn slot(s: Section) -> usize {
 }
 
 impl SysTickProbe {
+    const fn new() -> Self {
+        Self {
+            start: 0,
+            stats: [Stat::ZERO; 5],
+        }
+    }
+
     #[inline(always)]
     fn now() -> u32 {
         SYST::get_current()
@@ -285,10 +294,7 @@ fn main() -> ! {
     cp.SYST.clear_current();
     cp.SYST.enable_counter();
 
-    let mut probe = SysTickProbe {
-        start: 0,
-        stats: [Stat::ZERO; 5],
-    };
+    let mut probe = SysTickProbe::new();
     // Calibration: 4000 one-instruction NOPs must take 100 ticks (+ the
     // probe's couple of instructions) if QEMU really runs with
     // `-icount shift=0` and SysTick at 25 MHz.
@@ -351,16 +357,8 @@ fn main() -> ! {
         "probe-overhead",
     ];
     for (name, st) in names.iter().zip(probe.stats.iter()) {
-        let avg = st.avg_tenths();
-        let _ = writeln!(
-            line,
-            "instructions {name}: avg={}.{} max={} per period (n={}, 1 tick = {} instructions)",
-            avg / 10,
-            avg % 10,
-            st.max as u64 * INSTRUCTIONS_PER_TICK,
-            st.count,
-            INSTRUCTIONS_PER_TICK
-        );
+        write_count(&mut line, name, st);
+        let _ = line.write_str("\n");
         line.flush();
     }
     let plant = probe.stats[1].sum + probe.stats[3].sum;
@@ -372,64 +370,54 @@ fn main() -> ! {
     );
     line.flush();
     // The extended controller (diarc::extended) in the same loop.
-    let mut ext_probe = SysTickProbe {
-        start: 0,
-        stats: [Stat::ZERO; 5],
-    };
-    let ext = match run_extended_sine::<f32, _>(&setup, &mut ext_probe) {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = writeln!(line, "configuration error (extended): {e}");
-            line.flush();
-            fail("configuration error")
-        }
-    };
-    let _ = write_metrics_tagged(&mut line, " extended", &setup, &ext);
-    let _ = line.write_str("\n");
-    line.flush();
-    let st = &ext_probe.stats[slot(Section::Controller)];
-    let avg = st.avg_tenths();
-    let _ = writeln!(
-        line,
-        "instructions extended controller: avg={}.{} max={} per period (n={}, 1 tick = {} instructions)",
-        avg / 10,
-        avg % 10,
-        st.max as u64 * INSTRUCTIONS_PER_TICK,
-        st.count,
-        INSTRUCTIONS_PER_TICK
+    let mut ext_probe = SysTickProbe::new();
+    let ext = loaded(
+        run_extended_sine::<f32, _>(&setup, &mut ext_probe),
+        &mut line,
+        "extended",
     );
-    line.flush();
+    report_run(
+        &mut line,
+        (" extended", "extended controller", None),
+        &setup,
+        &ext,
+        &ext_probe,
+    );
+    // DIARC with its estimator updates spread over the two axes
+    // (`estimation_stride` 2: one axis's RLS per period) in the same loop.
+    let mut s2_probe = SysTickProbe::new();
+    let s2_opts = diarc::LawOptions {
+        estimation_stride: 2,
+        ..diarc::LawOptions::paper()
+    };
+    let s2 = loaded(
+        run_paper_sine_with::<f32, _>(&setup, s2_opts, &mut s2_probe),
+        &mut line,
+        "stride 2",
+    );
+    report_run(
+        &mut line,
+        (" stride2", "controller stride2", None),
+        &setup,
+        &s2,
+        &s2_probe,
+    );
     // The 10 kHz loop: DIARC with the paper's gains at Ts = 0.1 ms against
     // the rig at 0.1 ms.
     let setup10 = LoopSetup::FIRMWARE_10KHZ.with_periods(PERIODS_10KHZ);
-    let mut probe10 = SysTickProbe {
-        start: 0,
-        stats: [Stat::ZERO; 5],
-    };
-    let m10 = match run_paper_sine::<f32, _>(&setup10, &mut probe10) {
-        Ok(m) => m,
-        Err(e) => {
-            let _ = writeln!(line, "configuration error (10 kHz): {e}");
-            line.flush();
-            fail("configuration error")
-        }
-    };
-    let _ = write_metrics_tagged(&mut line, " 10khz", &setup10, &m10);
-    let _ = line.write_str("\n");
-    line.flush();
-    let st = &probe10.stats[slot(Section::Controller)];
-    let avg = st.avg_tenths();
-    let _ = writeln!(
-        line,
-        "instructions controller 10khz: avg={}.{} max={} per period (n={}, 1 tick = {} instructions); {} cycles per 0.1 ms period at 168 MHz",
-        avg / 10,
-        avg % 10,
-        st.max as u64 * INSTRUCTIONS_PER_TICK,
-        st.count,
-        INSTRUCTIONS_PER_TICK,
-        CYCLES_10KHZ
+    let mut probe10 = SysTickProbe::new();
+    let m10 = loaded(
+        run_paper_sine::<f32, _>(&setup10, &mut probe10),
+        &mut line,
+        "10 kHz",
     );
-    line.flush();
+    report_run(
+        &mut line,
+        (" 10khz", "controller 10khz", Some(CYCLES_10KHZ)),
+        &setup10,
+        &m10,
+        &probe10,
+    );
     let _ = writeln!(line, "stack peak: {} bytes", stack_peak());
     line.flush();
     libm_costs(&mut line);
@@ -437,7 +425,11 @@ fn main() -> ! {
     let sane = |m: &pneu_sim::LoopMetrics<f32>| {
         m.is_finite() && m.samples > 0 && m.rms_e1 < 5e-3 && m.rms_e2 < 5e-3 && m.rms_sigma < 5e-3
     };
-    let ok = (100..=101).contains(&calibration) && sane(&metrics) && sane(&ext) && sane(&m10);
+    let ok = (100..=101).contains(&calibration)
+        && sane(&metrics)
+        && sane(&ext)
+        && sane(&s2)
+        && sane(&m10);
     if ok {
         debug::exit(debug::EXIT_SUCCESS);
     } else {
@@ -446,6 +438,56 @@ fn main() -> ! {
     loop {
         cortex_m::asm::bkpt();
     }
+}
+
+/// `instructions {name}: avg=... max=... per period (n=..., 1 tick = 40
+/// instructions)`, without the line's end (scripts/firmware.sh reads it).
+fn write_count(line: &mut Line, name: &str, st: &Stat) {
+    let avg = st.avg_tenths();
+    let _ = write!(
+        line,
+        "instructions {name}: avg={}.{} max={} per period (n={}, 1 tick = {} instructions)",
+        avg / 10,
+        avg % 10,
+        st.max as u64 * INSTRUCTIONS_PER_TICK,
+        st.count,
+        INSTRUCTIONS_PER_TICK
+    );
+}
+
+/// The metrics of a run, or the configuration error printed (naming
+/// `what`) and the firmware stopped.
+fn loaded<M>(run: Result<M, diarc::Error>, line: &mut Line, what: &str) -> M {
+    match run {
+        Ok(m) => m,
+        Err(e) => {
+            let _ = writeln!(line, "configuration error ({what}): {e}");
+            line.flush();
+            fail("configuration error")
+        }
+    }
+}
+
+/// A run's metrics line (`metrics f32{tag}: ...`, compared with the
+/// host's by scripts/firmware.sh) and its controller's instruction count
+/// (`instructions {name}: avg=... max=... per period (...)`, followed by
+/// the cycles of its period if given).
+fn report_run(
+    line: &mut Line,
+    (tag, name, cycles): (&str, &str, Option<u64>),
+    setup: &LoopSetup,
+    m: &pneu_sim::LoopMetrics<f32>,
+    probe: &SysTickProbe,
+) {
+    let _ = write_metrics_tagged(line, tag, setup, m);
+    let _ = line.write_str("\n");
+    line.flush();
+    write_count(line, name, &probe.stats[slot(Section::Controller)]);
+    if let Some(c) = cycles {
+        let _ = write!(line, "; {c} cycles per 0.1 ms period at 168 MHz");
+    }
+    let _ = line.write_str("\n");
+    line.flush();
 }
 
 /// Average instructions (in tenths) of one call of `f` over 256 inputs

@@ -81,7 +81,10 @@
 //!    each RLS (forward Euler inside [`rlse::Rls`]) gives theta_{k+1} and
 //!    the rate used in step 4 of the next period (theta1 holds while the
 //!    axis is slower than [`LawOptions::estimation_min_speed`], 0 in the
-//!    paper).
+//!    paper). With a [`LawOptions::estimation_stride`] `k > 1` (the
+//!    paper's is 1), axis `i`'s two RLS update only on the periods `n`
+//!    with `n mod k = i mod k`, each discretised at `k Ts`; on the other
+//!    periods its filters run and its estimates hold (rates 0).
 //! 9. Remember u_k as the applied command (and count the periods at a
 //!    command limit for the anti-windup).
 //!

@@ -258,6 +258,19 @@ impl Config for ExtCfg {
                 ),
             },
             scalar!("estimation_min_speed", "speed below which the theta1 estimator holds, m/s (>= 0; the paper: 0)", law.estimation_min_speed),
+            Field {
+                name: "estimation_stride",
+                doc: "periods over which the axes' estimator updates are spread: axis i's estimators update on the periods n with n mod stride = i mod stride, each at stride * ts (integer 1-64; the paper: 1, every axis every period)",
+                kind: Kind::Scalar(
+                    |c| f64::from(c.law.estimation_stride),
+                    |c, v| {
+                        // Anything that is not a whole number in range is 0,
+                        // which the validation rejects with the field's name.
+                        let whole = v.is_finite() && v.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&v);
+                        c.law.estimation_stride = if whole { v as u32 } else { 0 };
+                    },
+                ),
+            },
             per_axis!("k_i", "integral gain of the position shift while the reference moves, 1/s (>= 0)", k_i),
             per_axis!("k_i_rest", "integral gain while the reference rests, 1/s (>= 0)", k_i_rest),
             per_axis!("shift_max", "bound of the integral shift |z|, m (> 0)", shift_max),

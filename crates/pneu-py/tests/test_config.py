@@ -194,6 +194,17 @@ def test_compensation_velocity_and_estimation_gate():
         cfg.compensation_velocity = "predicted"
     with pytest.raises(ValueError, match="estimation_min_speed"):
         cfg.estimation_min_speed = -1.0
+    # The estimator updates spread over the axes: a whole number 1-64.
+    assert ext.estimation_stride == 1 and off.estimation_stride == 1
+    spread = pneu.ExtendedConfig.paper()
+    spread.estimation_stride = 2
+    assert spread.estimation_stride == 2
+    for bad in (0, 65, 2.5, float("nan")):
+        with pytest.raises(ValueError, match="estimation_stride"):
+            spread.estimation_stride = bad
+    s = pneu.simulate("sine-0.25", controller=spread, duration=2.0, settle=0.5)
+    p = pneu.simulate("sine-0.25", controller=off, duration=2.0, settle=0.5)
+    assert np.all(np.isfinite(s.u)) and not np.array_equal(s.u, p.u)
     # The desired compensation is a different law: different runs in motion.
     a = pneu.simulate("sine-0.5", controller=cfg, duration=2.0, settle=0.5)
     b = pneu.simulate("sine-0.5", controller=ext, duration=2.0, settle=0.5)

@@ -40,7 +40,7 @@ pub use engine::{run, NoProbe, Observer, Outcome, Period, Plan, Probe, Section};
 use core::fmt::{self, Write};
 use diarc::extended::Extended;
 use diarc::trajectory::Sine;
-use diarc::{Controller, DiarcConfig, SyncController, Trajectory};
+use diarc::{Controller, DiarcConfig, LawOptions, SyncController, Trajectory};
 use metrics::{MetricsCore, MetricsSetup};
 use nalgebra::RealField;
 use pneu_model::{convert as c, Rig, RigConfig};
@@ -189,8 +189,34 @@ pub fn run_paper_sine<T: RealField + Copy, P: Probe>(
     setup: &LoopSetup,
     probe: &mut P,
 ) -> Result<LoopMetrics<T>, diarc::Error> {
+    paper_sine(setup, LawOptions::paper(), probe)
+}
+
+/// [`run_paper_sine`] with the paper's gains and `options` beyond the
+/// paper's law (e.g. [`LawOptions::estimation_stride`]).
+///
+/// Errors if the configuration or the options do not validate (the error
+/// names the field).
+pub fn run_paper_sine_with<T: RealField + Copy, P: Probe>(
+    setup: &LoopSetup,
+    options: LawOptions<T>,
+    probe: &mut P,
+) -> Result<LoopMetrics<T>, diarc::Error> {
+    paper_sine(setup, options, probe)
+}
+
+/// The loop of [`run_paper_sine`] and [`run_paper_sine_with`]. Always
+/// inlined: measured on the Cortex-M4F, the paper's period of the
+/// firmware takes about 35 instructions fewer than with
+/// [`run_paper_sine`] calling [`run_paper_sine_with`].
+#[inline(always)]
+fn paper_sine<T: RealField + Copy, P: Probe>(
+    setup: &LoopSetup,
+    options: LawOptions<T>,
+    probe: &mut P,
+) -> Result<LoopMetrics<T>, diarc::Error> {
     let ts: T = c(setup.ts());
-    let controller = Controller::<T, N>::new(DiarcConfig::paper().with_ts(ts))?;
+    let controller = Controller::<T, N>::with_options(DiarcConfig::paper().with_ts(ts), options)?;
     let mut rig_config = RigConfig::paper_like();
     rig_config.ts = ts;
     let rig = Rig::<T, N>::new(rig_config, setup.seed).map_err(diarc::Error::Model)?;

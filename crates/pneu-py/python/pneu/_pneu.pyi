@@ -332,6 +332,10 @@ class ExtendedConfig(_Config):
     compensation_velocity: str
     #: Speed below which the theta1 estimator holds, m/s (the paper: 0).
     estimation_min_speed: float
+    #: Periods over which the axes' estimator updates are spread (a whole
+    #: number 1-64; the paper: 1): axis i's estimators update on the
+    #: periods n with n mod stride = i mod stride, each at stride * ts.
+    estimation_stride: float
     @property
     def k_i(self) -> FloatArray: ...
     @k_i.setter
