@@ -99,6 +99,8 @@ enum DiarcStatus
   DIARC_STATUS_BAD_DC2_MAX = 28,
   // `ts` is not positive or not finite.
   DIARC_STATUS_BAD_TS = 29,
+  // `estimation_stride` is outside 1-64.
+  DIARC_STATUS_BAD_ESTIMATION_STRIDE = 30,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -239,6 +241,13 @@ typedef struct DiarcGains {
   // after a fault; not 0: a measurement fault latches (safe command,
   // `DIARC_FAULT_AWAITING_REARM`) until [`diarc_rearm`].
   uint32_t latch_faults;
+  // Periods over which the two axes' estimator updates are spread,
+  // 1-64 (paper 1: both axes every period). Axis i's estimators update
+  // on the periods n with n mod stride = i mod stride, each at
+  // stride * ts; 2 updates one axis per period (about 14 % fewer
+  // instructions per period on the Cortex-M4F, the same closed-loop
+  // figures: `diarc::LawOptions::estimation_stride`).
+  uint32_t estimation_stride;
 } DiarcGains;
 
 // One period's measurement (SI units, absolute pressures).

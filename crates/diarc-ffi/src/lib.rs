@@ -45,7 +45,9 @@ pub mod sim;
 use core::ffi::{c_char, c_void};
 use core::mem::{align_of, size_of};
 use core::ptr;
-use diarc::{Controller, DiarcConfig, Error, Fault, FaultKind, Reference, Resume, Signal};
+use diarc::{
+    Controller, DiarcConfig, Error, Fault, FaultKind, LawOptions, Reference, Resume, Signal,
+};
 use nalgebra::SVector;
 use pneu_model::Measurement;
 
@@ -124,10 +126,12 @@ pub enum DiarcStatus {
     BadDc2Max = 28,
     /// `ts` is not positive or not finite.
     BadTs = 29,
+    /// `estimation_stride` is outside 1-64.
+    BadEstimationStride = 30,
 }
 
 /// The gain fields, in the order of their status codes (16 + index).
-const FIELDS: [(&str, &core::ffi::CStr, DiarcStatus); 14] = [
+const FIELDS: [(&str, &core::ffi::CStr, DiarcStatus); 15] = [
     ("beta", c"beta", DiarcStatus::BadBeta),
     ("lambda", c"lambda", DiarcStatus::BadLambda),
     ("k_sigma", c"k_sigma", DiarcStatus::BadKSigma),
@@ -142,6 +146,11 @@ const FIELDS: [(&str, &core::ffi::CStr, DiarcStatus); 14] = [
     ("gamma_c2", c"gamma_c2", DiarcStatus::BadGammaC2),
     ("dc2_max", c"dc2_max", DiarcStatus::BadDc2Max),
     ("ts", c"ts", DiarcStatus::BadTs),
+    (
+        "estimation_stride",
+        c"estimation_stride",
+        DiarcStatus::BadEstimationStride,
+    ),
 ];
 
 /// Fault codes of [`DiarcDiagnostics::fault`] (the same numbers as
@@ -269,6 +278,13 @@ pub struct DiarcGains {
     /// after a fault; not 0: a measurement fault latches (safe command,
     /// `DIARC_FAULT_AWAITING_REARM`) until [`diarc_rearm`].
     pub latch_faults: u32,
+    /// Periods over which the two axes' estimator updates are spread,
+    /// 1-64 (paper 1: both axes every period). Axis i's estimators update
+    /// on the periods n with n mod stride = i mod stride, each at
+    /// stride * ts; 2 updates one axis per period (about 14 % fewer
+    /// instructions per period on the Cortex-M4F, the same closed-loop
+    /// figures: `diarc::LawOptions::estimation_stride`).
+    pub estimation_stride: u32,
 }
 
 /// What the controller did in the last period ([`diarc_diagnostics`]).
@@ -452,6 +468,15 @@ impl DiarcGains {
             dc2_max: arr2(&c.dc2_max),
             ts: c.ts,
             latch_faults: u32::from(c.fault_policy.resume == Resume::Rearm),
+            estimation_stride: LawOptions::<f32>::paper().estimation_stride,
+        }
+    }
+
+    /// The law's options: the paper's with this `estimation_stride`.
+    pub fn to_options(&self) -> LawOptions<f32> {
+        LawOptions {
+            estimation_stride: self.estimation_stride,
+            ..LawOptions::paper()
         }
     }
 
@@ -516,17 +541,19 @@ fn fault_codes(f: Option<Fault>, mf: Option<diarc::MeasurementFault>) -> (u32, i
     (fault, axis, signal as u32, kind as u32)
 }
 
-/// Validate `cfg` and write a controller into `storage`.
+/// Validate `cfg` (the configuration and the law's options) and write a
+/// controller into `storage`.
 fn init_with(
     storage: *mut c_void,
     len: usize,
-    cfg: Result<DiarcConfig<f32, DIARC_AXES>, DiarcStatus>,
+    cfg: Result<(DiarcConfig<f32, DIARC_AXES>, LawOptions<f32>), DiarcStatus>,
 ) -> DiarcStatus {
     let slot = match check_storage::<DiarcController>(storage, len, DIARC_CONTROLLER_ALIGN) {
         Ok(s) => s,
         Err(e) => return e,
     };
-    let ctrl = cfg.and_then(|c| Controller::new(c).map_err(|e| status_of_error(&e)));
+    let ctrl =
+        cfg.and_then(|(c, o)| Controller::with_options(c, o).map_err(|e| status_of_error(&e)));
     match ctrl {
         Ok(ctrl) => {
             let value = DiarcController {
@@ -589,7 +616,11 @@ pub unsafe extern "C" fn diarc_gains_paper(out: *mut DiarcGains) -> DiarcStatus 
 /// reserved for the handle while it is used.
 #[no_mangle]
 pub unsafe extern "C" fn diarc_init_paper(storage: *mut c_void, len: usize) -> DiarcStatus {
-    init_with(storage, len, Ok(DiarcConfig::paper()))
+    init_with(
+        storage,
+        len,
+        Ok((DiarcConfig::paper(), LawOptions::paper())),
+    )
 }
 
 /// Initialise a controller with `DiarcConfig::paper()` and the gains of
@@ -607,7 +638,7 @@ pub unsafe extern "C" fn diarc_init(
     gains: *const DiarcGains,
 ) -> DiarcStatus {
     // SAFETY: forwarded contract: `gains` is null or readable.
-    let cfg = unsafe { read_in(gains) }.map(|g| g.to_config());
+    let cfg = unsafe { read_in(gains) }.map(|g| (g.to_config(), g.to_options()));
     if let Err(e) = cfg {
         // Report a null `gains` before a problem with the storage only if
         // the storage is fine: the storage's own error comes first.
@@ -785,7 +816,7 @@ pub extern "C" fn diarc_status_str(code: i32) -> *const c_char {
         5 => c"handle not initialised",
         6 => c"invalid configuration",
         7 => c"simulated loop diverged",
-        16..=29 => c"gain out of range (see diarc_error_field)",
+        16..=30 => c"gain out of range (see diarc_error_field)",
         _ => c"unknown status",
     };
     s.as_ptr()

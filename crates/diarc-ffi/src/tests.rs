@@ -127,8 +127,21 @@ fn init_with_paper_gains_equals_init_paper() {
 #[test]
 fn every_gain_field_is_named_when_rejected() {
     let names = [
-        "beta", "lambda", "k_sigma", "k_p", "k_q", "h1", "eta1", "h2", "eta2", "gamma_c1",
-        "dc1_max", "gamma_c2", "dc2_max", "ts",
+        "beta",
+        "lambda",
+        "k_sigma",
+        "k_p",
+        "k_q",
+        "h1",
+        "eta1",
+        "h2",
+        "eta2",
+        "gamma_c1",
+        "dc1_max",
+        "gamma_c2",
+        "dc2_max",
+        "ts",
+        "estimation_stride",
     ];
     for (i, name) in names.iter().enumerate() {
         let mut g = DiarcGains::paper();
@@ -147,7 +160,8 @@ fn every_gain_field_is_named_when_rejected() {
             10 => g.dc1_max[1] = bad,
             11 => g.gamma_c2[0] = bad,
             12 => g.dc2_max[1] = bad,
-            _ => g.ts = bad,
+            13 => g.ts = bad,
+            _ => g.estimation_stride = 0,
         }
         let mut s = Storage::new();
         // SAFETY: valid storage and gains.
@@ -163,6 +177,9 @@ fn every_gain_field_is_named_when_rejected() {
         if i == 13 {
             g2.ts = f32::NAN;
         }
+        if i == 14 {
+            g2.estimation_stride = 65;
+        }
         // SAFETY: as above.
         let st2 = unsafe { diarc_init(s.ptr(), DIARC_CONTROLLER_SIZE, &g2) };
         assert_eq!(st2, st);
@@ -177,7 +194,7 @@ fn every_gain_field_is_named_when_rejected() {
     }
     assert!(diarc_error_field(0).is_null());
     assert!(diarc_error_field(15).is_null());
-    assert!(diarc_error_field(30).is_null());
+    assert!(diarc_error_field(31).is_null());
     assert!(!diarc_status_str(-5).is_null());
 }
 
@@ -462,4 +479,37 @@ fn a_latched_fault_holds_the_safe_command_until_rearm() {
         }
     }
     assert_eq!(d.fault_periods, 100);
+}
+
+/// `DiarcGains::estimation_stride` is the Rust controller's
+/// `LawOptions::estimation_stride`: the same commands bit for bit, and
+/// other commands than the paper's.
+#[test]
+fn the_estimation_stride_is_the_rust_option() {
+    assert_eq!(DiarcGains::paper().estimation_stride, 1);
+    let seq = record(2000);
+    let g = DiarcGains {
+        estimation_stride: 2,
+        ..DiarcGains::paper()
+    };
+    let mut s = Storage::new();
+    // SAFETY: valid storage and gains.
+    let st = unsafe { diarc_init(s.ptr(), DIARC_CONTROLLER_SIZE, &g) };
+    assert_eq!(st, DiarcStatus::Ok);
+    let h: *mut DiarcController = s.ptr().cast();
+    let opts = LawOptions {
+        estimation_stride: 2,
+        ..LawOptions::paper()
+    };
+    let mut rust = Controller::<f32, 2>::with_options(DiarcConfig::paper(), opts).unwrap();
+    let mut differ = 0;
+    for (k, (m, r, u_paper)) in seq.iter().enumerate() {
+        let (u, st) = step(h, m, r);
+        assert_eq!(st, DiarcStatus::Ok, "period {k}");
+        let want = rust.step(&m.to_measurement(), &r.to_reference());
+        assert_eq!(u[0].to_bits(), want[0].to_bits(), "period {k} axis 0");
+        assert_eq!(u[1].to_bits(), want[1].to_bits(), "period {k} axis 1");
+        differ += usize::from(u != *u_paper);
+    }
+    assert!(differ > 100, "{differ}");
 }
