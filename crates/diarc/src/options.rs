@@ -49,10 +49,10 @@ pub struct LawOptions<T> {
     /// `n` with `n mod k = i mod k` only, each discretised at `k Ts`
     /// (`Ts` the sample period); in the other periods its estimates hold
     /// (rates 0) while its regressor filters still run at `Ts`. With
-    /// `k = N` exactly one axis adapts per period, which cuts the
-    /// estimators' share of every period, the worst one included, to
-    /// about `1/N` (docs/cost.md, "Estimator updates spread over the
-    /// axes").
+    /// `k = N` exactly one axis adapts per period, which cuts the RLS
+    /// updates' share of every period, the worst one included, to `1/N`
+    /// (the filters still run on every axis; docs/cost.md, "Estimator
+    /// updates spread over the axes").
     #[cfg_attr(feature = "serde", serde(default = "paper_stride"))]
     pub estimation_stride: u32,
 }
