@@ -37,7 +37,7 @@ use diarc::DiarcConfig;
 use pneu::axis_io::SimulatedRig;
 use pneu::commission::{commission, CommissionOptions};
 use pneu::family::RigFamily;
-use pneu::metrics::Metrics;
+use pneu::metrics::{median, Metrics};
 use pneu::runner::{run_all, ControllerKind, ControllerSpec, RigSpec, RunOptions};
 use pneu::scenario::{Delay, Scenario, NAMES};
 use pneu_model::RigConfig;
@@ -55,19 +55,6 @@ const DRAWS: u64 = 20;
 struct Draws {
     family_seed: u64,
     noise_seed: u64,
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 fn worst(v: &[f64]) -> f64 {

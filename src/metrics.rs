@@ -165,6 +165,23 @@ pub fn from_summary<const N: usize>(
     }
 }
 
+/// The median of `values` (the mean of the two middle ones for an even
+/// count; NaN for none), for statistics over runs and seeds: the peak
+/// metrics of a stick-slip loop are judged over seeds, not on one
+/// (docs/model.md, E8).
+pub fn median(mut values: Vec<f64>) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -230,5 +247,12 @@ mod tests {
         .unwrap();
         assert_eq!(l.back_in_band_s[0], None);
         assert_eq!(l.recovery_s[0], None);
+    }
+
+    #[test]
+    fn median_of_odd_even_and_no_values() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(Vec::new()).is_nan());
     }
 }

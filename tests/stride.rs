@@ -14,7 +14,7 @@
 use diarc::extended::ExtendedConfig;
 use pneu::controllers::ControllerConfig;
 use pneu::family::RigFamily;
-use pneu::metrics::Metrics;
+use pneu::metrics::{median, Metrics};
 use pneu::runner::{run_all, ControllerSpec, RigSpec, RunOptions};
 use pneu::scenario::{Delay, Scenario};
 use pneu_model::RigConfig;
@@ -60,16 +60,6 @@ fn metrics(spec: &ControllerSpec) -> Vec<Metrics> {
         .into_iter()
         .map(|r| r.metrics.expect("the run completes"))
         .collect()
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// Per run: (L2[sigma], L2[e] of the worse axis, max|sigma|, valve at a
